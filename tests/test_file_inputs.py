@@ -164,3 +164,18 @@ def test_wrong_shapes(tmp_path):
             loader(path)
             raise AssertionError(f"{fname} loaded without an error")
         _check_error(info.value, path)
+
+
+def test_hdr_header_lines_in_any_order(tmp_path):
+    """Radiance allows header lines in any order; OpenCV wants ``#?`` first (memorial.hdr)."""
+    pixels = bytes([128, 64, 32, 129]) * 4
+    plain = tmp_path / "plain.hdr"
+    plain.write_bytes(b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 2 +X 2\n" + pixels)
+    moved = tmp_path / "moved.hdr"
+    moved.write_bytes(b"VIEW= -vtv -vh 90\n#?RADIANCE\nEXPOSURE=1\nFORMAT=32-bit_rle_rgbe\n\n"
+                      b"-Y 2 +X 2\n" + pixels)
+    assert np.array_equal(load_hdr(moved), load_hdr(plain))
+    nomagic = tmp_path / "nomagic.hdr"
+    nomagic.write_bytes(b"VIEW= -vtv\nFORMAT=32-bit_rle_rgbe\n\n-Y 2 +X 2\n" + pixels)
+    with pytest.raises(ValueError, match="#\\?RADIANCE"):
+        load_hdr(nomagic)

@@ -131,8 +131,10 @@ def test_bad_scene_files(tmp_path):
 
 def test_memorial_hdr_loads_and_renders():
     path = data_path("memorial", "memorial.hdr")
-    with pytest.raises(ValueError, match="CR LF"):  # the shared copy is CRLF-damaged
-        scenes.load_hdr(path)
+    bgr = scenes.load_hdr(path)  # header starts with VIEW=, not #?RADIANCE
+    assert bgr.shape == (768, 512, 3) and bgr.dtype == np.float32
+    # Debevec's map: the brightest window pixels are thousands of times the median
+    assert bgr.max() / np.median(bgr) > 1000
     scene = scenes.get("memorial", path=path)
     assert scene.shape == (768, 512)
     rad = scene.reflectance

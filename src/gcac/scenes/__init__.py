@@ -35,10 +35,10 @@ _DATA = Path(__file__).resolve().parents[3].parent / "shared" / "data"
 
 def memorial(*, lux: float = 100.0, path: str | Path | None = None, **kwargs) -> Scene:
     """Debevec's Stanford Memorial Church radiance map (``memorial/memorial.hdr`` in the
-    shared data folder, or ``path``). The shared copy had its line ends converted by a
-    text-mode copy; it is read with ``repair=True``."""
+    shared data folder, or ``path``): the byte-exact original, whose header starts with a
+    ``VIEW=`` line before ``#?RADIANCE`` (read by :func:`load_hdr`)."""
     file = Path(path) if path is not None else _DATA / "memorial" / "memorial.hdr"
-    return from_file(file, lux=lux, repair=True, name="memorial", **kwargs)
+    return from_file(file, lux=lux, name="memorial", **kwargs)
 
 
 _REGISTRY = {"office": office, "corridor": corridor, "sunset": sunset, "tunnel": tunnel,

@@ -8,19 +8,20 @@ scaled so that its median is 0.18 white-diffuser units (an 18 % grey under the s
 """
 from __future__ import annotations
 
-from functools import lru_cache
 from pathlib import Path
 
 import cv2
 import numpy as np
 
-from ._rgbe import repair_crlf
 from ._scene import Scene
 from .paths import Lissajous
 
 __all__ = ["load_hdr", "from_file"]
 
 _ACCEPTED = "accepted: a floating-point radiance map such as Radiance RGBE (.hdr)"
+
+
+_MAX_HEADER = 64 * 1024  # bytes; a Radiance header is a few lines of text
 
 
 def _decode(data: bytes):
@@ -32,26 +33,34 @@ def _decode(data: bytes):
         return None
 
 
-@lru_cache(maxsize=4)
-def _repaired(path: str, mtime_ns: int, size: int):
-    """Decode a CR LF-damaged file once per process (the repair takes ~15 s for 512x768)."""
-    del mtime_ns, size  # cache keys only
-    img = _decode(repair_crlf(Path(path).read_bytes()))
-    if img is not None:
-        img.setflags(write=False)
-    return img
+def _magic_first(data: bytes) -> bytes | None:
+    """The file with its ``#?`` line moved to the front, or None if it has none.
+
+    The Radiance format lets the header's lines (``#?RADIANCE``, ``FORMAT=``, ``VIEW=``,
+    ``EXPOSURE=``, comments, ...) come in any order before the blank line that ends them;
+    OpenCV's decoder wants ``#?`` at byte 0 (Debevec's original ``memorial.hdr`` starts with
+    ``VIEW=``). Only the header text is reordered; the scanlines are untouched.
+    """
+    end = data.find(b"\n\n", 0, _MAX_HEADER)
+    if end < 0:
+        return None
+    lines = data[:end].split(b"\n")
+    magic = [i for i, line in enumerate(lines) if line.startswith(b"#?")]
+    if not magic or magic[0] == 0:
+        return None
+    first = lines.pop(magic[0])
+    return b"\n".join([first, *lines]) + data[end:]
 
 
-def load_hdr(path, *, repair: bool = False) -> np.ndarray:
+def load_hdr(path) -> np.ndarray:
     """Read a radiance map as float32 of shape (H, W, 3) (BGR, linear, relative units).
+
+    Header lines may come in any order (the Radiance format allows it); see
+    :func:`_magic_first`.
 
     Parameters
     ----------
     path : str or Path
-    repair : bool
-        Undo a text-mode line-ending conversion (every byte 0x0a / 0x0d turned into
-        CR LF, as a Windows text copy does) when OpenCV cannot decode the file; see
-        :func:`gcac.scenes._rgbe.repair_crlf`. Off by default: a damaged file is an error.
 
     Raises
     ------
@@ -69,20 +78,14 @@ def load_hdr(path, *, repair: bool = False) -> np.ndarray:
         raise ValueError(f"{path} is empty; {_ACCEPTED}")
     img = _decode(data)
     if img is None:
-        head = data[:2048]
-        if b"#?" not in head:
+        reordered = _magic_first(data)
+        if reordered is None and b"#?" not in data[:_MAX_HEADER]:
             raise ValueError(f"{path} is not a radiance map OpenCV can read (no '#?RADIANCE' "
                              f"header); {_ACCEPTED}")
-        damaged = b"\r\n" in data and data.count(b"\r") == data.count(b"\r\n")
-        if damaged and repair:
-            st = path.stat()
-            img = _repaired(str(path.resolve()), st.st_mtime_ns, st.st_size)
+        img = _decode(reordered) if reordered is not None else None
         if img is None:
-            why = (" It looks like a text-mode copy turned its line ends into CR LF (every "
-                   "LF byte follows a CR), which corrupts the binary scanlines; pass "
-                   "repair=True to try to undo it." if damaged and not repair else "")
             raise ValueError(f"{path}: OpenCV cannot decode this Radiance file (bad header or "
-                             f"scanline data).{why} {_ACCEPTED}")
+                             f"scanline data). {_ACCEPTED}")
     if img.ndim == 2:
         img = cv2.cvtColor(img, cv2.COLOR_GRAY2BGR)
     if not np.issubdtype(img.dtype, np.floating):
@@ -96,7 +99,7 @@ def load_hdr(path, *, repair: bool = False) -> np.ndarray:
     return img
 
 
-def from_file(path, *, lux: float = 100.0, light=None, path_fn=None, repair: bool = False,
+def from_file(path, *, lux: float = 100.0, light=None, path_fn=None,
               name: str | None = None) -> Scene:
     """A :class:`Scene` from a radiance map file (module docstring).
 
@@ -110,10 +113,8 @@ def from_file(path, *, lux: float = 100.0, light=None, path_fn=None, repair: boo
         Illumination script (default constant).
     path_fn : callable, optional
         Camera path; default a slow pan whose view spans 80 % of the map's width.
-    repair : bool
-        Passed to :func:`load_hdr`.
     """
-    bgr = load_hdr(path, repair=repair)
+    bgr = load_hdr(path)
     gray = cv2.cvtColor(bgr, cv2.COLOR_BGR2GRAY)
     med = float(np.median(gray[gray > 0])) if np.any(gray > 0) else 1.0
     gray *= np.float32(0.18 / med)
