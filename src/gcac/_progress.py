@@ -1,18 +1,35 @@
-"""A small progress bar on stderr (no dependency): ``for x in progress(items, "sweep")``.
+"""Progress bars on stderr from tqdm: ``Progress(total, "sweep")``, ``update(status=...)``.
 
-Quiet when stderr is not a terminal unless ``force=True``, so logs and CI stay clean;
-``status`` lets the caller show live values (current exposure, gain, metric).
+A thin adapter, so the call sites (``gcac run``, ``sweep``, ``bench``, ``fidelity``) keep
+one small interface while tqdm draws the bar, the rate and the remaining time. Quiet when
+the stream is not a terminal unless ``enabled=True``, so logs and CI stay clean;
+``status`` shows live values (current exposure, gain, metric) after the bar.
 """
 from __future__ import annotations
 
 import sys
-import time
+
+from tqdm import tqdm
 
 __all__ = ["Progress"]
 
 
 class Progress:
-    """Progress over ``total`` steps: ``update(n=1, status="...")``, then ``close()``."""
+    """Progress over ``total`` steps: ``update(n=1, status="...")``, then ``close()``.
+
+    Parameters
+    ----------
+    total : int
+        Number of steps (at least 1 is shown).
+    label : str
+        Text before the bar.
+    enabled : bool, optional
+        Draw the bar; default: only when ``stream`` is a terminal.
+    stream : file-like, optional
+        Where the bar goes (default ``sys.stderr``).
+    min_interval_s : float
+        Shortest time between two redraws, s.
+    """
 
     def __init__(self, total: int, label: str = "", *, enabled: bool | None = None,
                  stream=None, min_interval_s: float = 0.1):
@@ -20,11 +37,11 @@ class Progress:
         self.label = label
         self.stream = sys.stderr if stream is None else stream
         self.enabled = (getattr(self.stream, "isatty", lambda: False)()
-                        if enabled is None else enabled)
+                        if enabled is None else bool(enabled))
         self.count = 0
-        self._t0 = time.perf_counter()
-        self._last = 0.0
-        self._min_interval = min_interval_s
+        self._bar = tqdm(total=self.total, desc=label, file=self.stream,
+                         disable=not self.enabled, mininterval=min_interval_s,
+                         dynamic_ncols=True, leave=True)
 
     def __enter__(self):
         return self
@@ -33,25 +50,15 @@ class Progress:
         self.close()
 
     def update(self, n: int = 1, status: str = "") -> None:
+        """Advance by ``n`` steps; ``status`` replaces the text after the bar."""
         self.count += n
-        now = time.perf_counter()
-        if self.enabled and (now - self._last >= self._min_interval or self.count >= self.total):
-            self._last = now
-            self._draw(status, now)
-
-    def _draw(self, status: str, now: float) -> None:
-        frac = min(self.count / self.total, 1.0)
-        width = 24
-        bar = "#" * int(frac * width) + "-" * (width - int(frac * width))
-        elapsed = now - self._t0
-        eta = elapsed / frac - elapsed if frac > 0 else 0.0
-        self.stream.write(f"\r{self.label} [{bar}] {self.count}/{self.total} "
-                          f"{elapsed:5.1f}s eta {eta:4.0f}s {status}\033[K")
-        self.stream.flush()
+        if self.enabled:
+            if status:
+                self._bar.set_postfix_str(status, refresh=False)
+            self._bar.update(n)
 
     def close(self) -> None:
+        """Draw the final state and end the line (idempotent)."""
         if self.enabled:
-            self._draw("", time.perf_counter())
-            self.stream.write("\n")
-            self.stream.flush()
+            self._bar.close()
             self.enabled = False
