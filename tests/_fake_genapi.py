@@ -295,6 +295,9 @@ def fake_pypylon(devices: dict):
         def GetSerialNumber(self):  # noqa: N802
             return self.serial
 
+        def GetDeviceClass(self):  # noqa: N802
+            return "BaslerUsb"
+
     class Factory:
         def EnumerateDevices(self):  # noqa: N802
             return [Info(s) for s in devices]

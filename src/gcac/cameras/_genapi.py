@@ -233,7 +233,9 @@ class GenApiSettings:
                               "the device's value", SettingIgnoredWarning, stacklevel=4)
         got = float(self.nodes.get(node))
         inc = self.nodes.limits(node)[2]
-        if axis not in self.read_only and abs(got - value) > max(inc / 2, 1e-6 * abs(value), 1e-9):
+        # a continuous float node may store a rounded value (pylon's emulator: Gain 3.3 reads
+        # back 3.299978): differences under 1e-4 relative are not a changed setting
+        if axis not in self.read_only and abs(got - value) > max(inc / 2, 1e-4 * abs(value), 1e-9):
             warnings.warn(f"{self.name}: {name} set to {value:g} reads back {got:g}; using the "
                           "read-back value", SettingIgnoredWarning, stacklevel=4)
         return got
@@ -247,6 +249,11 @@ class GenApiSettings:
             if _try_put(self.nodes, "ChunkSelector", selector) and \
                     _try_put(self.nodes, "ChunkEnable", True):
                 enabled.add(selector)
+        if not enabled:
+            # ChunkModeActive without any chunk (pylon's camera emulator has the switch but
+            # no ChunkSelector): left on, pylon fails at StartGrabbing ("Cannot create chunk
+            # parser"), so switch it back off and track the settings instead
+            _try_put(self.nodes, "ChunkModeActive", False)
         if self.calibration is not None:
             enabled.discard("Gain")  # ChunkGain would be in raw units of another selector
         return enabled

@@ -13,6 +13,11 @@ spec                               camera
 ``pylon[:serial]``                 Basler camera through pypylon
 =================================  ==================================================
 
+``pylon`` on pylon's camera emulator (``PYLON_CAMEMU=1``) opens
+:class:`~gcac.cameras.pylon_emulator.PylonEmulatorCamera`: the real SDK and device
+node map, fed with frames of the simulated scene (``scene=``, ``seed=``, ``lux=``) for
+the settings the device holds; for a real camera those three keywords are ignored.
+
 Keyword arguments go to the backend's constructor. The simulated and bracketed
 backends are imported only when asked for, so real devices work without them.
 """
@@ -78,8 +83,7 @@ def open_camera(spec: str, **kwargs) -> Camera:
         from .genicam import GenICamCamera
         return GenICamCamera(cti, serial=serial or None, **kwargs)
     if kind == "pylon":
-        from .pylon import PylonCamera
-        return PylonCamera(arg or None, **kwargs)
+        return _pylon(arg or None, kwargs)
     raise _bad(spec, f"unknown camera kind {kind!r}")
 
 
@@ -94,3 +98,15 @@ def _simulated(scene: str, kwargs: dict) -> Camera:
     if name is None:
         return SimulatedCamera(**kwargs)
     return SimulatedCamera(name, **kwargs)  # a name is resolved by gcac.scenes.get
+
+
+def _pylon(serial: str | None, kwargs: dict) -> Camera:
+    from ._common import import_optional
+    from .pylon import EMULATOR_CLASS, PylonCamera, find_device
+    pylon = import_optional("pypylon.pylon", extra="pylon", what="PylonCamera")
+    sim = {k: kwargs.pop(k) for k in ("scene", "seed", "lux") if k in kwargs}
+    if str(find_device(pylon, serial).GetDeviceClass()) == EMULATOR_CLASS:
+        from .pylon_emulator import PylonEmulatorCamera
+        sim = {k: v for k, v in sim.items() if v is not None}
+        return PylonEmulatorCamera(serial=serial, **sim, **kwargs)
+    return PylonCamera(serial, **kwargs)

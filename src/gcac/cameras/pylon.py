@@ -4,8 +4,8 @@ Optional extra: ``pip install 'gcac[pylon]'`` (the wheel bundles the pylon runti
 USB3 models use SFNC names (``ExposureTime`` us, ``Gain`` dB); older GigE models
 ``ExposureTimeAbs`` and ``GainRaw`` (give a :class:`~gcac.cameras.gain.GainCalibration`;
 many GigE models are about 0.0359 dB per ``GainRaw`` step: check the datasheet).
-Per-frame settings come from chunk data (``ChunkExposureTime``, ``ChunkGain``) when
-available. Grabbing uses ``GrabStrategy_LatestImageOnly``: each grab is the newest frame.
+Per-frame settings come from chunk data (``ChunkExposureTime``, ``ChunkGain``) when the
+device has them (pylon's camera emulator does not: there they are tracked). Grabbing uses ``GrabStrategy_LatestImageOnly``: each grab is the newest frame.
 """
 from __future__ import annotations
 
@@ -19,7 +19,32 @@ from ._genapi import GenApiCamera, PylonNodes, _try_put
 from .base import CameraDisconnected, CameraError, CameraTimeout
 from .gain import GainCalibration
 
-__all__ = ["PylonCamera"]
+__all__ = ["PylonCamera", "find_device", "EMULATOR_CLASS"]
+
+
+#: ``DeviceClass`` of pylon's camera emulator (``PYLON_CAMEMU=N`` devices)
+EMULATOR_CLASS = "BaslerCamEmu"
+
+
+def find_device(pylon, serial: str | None = None):
+    """The ``DeviceInfo`` of the camera with ``serial`` (default: the first one found).
+
+    Raises
+    ------
+    CameraError
+        No device, or none with that serial (the message lists the serials found).
+    """
+    devices = list(pylon.TlFactory.GetInstance().EnumerateDevices())
+    if not devices:
+        raise CameraError("no Basler camera found (pylon enumerated no devices; "
+                          "PYLON_CAMEMU=1 adds pylon's camera emulator)")
+    if serial is None:
+        return devices[0]
+    serials = [str(d.GetSerialNumber()) for d in devices]
+    if str(serial) not in serials:
+        raise CameraError(f"no Basler camera with serial {serial!r}; found: "
+                          f"{', '.join(serials)}")
+    return devices[serials.index(str(serial))]
 
 
 class PylonCamera(GenApiCamera):
@@ -48,16 +73,7 @@ class PylonCamera(GenApiCamera):
         genicam = import_optional("pypylon.genicam", extra="pylon", what="PylonCamera")
         pylon = self._pylon
         factory = pylon.TlFactory.GetInstance()
-        devices = list(factory.EnumerateDevices())
-        if not devices:
-            raise CameraError("no Basler camera found (pylon enumerated no devices)")
-        device = devices[0]
-        if serial is not None:
-            serials = [str(d.GetSerialNumber()) for d in devices]
-            if str(serial) not in serials:
-                raise CameraError(f"no Basler camera with serial {serial!r}; found: "
-                                  f"{', '.join(serials)}")
-            device = devices[serials.index(str(serial))]
+        device = find_device(pylon, serial)
         self._cam = pylon.InstantCamera(factory.CreateDevice(device))
         name = f"pylon:{device.GetSerialNumber()}"
         try:

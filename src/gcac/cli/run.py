@@ -53,7 +53,8 @@ def add_parser(sub) -> None:
 def _open_camera(args):
     from ..cameras import open_camera
     kwargs = {}
-    if args.camera.split(":")[0] == "sim":
+    # pylon: used only when the device is pylon's camera emulator (fed the simulated scene)
+    if args.camera.split(":")[0] in ("sim", "pylon"):
         kwargs.update(scene=args.scene, seed=args.seed)
         if args.lux is not None:
             kwargs["lux"] = args.lux

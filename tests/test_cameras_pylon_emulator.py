@@ -1,0 +1,149 @@
+"""PylonCamera through the real pypylon SDK and pylon's camera emulator (PYLON_CAMEMU=1).
+
+No fakes: the pylon runtime shipped in the pypylon wheel opens "Basler Emulation
+(0815-0000)". With ``CI`` set a missing pypylon is a failure, not a skip (it is in the
+test extra). The closed-loop tests use :class:`PylonEmulatorCamera`, which renders the
+simulated scene into the emulator's image file before each grab.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import os
+import time
+import warnings
+
+import numpy as np
+import pytest
+
+if os.environ.get("CI"):
+    import pypylon.pylon  # noqa: F401 - in CI the SDK must be there
+else:
+    pytest.importorskip("pypylon.pylon", reason="pypylon (gcac[pylon] / gcac[test]) missing")
+
+from gcac.cameras import CameraError, CameraTimeout, SettingIgnoredWarning, open_camera
+from gcac.cameras.pylon import PylonCamera
+from gcac.cameras.pylon_emulator import PylonEmulatorCamera
+from gcac.cameras.simulated import SimulatedCamera
+from gcac.cli import main
+from gcac.types import Bounds, Command
+
+
+@pytest.fixture(autouse=True)
+def emulator(monkeypatch):
+    monkeypatch.setenv("PYLON_CAMEMU", "1")  # read by pylon at each enumeration
+
+
+def test_opens_the_emulator_with_its_range_increments_and_no_chunks():
+    with PylonCamera() as cam:
+        assert cam.name == "pylon:0815-0000"
+        b = cam.bounds
+        assert (b.exposure_us_min, b.exposure_us_max) == (1.0, 10_000_000.0)
+        assert b.exposure_us_step == pytest.approx(0.1)  # what the device advertises
+        assert b.gain_db_min == 0.0 and b.gain_db_max == pytest.approx(48.0, abs=1e-6)
+        assert b.gain_db_step == 0.0  # Gain has no increment
+        # the emulator has ChunkModeActive but no chunks: left off, settings tracked
+        nodes = cam.settings.nodes
+        assert cam.chunks == set() and nodes.get(nodes.node("ChunkModeActive")) is False
+        assert nodes.get(nodes.node("ExposureAuto")) == "Off"
+        assert cam.grab().meta["settings"] == "tracked"
+
+
+def test_set_reads_back_through_the_sdk_clips_to_limits():
+    with PylonCamera(initial=Command(5000.0, 0.0)) as cam:
+        assert cam.set(Command(8000.0, 6.0)) == Command(8000.0, pytest.approx(6.0, abs=1e-4))
+        assert cam.settings.read().exposure_us == 8000.0
+        high = cam.set(Command(5e7, 60.0))
+        assert high.exposure_us == 10_000_000.0 and high.gain_db == pytest.approx(48.0, abs=1e-4)
+        low = cam.set(Command(0.2, -5.0))
+        assert low == Command(1.0, 0.0)
+        # the device advertises a 0.1-us increment but holds whole microseconds
+        with pytest.warns(SettingIgnoredWarning, match="1234.6 reads back 1235"):
+            assert cam.set(Command(1234.56, 0.0)).exposure_us == 1235.0
+
+
+@pytest.mark.parametrize("fmt, dtype, bits", [("Mono8", np.uint8, 8), ("Mono12", np.uint16, 12)])
+def test_grab_test_pattern_in_mono8_and_mono12(fmt, dtype, bits):
+    with PylonCamera(pixel_format=fmt) as cam:
+        frame = cam.grab()
+        assert frame.image.dtype == dtype and frame.bits == bits
+        assert frame.meta["pixel_format"] == fmt
+        assert frame.image.ndim == 2 and frame.image.shape[0] > 100
+        assert 0 < int(frame.image.max()) <= 2 ** bits - 1
+        assert len(np.unique(frame.image)) > 50  # a pattern, not a constant
+
+
+def test_grab_times_out_when_the_device_sends_nothing():
+    with PylonCamera(timeout_s=0.3) as cam:
+        nodes = cam.settings.nodes
+        nodes.put(nodes.node("AcquisitionFrameRateEnable"), True)
+        nodes.put(nodes.node("AcquisitionFrameRate"), 0.1)  # one frame per 10 s
+        with pytest.raises(CameraTimeout, match="0.3 s"):
+            for _ in range(3):  # frames already queued are delivered first
+                t0 = time.monotonic()
+                cam.grab()
+        assert 0.25 <= time.monotonic() - t0 < 2.0
+
+
+def test_close_releases_the_device_for_the_next_open():
+    cam = PylonCamera()
+    cam.grab()
+    cam.close()
+    cam.close()
+    with pytest.raises(CameraError, match="closed"):
+        cam.grab()
+    with PylonCamera() as again:  # the device was released
+        assert again.grab().image.size > 0
+
+
+@pytest.mark.parametrize("fmt, bits", [("Mono8", 8), ("Mono12", 12)])
+def test_emulator_loop_serves_exactly_the_simulated_frames(fmt, bits):
+    """Frames grabbed through the SDK equal a SimulatedCamera fed the same commands."""
+    commands = [None, Command(2000.0, 0.0), None, None, Command(9000.0, 6.0), None, None]
+    ref = SimulatedCamera("office", seed=3, output_bits=bits, width=160, height=120,
+                          bounds=Bounds(1.0, 1e7, 0.0, 48.0, exposure_us_step=1.0),
+                          initial=Command(5000.0, 0.0))
+    with PylonEmulatorCamera("office", seed=3, pixel_format=fmt, width=160, height=120,
+                             initial=Command(5000.0, 0.0)) as cam:
+        means = []
+        for cmd in commands:
+            if cmd is not None:
+                applied = cam.set(cmd)
+                ref.set(applied)
+            frame, want = cam.grab(), ref.grab()
+            assert frame.image.dtype == want.image.dtype and frame.bits == bits
+            np.testing.assert_array_equal(frame.image, want.image)
+            # the tracked settings (no chunks) are the ones the frame was rendered with
+            assert (frame.exposure_us, frame.gain_db) == (want.exposure_us, want.gain_db)
+            assert frame.meta["rendered"] == Command(want.exposure_us, want.gain_db)
+            assert frame.meta["emulated"] == "sim:office"
+            means.append(float(frame.image.mean()))
+    # one frame of latency: 2 ms shows from the 3rd frame, 9 ms + 6 dB from the 6th
+    assert means[2] < 0.6 * means[0] and means[5] > 3 * means[2]
+
+
+def test_open_camera_pylon_on_the_emulator_is_the_fed_loop():
+    with open_camera("pylon", scene="corridor", seed=1, lux=None) as cam:
+        assert isinstance(cam, PylonEmulatorCamera) and "emulator fed sim:corridor" in cam.name
+
+
+@pytest.mark.parametrize("controller", ["GT", "AE"])
+def test_gcac_run_on_the_emulator_end_to_end(tmp_path, capsys, controller):
+    out = tmp_path / controller
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        rc = main(["run", "--camera", "pylon", "--controller", controller, "--frames", "60",
+                   "--out", str(out), "--json"])
+    assert rc == 0
+    (summary,) = json.loads(capsys.readouterr().out)["controllers"]
+    assert summary["frames"] == 60 and summary["error"] == ""
+    assert summary["out_of_bounds_commands"] == 0 and summary["timeouts"] == 0
+    with open(out / "trace.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 60
+    exposures = {float(r["exposure_us"]) for r in rows}
+    assert len(exposures) > 2  # the controller moved the device, and the frames followed
+    means = [float(r["mean_intensity"]) for r in rows]
+    assert 0.2 < np.median(means[-20:]) < 0.8  # settled to a usable exposure
+    for name in ("trace.png", "frames.png", "summary.json"):
+        assert (out / name).stat().st_size > 0
