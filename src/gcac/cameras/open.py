@@ -11,6 +11,8 @@ spec                               camera
 ``opencv:/dev/video2``             V4L2 device by path
 ``genicam:<cti path>[#serial]``    GenICam device through harvesters and a GenTL producer
 ``pylon[:serial]``                 Basler camera through pypylon
+``aravis[:<device id>]``           GenICam device through Aravis (PyGObject)
+``aravis:fake``                    Aravis's in-process fake camera
 =================================  ==================================================
 
 ``pylon`` on pylon's camera emulator (``PYLON_CAMEMU=1``) opens
@@ -28,7 +30,8 @@ from .base import Camera
 __all__ = ["open_camera", "SPECS"]
 
 SPECS = ("sim", "sim:<scene>", "bracketed:borealhdr", "bracketed:memorial", "opencv:<index>",
-         "opencv:<device path>", "genicam:<cti path>[#serial]", "pylon[:serial]")
+         "opencv:<device path>", "genicam:<cti path>[#serial]", "pylon[:serial]",
+         "aravis[:<device id>]", "aravis:fake")
 
 
 def _bad(spec: str, why: str) -> ValueError:
@@ -84,6 +87,9 @@ def open_camera(spec: str, **kwargs) -> Camera:
         return GenICamCamera(cti, serial=serial or None, **kwargs)
     if kind == "pylon":
         return _pylon(arg or None, kwargs)
+    if kind == "aravis":
+        from .aravis import AravisCamera
+        return AravisCamera(arg or None, **kwargs)
     raise _bad(spec, f"unknown camera kind {kind!r}")
 
 

@@ -1,0 +1,138 @@
+"""AravisCamera through the real libaravis (PyGObject) and its in-process fake camera.
+
+Skips when the Aravis typelib or PyGObject is missing (``.ci/run`` installs both and sets
+``GCAC_REQUIRE_ARAVIS=1``, which turns that skip into a failure).
+"""
+from __future__ import annotations
+
+import csv
+import json
+import os
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from gcac.cameras import (CameraError, CameraTimeout, GainCalibration, UncalibratedGainWarning,
+                          open_camera)
+from gcac.cli import main
+from gcac.types import Command
+
+
+def _aravis_missing() -> str:
+    try:
+        import gi
+        gi.require_version("Aravis", "0.8")
+        from gi.repository import Aravis  # noqa: F401
+    except (ImportError, ValueError) as exc:
+        return str(exc)
+    return ""
+
+
+_MISSING = _aravis_missing()
+if _MISSING and os.environ.get("GCAC_REQUIRE_ARAVIS") == "1":
+    raise ImportError(f"GCAC_REQUIRE_ARAVIS=1 but Aravis does not import: {_MISSING}")
+pytestmark = pytest.mark.skipif(bool(_MISSING), reason=f"Aravis / PyGObject missing: {_MISSING}")
+
+#: the fake's GainRaw has no unit; tests call one step 1 dB (stated, not measured)
+CAL = GainCalibration.linear(0, 10, 1.0, source="aravis fake camera: unitless steps")
+
+
+def fake(**kwargs):
+    return open_camera("aravis:fake", gain_calibration=CAL, **kwargs)
+
+
+def test_fake_camera_range_auto_off_and_no_chunks():
+    with fake() as cam:
+        assert cam.name == "aravis:Fake_1"
+        b = cam.bounds
+        assert (b.exposure_us_min, b.exposure_us_max) == (10.0, 10_000_000.0)
+        assert (b.gain_db_min, b.gain_db_max, b.gain_db_step) == (0.0, 10.0, 1.0)
+        nodes = cam.settings.nodes
+        assert cam.settings.exposure_node == "ExposureTimeAbs"
+        assert cam.settings.gain_node == "GainRaw"
+        assert nodes.get(nodes.node("GainAuto")) == "Off"
+        assert cam.chunks == set() and cam.grab().meta["settings"] == "tracked"
+
+
+def test_gain_raw_without_calibration_warns():
+    with pytest.warns(UncalibratedGainWarning, match="GainRaw"):
+        open_camera("aravis:fake").close()
+
+
+def test_set_reads_back_clips_and_snaps():
+    with fake() as cam:
+        assert cam.set(Command(40_000.0, 3.4)) == Command(40_000.0, 3.0)
+        assert cam.settings.read() == Command(40_000.0, 3.0)
+        assert cam.set(Command(5.0, -1.0)) == Command(10.0, 0.0)
+        assert cam.set(Command(2e7, 20.0)) == Command(10_000_000.0, 10.0)
+
+
+@pytest.mark.parametrize("fmt, dtype, bits", [("Mono8", np.uint8, 8), ("Mono16", np.uint16, 16)])
+def test_grab_mono8_and_mono16(fmt, dtype, bits):
+    with fake(pixel_format=fmt) as cam:
+        frame = cam.grab()
+        assert frame.image.shape == (512, 512) and frame.image.dtype == dtype
+        assert frame.bits == bits and frame.meta["pixel_format"] == fmt
+        assert len(np.unique(frame.image)) > 50
+
+
+def test_brightness_follows_the_commanded_exposure_and_gain():
+    with fake(latency_frames=0, initial=Command(10_000.0, 0.0)) as cam:
+        means = {}
+        for cmd in (Command(1_000.0, 0.0), Command(10_000.0, 0.0), Command(10_000.0, 4.0)):
+            cam.set(cmd)
+            frame = cam.grab()
+            assert (frame.exposure_us, frame.gain_db) == (cmd.exposure_us, cmd.gain_db)
+            means[cmd] = float(frame.image.mean())
+        a, b, c = means.values()
+        assert a < 0.5 * b and c > 1.5 * b
+
+
+def test_grab_times_out_when_the_device_sends_nothing():
+    with fake(timeout_s=0.3) as cam:
+        nodes = cam.settings.nodes
+        cam.grab()
+        nodes.put(nodes.node("AcquisitionFrameRate"), 0.1)  # one frame per 10 s
+        with pytest.raises(CameraTimeout, match="0.3 s"):
+            for _ in range(3):  # a frame already in flight is delivered first
+                t0 = time.monotonic()
+                cam.grab()
+        assert 0.25 <= time.monotonic() - t0 < 2.0
+
+
+def test_close_then_reopen_and_unknown_device():
+    cam = fake()
+    cam.grab()
+    cam.close()
+    cam.close()
+    with pytest.raises(CameraError, match="closed"):
+        cam.grab()
+    with fake() as again:
+        assert again.grab().image.size > 0
+    with pytest.raises(CameraError, match="no Aravis device 'Nope-1'; found: .*Fake_1"):
+        open_camera("aravis:Nope-1", gain_calibration=CAL)
+
+
+def test_missing_aravis_gives_the_install_commands(monkeypatch):
+    monkeypatch.setitem(sys.modules, "gi", None)
+    with pytest.raises(CameraError, match="apt-get install gir1.2-aravis-0.8"):
+        open_camera("aravis:fake")
+
+
+@pytest.mark.parametrize("controller", ["GT", "AE"])
+def test_gcac_run_on_the_fake_camera_end_to_end(tmp_path, capsys, controller):
+    out = tmp_path / controller
+    with pytest.warns(UncalibratedGainWarning):
+        rc = main(["run", "--camera", "aravis:fake", "--controller", controller,
+                   "--frames", "60", "--out", str(out), "--json"])
+    assert rc == 0
+    (summary,) = json.loads(capsys.readouterr().out)["controllers"]
+    assert summary["frames"] == 60 and summary["error"] == ""
+    assert summary["out_of_bounds_commands"] == 0 and summary["timeouts"] == 0
+    with open(out / "trace.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 60 and len({r["exposure_us"] for r in rows}) > 1
+    for name in ("trace.png", "frames.png", "summary.json"):
+        assert (out / name).stat().st_size > 0
