@@ -100,8 +100,10 @@ def main(argv=None) -> None:
         v = ms[key]
         lines.append(f"| {label} | {med[key]:.2f} | {min(v):.2f}-{max(v):.2f} | "
                      + ", ".join(f"{x:.2f}" for x in v) + " |")
+    ratios = [o / d for o, d in zip(ms["opencv"], ms["default"])]
     lines += ["", f"OpenCV-only / default: {med['opencv'] / med['default']:.2f}x (medians of "
-              f"{args.rounds} rounds, same run)."]
+              f"{args.rounds} rounds, same run); per round {min(ratios):.2f}-{max(ratios):.2f}x, "
+              f"median {statistics.median(ratios):.2f}x."]
     Path(args.out).write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

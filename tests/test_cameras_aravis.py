@@ -82,6 +82,7 @@ def test_brightness_follows_the_commanded_exposure_and_gain():
     with fake(latency_frames=0, initial=Command(10_000.0, 0.0)) as cam:
         means = {}
         for cmd in (Command(1_000.0, 0.0), Command(10_000.0, 0.0), Command(10_000.0, 4.0)):
+            time.sleep(0.2)  # frames of the old settings queue up (25 fps); grab skips them
             cam.set(cmd)
             frame = cam.grab()
             assert (frame.exposure_us, frame.gain_db) == (cmd.exposure_us, cmd.gain_db)
