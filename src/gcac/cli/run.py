@@ -38,7 +38,8 @@ def add_parser(sub) -> None:
                    help="frames per controller (default 450: the corridor lights go off and on)")
     p.add_argument("--camera", default="sim",
                    help="sim | bracketed:borealhdr | bracketed:memorial | opencv:INDEX | "
-                   "genicam:CTI | pylon[:SERIAL] (default: sim)")
+                   "genicam:CTI | pylon[:SERIAL] | aravis[:ID] | aravis:fake (default: sim; pylon "
+                   "on pylon's emulator, PYLON_CAMEMU=1, is fed the --scene)")
     p.add_argument("--out", default="runs/latest", help="output folder (default runs/latest)")
     p.add_argument("--seed", type=int, default=0, help="noise seed of the simulated camera")
     p.add_argument("--lux", type=float, default=None, help="scene illuminance in lux (sim)")
