@@ -5,8 +5,6 @@ Skips when the Aravis typelib or PyGObject is missing (``.ci/run`` installs both
 """
 from __future__ import annotations
 
-import csv
-import json
 import os
 import sys
 import time
@@ -14,9 +12,9 @@ import time
 import numpy as np
 import pytest
 
-from gcac.cameras import (CameraError, CameraTimeout, GainCalibration, UncalibratedGainWarning,
-                          open_camera)
-from gcac.cli import main
+from _camera_checks import assert_close_releases, assert_times_out, run_cli
+
+from gcac.cameras import CameraError, GainCalibration, UncalibratedGainWarning, open_camera
 from gcac.types import Command
 
 
@@ -96,22 +94,11 @@ def test_grab_times_out_when_the_device_sends_nothing():
         nodes = cam.settings.nodes
         cam.grab()
         nodes.put(nodes.node("AcquisitionFrameRate"), 0.1)  # one frame per 10 s
-        with pytest.raises(CameraTimeout, match="0.3 s"):
-            for _ in range(3):  # a frame already in flight is delivered first
-                t0 = time.monotonic()
-                cam.grab()
-        assert 0.25 <= time.monotonic() - t0 < 2.0
+        assert_times_out(cam, 0.3)
 
 
 def test_close_then_reopen_and_unknown_device():
-    cam = fake()
-    cam.grab()
-    cam.close()
-    cam.close()
-    with pytest.raises(CameraError, match="closed"):
-        cam.grab()
-    with fake() as again:
-        assert again.grab().image.size > 0
+    assert_close_releases(fake)
     with pytest.raises(CameraError, match="no Aravis device 'Nope-1'; found: .*Fake_1"):
         open_camera("aravis:Nope-1", gain_calibration=CAL)
 
@@ -124,16 +111,6 @@ def test_missing_aravis_gives_the_install_commands(monkeypatch):
 
 @pytest.mark.parametrize("controller", ["GT", "AE"])
 def test_gcac_run_on_the_fake_camera_end_to_end(tmp_path, capsys, controller):
-    out = tmp_path / controller
     with pytest.warns(UncalibratedGainWarning):
-        rc = main(["run", "--camera", "aravis:fake", "--controller", controller,
-                   "--frames", "60", "--out", str(out), "--json"])
-    assert rc == 0
-    (summary,) = json.loads(capsys.readouterr().out)["controllers"]
-    assert summary["frames"] == 60 and summary["error"] == ""
-    assert summary["out_of_bounds_commands"] == 0 and summary["timeouts"] == 0
-    with open(out / "trace.csv", newline="") as fh:
-        rows = list(csv.DictReader(fh))
-    assert len(rows) == 60 and len({r["exposure_us"] for r in rows}) > 1
-    for name in ("trace.png", "frames.png", "summary.json"):
-        assert (out / name).stat().st_size > 0
+        rows = run_cli(capsys, tmp_path / controller, "aravis:fake", controller)
+    assert len({r["exposure_us"] for r in rows}) > 1

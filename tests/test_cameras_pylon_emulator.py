@@ -7,10 +7,7 @@ simulated scene into the emulator's image file before each grab.
 """
 from __future__ import annotations
 
-import csv
-import json
 import os
-import time
 import warnings
 
 import numpy as np
@@ -21,11 +18,12 @@ if os.environ.get("CI"):
 else:
     pytest.importorskip("pypylon.pylon", reason="pypylon (gcac[pylon] / gcac[test]) missing")
 
-from gcac.cameras import CameraError, CameraTimeout, SettingIgnoredWarning, open_camera
+from _camera_checks import assert_close_releases, assert_times_out, run_cli
+
+from gcac.cameras import SettingIgnoredWarning, open_camera
 from gcac.cameras.pylon import PylonCamera
 from gcac.cameras.pylon_emulator import PylonEmulatorCamera
 from gcac.cameras.simulated import SimulatedCamera
-from gcac.cli import main
 from gcac.types import Bounds, Command
 
 
@@ -78,22 +76,11 @@ def test_grab_times_out_when_the_device_sends_nothing():
         nodes = cam.settings.nodes
         nodes.put(nodes.node("AcquisitionFrameRateEnable"), True)
         nodes.put(nodes.node("AcquisitionFrameRate"), 0.1)  # one frame per 10 s
-        with pytest.raises(CameraTimeout, match="0.3 s"):
-            for _ in range(3):  # frames already queued are delivered first
-                t0 = time.monotonic()
-                cam.grab()
-        assert 0.25 <= time.monotonic() - t0 < 2.0
+        assert_times_out(cam, 0.3)
 
 
 def test_close_releases_the_device_for_the_next_open():
-    cam = PylonCamera()
-    cam.grab()
-    cam.close()
-    cam.close()
-    with pytest.raises(CameraError, match="closed"):
-        cam.grab()
-    with PylonCamera() as again:  # the device was released
-        assert again.grab().image.size > 0
+    assert_close_releases(PylonCamera)
 
 
 @pytest.mark.parametrize("fmt, bits", [("Mono8", 8), ("Mono12", 12)])
@@ -129,21 +116,10 @@ def test_open_camera_pylon_on_the_emulator_is_the_fed_loop():
 
 @pytest.mark.parametrize("controller", ["GT", "AE"])
 def test_gcac_run_on_the_emulator_end_to_end(tmp_path, capsys, controller):
-    out = tmp_path / controller
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        rc = main(["run", "--camera", "pylon", "--controller", controller, "--frames", "60",
-                   "--out", str(out), "--json"])
-    assert rc == 0
-    (summary,) = json.loads(capsys.readouterr().out)["controllers"]
-    assert summary["frames"] == 60 and summary["error"] == ""
-    assert summary["out_of_bounds_commands"] == 0 and summary["timeouts"] == 0
-    with open(out / "trace.csv", newline="") as fh:
-        rows = list(csv.DictReader(fh))
-    assert len(rows) == 60
+        rows = run_cli(capsys, tmp_path / controller, "pylon", controller)
     exposures = {float(r["exposure_us"]) for r in rows}
     assert len(exposures) > 2  # the controller moved the device, and the frames followed
     means = [float(r["mean_intensity"]) for r in rows]
     assert 0.2 < np.median(means[-20:]) < 0.8  # settled to a usable exposure
-    for name in ("trace.png", "frames.png", "summary.json"):
-        assert (out / name).stat().st_size > 0

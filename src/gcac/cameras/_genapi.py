@@ -299,16 +299,22 @@ def decode_pixels(array: np.ndarray, pixel_format: str) -> tuple[np.ndarray, int
 class GenApiCamera(CameraBase):
     """Camera protocol over :class:`GenApiSettings`; subclasses supply the grab.
 
-    Subclasses implement ``_fetch(timeout_s) -> (array, pixel_format, chunks)`` (chunks:
+    Subclasses call ``_setup`` (which also sets ``pixel_format`` when given), implement
+    ``_fetch(timeout_s) -> (array, pixel_format, chunks)`` (chunks:
     dict with optional ``"exposure_us"`` / ``"gain_db"``), raising CameraTimeout /
     CameraDisconnected, and ``_release()``.
     """
 
     def _setup(self, nodes, *, name: str, bounds: Bounds | None,
                gain_calibration: GainCalibration | None, latency_frames: int,
-               timeout_s: float, use_chunks: bool, initial: Command | None) -> None:
+               timeout_s: float, use_chunks: bool, initial: Command | None,
+               pixel_format: str | None = None) -> None:
         if not (timeout_s > 0 and math.isfinite(timeout_s)):
             raise ValueError(f"timeout_s must be a positive number of seconds, got {timeout_s}")
+        if pixel_format and not _try_put(nodes, "PixelFormat", pixel_format):
+            raise CameraError(f"{name}: cannot set PixelFormat to {pixel_format!r}")
+        fmt = nodes.node("PixelFormat")
+        self._pixel_format = "" if fmt is None else str(nodes.get(fmt))
         self.name = name
         self.timeout_s = float(timeout_s)
         self._closed = False
@@ -322,6 +328,14 @@ class GenApiCamera(CameraBase):
     @property
     def bounds(self) -> Bounds:
         return self._bounds
+
+    def _alive(self) -> bool:
+        """Whether the device still answers (its settings can be read)."""
+        try:
+            self.settings.read()
+            return True
+        except Exception:  # noqa: BLE001 - any SDK error means no
+            return False
 
     def _check_usable(self) -> None:
         if self._gone:

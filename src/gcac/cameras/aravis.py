@@ -27,7 +27,7 @@ import time
 import numpy as np
 
 from ..types import Bounds, Command
-from ._genapi import GenApiCamera, _try_put
+from ._genapi import GenApiCamera
 from .base import CameraDisconnected, CameraError, CameraTimeout
 from .gain import GainCalibration
 
@@ -146,13 +146,10 @@ class AravisCamera(GenApiCamera):
         name = f"aravis:{device_id}"
         self._stream = None
         try:
-            nodes = AravisNodes(self._cam.get_device(), arv)
-            if pixel_format and not _try_put(nodes, "PixelFormat", pixel_format):
-                raise CameraError(f"{name}: cannot set PixelFormat to {pixel_format!r}")
-            self._setup(nodes, name=name, bounds=bounds, gain_calibration=gain_calibration,
-                        latency_frames=latency_frames, timeout_s=timeout_s,
-                        use_chunks=use_chunks, initial=initial)
-            self._pixel_format = str(nodes.get(nodes.node("PixelFormat")))
+            self._setup(AravisNodes(self._cam.get_device(), arv), name=name, bounds=bounds,
+                        gain_calibration=gain_calibration, latency_frames=latency_frames,
+                        timeout_s=timeout_s, use_chunks=use_chunks, initial=initial,
+                        pixel_format=pixel_format)
             self._stream = self._cam.create_stream(None, None)
             payload = self._cam.get_payload()
             for _ in range(n_buffers):
@@ -202,13 +199,6 @@ class AravisCamera(GenApiCamera):
                 except Exception:  # noqa: BLE001 - frame without the chunk: tracked instead
                     pass
         return out
-
-    def _alive(self) -> bool:
-        try:
-            self.settings.read()
-            return True
-        except Exception:  # noqa: BLE001
-            return False
 
     def _release(self) -> None:
         cam = getattr(self, "_cam", None)

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..types import Bounds, Command
 from ._common import import_optional
-from ._genapi import GenApiCamera, HarvestersNodes, _try_put
+from ._genapi import GenApiCamera, HarvestersNodes
 from .base import CameraDisconnected, CameraError, CameraTimeout
 from .gain import GainCalibration
 
@@ -75,13 +75,10 @@ class GenICamCamera(GenApiCamera):
         name = f"genicam:{os.path.basename(str(cti))}" + (f"#{serial}" if serial else "")
         try:
             self._ia = self._create(harvester, serial, cti)
-            nodes = HarvestersNodes(self._ia.remote_device.node_map)
-            if pixel_format:
-                if not _try_put(nodes, "PixelFormat", pixel_format):
-                    raise CameraError(f"{name}: cannot set PixelFormat to {pixel_format!r}")
-            self._setup(nodes, name=name, bounds=bounds, gain_calibration=gain_calibration,
+            self._setup(HarvestersNodes(self._ia.remote_device.node_map), name=name,
+                        bounds=bounds, gain_calibration=gain_calibration,
                         latency_frames=latency_frames, timeout_s=timeout_s,
-                        use_chunks=use_chunks, initial=initial)
+                        use_chunks=use_chunks, initial=initial, pixel_format=pixel_format)
             self._ia.start()
         except BaseException:
             self._release()
@@ -133,13 +130,6 @@ class GenICamCamera(GenApiCamera):
                 raise CameraDisconnected(f"{self.name}: device lost ({exc})") from exc
             raise CameraError(f"{self.name}: fetch failed: {exc}") from exc
         return array, fmt, chunks
-
-    def _alive(self) -> bool:
-        try:
-            self.settings.read()
-            return True
-        except Exception:  # noqa: BLE001
-            return False
 
     def _release(self) -> None:
         ia = getattr(self, "_ia", None)

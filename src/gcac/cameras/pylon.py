@@ -15,7 +15,7 @@ import numpy as np
 
 from ..types import Bounds, Command
 from ._common import import_optional
-from ._genapi import GenApiCamera, PylonNodes, _try_put
+from ._genapi import GenApiCamera, PylonNodes
 from .base import CameraDisconnected, CameraError, CameraTimeout
 from .gain import GainCalibration
 
@@ -78,13 +78,10 @@ class PylonCamera(GenApiCamera):
         name = f"pylon:{device.GetSerialNumber()}"
         try:
             self._cam.Open()
-            nodes = PylonNodes(self._cam, genicam)
-            if pixel_format and not _try_put(nodes, "PixelFormat", pixel_format):
-                raise CameraError(f"{name}: cannot set PixelFormat to {pixel_format!r}")
-            self._setup(nodes, name=name, bounds=bounds, gain_calibration=gain_calibration,
-                        latency_frames=latency_frames, timeout_s=timeout_s,
-                        use_chunks=use_chunks, initial=initial)
-            self._pixel_format = str(nodes.get(nodes.node("PixelFormat")))
+            self._setup(PylonNodes(self._cam, genicam), name=name, bounds=bounds,
+                        gain_calibration=gain_calibration, latency_frames=latency_frames,
+                        timeout_s=timeout_s, use_chunks=use_chunks, initial=initial,
+                        pixel_format=pixel_format)
             self._cam.StartGrabbing(pylon.GrabStrategy_LatestImageOnly)
         except BaseException:
             self._release()
