@@ -1,4 +1,4 @@
-"""The optional numba path of the metrics gives the OpenCV path's values (gcac[fast]).
+"""The numba path of the metrics (the default) gives the OpenCV path's values.
 
 Local entropy exactly or to 1e-6 on odd sizes, 1xN, Nx1, tiny, constant and
 every-bin images; the fused EWG terms to 1e-6 relative; ``GCAC_NO_NUMBA=1`` and a
@@ -28,8 +28,8 @@ try:
 except ImportError:
     HAVE_NUMBA = False
 
-needs_numba = pytest.mark.skipif(not HAVE_NUMBA, reason="numba is not installed (the optional "
-                                 "gcac[fast] accelerator); the OpenCV path is tested elsewhere")
+needs_numba = pytest.mark.skipif(not HAVE_NUMBA, reason="numba does not import here (a default "
+                                 "dependency); the OpenCV path is tested elsewhere")
 
 SHAPES = [(1, 1), (1, 2), (2, 1), (2, 2), (3, 3), (1, 17), (23, 1), (4, 9), (7, 11),
           (13, 5), (5, 13), (31, 29), (120, 160)]

@@ -1,6 +1,6 @@
 """Plots of runs: the trace (exposure, gain, metric, mean intensity, light) and a contact
-sheet of sampled frames per controller (like the paper's figure 8). matplotlib is imported
-lazily (extra ``[plot]``)."""
+sheet of sampled frames per controller (like the paper's figure 8). matplotlib (a default
+dependency) is imported lazily."""
 from __future__ import annotations
 
 import numpy as np
@@ -12,7 +12,7 @@ def _pyplot():
     try:
         import matplotlib
     except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise ImportError("plots need matplotlib: pip install 'gcac[plot]'") from exc
+        raise ImportError("plots need matplotlib (a dependency of gcac): pip install matplotlib") from exc
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     return plt

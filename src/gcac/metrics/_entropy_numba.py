@@ -1,4 +1,4 @@
-"""Optional numba kernels of the gradient metrics (``pip install 'gcac[fast]'``).
+"""numba kernels of the gradient metrics (numba is a default dependency of gcac).
 
 This module imports numba at its top, so nothing imports it eagerly: ``_filters`` and
 ``ewg`` load it on first use through :func:`gcac.metrics._filters.numba_kernels`, which

@@ -19,7 +19,7 @@ indicators as bytes of a multi-channel int32 image through a single ``cv2.boxFil
 call, then a count -> ``-p log2 p`` lookup table and a sum over channels. (bench/metrics.py measures this
 against a per-bin loop and a numba sliding-histogram kernel.)
 
-Optional accelerator: when numba is importable (``pip install 'gcac[fast]'``) and
+Accelerator: when numba is importable (a default dependency of gcac) and
 ``GCAC_NO_NUMBA`` is unset (or "0"), local entropy and the EWG sums run in the numba
 kernels of :mod:`gcac.metrics._entropy_numba` instead (~3x faster at 160x120; same
 values to ~1e-7). They are compiled -- or loaded from numba's on-disk cache -- on first

@@ -46,7 +46,7 @@ def ewg_terms(gray: np.ndarray, *, saturated: np.ndarray | None = None, bins: in
         ``G_t`` and the mean gradient energy ``e_bar``.
     """
     kernels = numba_kernels()
-    if kernels is not None:  # fused numba kernels (gcac[fast]); same values to ~1e-7
+    if kernels is not None:  # fused numba kernels; same values to ~1e-7
         return kernels.ewg_terms(gray, saturated, bins, window, h_sat, alpha, tau,
                                  SIGMA_H_MIN)
     energy = gradient_energy(gray)
