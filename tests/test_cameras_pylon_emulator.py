@@ -7,16 +7,20 @@ simulated scene into the emulator's image file before each grab.
 """
 from __future__ import annotations
 
+import importlib.util
 import os
+import subprocess
+import sys
 import warnings
 
 import numpy as np
 import pytest
 
-if os.environ.get("CI"):
-    import pypylon.pylon  # noqa: F401 - in CI the SDK must be there
-else:
-    pytest.importorskip("pypylon.pylon", reason="pypylon (gcac[pylon] / gcac[test]) missing")
+if os.environ.get("CI") and importlib.util.find_spec("pypylon") is None:
+    raise ImportError("CI: pypylon (in the test extra) must be installed")
+# importorskip, not a plain import: it silences the DeprecationWarnings pypylon's SWIG
+# modules emit at init, which as errors (filterwarnings) crash the interpreter
+pytest.importorskip("pypylon.pylon", reason="pypylon (gcac[pylon] / gcac[test]) missing")
 
 from _camera_checks import assert_close_releases, assert_times_out, run_cli
 
@@ -123,3 +127,14 @@ def test_gcac_run_on_the_emulator_end_to_end(tmp_path, capsys, controller):
     assert len(exposures) > 2  # the controller moved the device, and the frames followed
     means = [float(r["mean_intensity"]) for r in rows]
     assert 0.2 < np.median(means[-20:]) < 0.8  # settled to a usable exposure
+
+
+def test_pylon_imports_where_warnings_are_errors():
+    """pypylon's SWIG init warns; as an error that is a segfault unless import_optional
+    silences it (checked in a subprocess, which the crash would kill)."""
+    code = ("from gcac.cameras._common import import_optional; "
+            "import_optional('pypylon.pylon', extra='pylon', what='test'); print('imported')")
+    proc = subprocess.run([sys.executable, "-W", "error", "-c", code], capture_output=True,
+                          text=True, timeout=120,
+                          env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
+    assert proc.returncode == 0 and "imported" in proc.stdout, proc.stderr[-500:]

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import importlib
 import threading
+import warnings
 
 from ..types import Command
 from .base import CameraError, CameraTimeout
@@ -40,7 +41,12 @@ def import_optional(module: str, *, extra: str, what: str):
         What needs it, for the message.
     """
     try:
-        return importlib.import_module(module)
+        with warnings.catch_warnings():
+            # pypylon's SWIG modules warn (DeprecationWarning) while they initialise; where
+            # warnings are errors (python -W error, pytest's filterwarnings) that error
+            # inside the extension's init is a segmentation fault, not an exception
+            warnings.simplefilter("ignore", DeprecationWarning)
+            return importlib.import_module(module)
     except ImportError as exc:
         raise CameraError(f"{what} needs the optional package {module.split('.')[0]!r}, which "
                           f"is not installed ({exc}); install it with: pip install "
