@@ -108,7 +108,9 @@ class FakeDevice:
                  access=RO if auto_read_only else RW)
         self.add("GainAuto", "Continuous", entries=("Off", "Once", "Continuous"))
         self.add("PixelFormat", "Mono8", entries=("Mono8", "Mono12", "BayerRG8"))
-        if chunks:
+        if chunks == "switch only":  # pylon's emulator: the switch, no chunks behind it
+            self.add("ChunkModeActive", False, entries=(False, True))
+        elif chunks:
             self.add("ChunkModeActive", False, entries=(False, True))
             self.add("ChunkSelector", "ExposureTime", entries=("ExposureTime", "Gain", "Timestamp"))
             self.add("ChunkEnable", False, entries=(False, True))

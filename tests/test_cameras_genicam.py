@@ -71,6 +71,14 @@ def test_frames_carry_the_chunk_settings_they_were_captured_with():
     cam.close()
 
 
+def test_chunk_switch_without_chunks_is_switched_back_off():
+    cam, dev, _ = open_fake(FakeDevice(chunks="switch only"))
+    assert cam.chunks == set() and dev.nodes["ChunkModeActive"].value is False
+    assert dev.nodes["ChunkModeActive"].writes == [True, False]
+    assert cam.grab().meta["settings"] == "tracked"
+    cam.close()
+
+
 def test_without_chunks_settings_are_tracked_with_latency():
     cam, dev, _ = open_fake(FakeDevice(latency=2, chunks=False), latency_frames=2)
     assert cam.chunks == set()
