@@ -8,6 +8,7 @@ simulated scene into the emulator's image file before each grab.
 from __future__ import annotations
 
 import importlib.util
+import json
 import os
 import subprocess
 import sys
@@ -123,6 +124,8 @@ def test_gcac_run_on_the_emulator_end_to_end(tmp_path, capsys, controller):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         rows = run_cli(capsys, tmp_path / controller, "pylon", controller)
+    summary = json.loads((tmp_path / controller / "summary.json").read_text())
+    assert summary["camera_name"] == "pylon:0815-0000 (emulator fed sim:corridor)"
     exposures = {float(r["exposure_us"]) for r in rows}
     assert len(exposures) > 2  # the controller moved the device, and the frames followed
     means = [float(r["mean_intensity"]) for r in rows]

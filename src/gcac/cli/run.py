@@ -142,6 +142,7 @@ def run(args) -> int:
     sample_every = max(1, args.frames // 8)
     for name in args.controller:
         camera = _open_camera(args)
+        camera_name = getattr(camera, "name", args.camera)  # says so when it is emulated
         with camera:
             controller = _controller(name, camera, args, options)
             bar = Progress(args.frames, f"{controller.name:>9}")
@@ -157,7 +158,8 @@ def run(args) -> int:
         traces.append(trace)
 
     _write_csv(traces, out / "trace.csv")
-    summary = {"scene": args.scene, "camera": args.camera, "frames": args.frames,
+    summary = {"scene": args.scene, "camera": args.camera, "camera_name": camera_name,
+               "frames": args.frames,
                "seed": args.seed, "out": str(out),
                "controllers": [summarize(t) for t in traces]}
     if not args.no_plots:
