@@ -21,3 +21,22 @@ def data_path(*parts: str) -> Path:
 @pytest.fixture
 def shared_data():
     return data_path()
+
+
+#: test files that drive a real SDK without hardware (pypylon's camera emulator, libaravis's
+#: fake camera); the run's summary counts them so a CI log shows they ran, not skipped
+REAL_SDK_FILES = ("test_cameras_pylon_emulator.py", "test_cameras_aravis.py")
+
+
+def pytest_terminal_summary(terminalreporter):
+    counts = {}
+    for outcome in ("passed", "failed", "skipped", "error"):
+        for report in terminalreporter.stats.get(outcome, []):
+            name = Path(str(report.fspath)).name
+            if name in REAL_SDK_FILES:
+                counts.setdefault(name, {}).setdefault(outcome, 0)
+                counts[name][outcome] += 1
+    for name in REAL_SDK_FILES:
+        got = counts.get(name)
+        text = ", ".join(f"{n} {o}" for o, n in sorted(got.items())) if got else "not run"
+        terminalreporter.write_line(f"real SDK tests {name}: {text}")
