@@ -233,7 +233,9 @@ class GenApiSettings:
                               "the device's value", SettingIgnoredWarning, stacklevel=4)
         got = float(self.nodes.get(node))
         inc = self.nodes.limits(node)[2]
-        if axis not in self.read_only and abs(got - value) > max(inc / 2, 1e-6 * abs(value), 1e-9):
+        # a continuous float node may store a rounded value (pylon's emulator: Gain 3.3 reads
+        # back 3.299978): differences under 1e-4 relative are not a changed setting
+        if axis not in self.read_only and abs(got - value) > max(inc / 2, 1e-4 * abs(value), 1e-9):
             warnings.warn(f"{self.name}: {name} set to {value:g} reads back {got:g}; using the "
                           "read-back value", SettingIgnoredWarning, stacklevel=4)
         return got
@@ -247,6 +249,11 @@ class GenApiSettings:
             if _try_put(self.nodes, "ChunkSelector", selector) and \
                     _try_put(self.nodes, "ChunkEnable", True):
                 enabled.add(selector)
+        if not enabled:
+            # ChunkModeActive without any chunk (pylon's camera emulator has the switch but
+            # no ChunkSelector): left on, pylon fails at StartGrabbing ("Cannot create chunk
+            # parser"), so switch it back off and track the settings instead
+            _try_put(self.nodes, "ChunkModeActive", False)
         if self.calibration is not None:
             enabled.discard("Gain")  # ChunkGain would be in raw units of another selector
         return enabled
@@ -292,16 +299,22 @@ def decode_pixels(array: np.ndarray, pixel_format: str) -> tuple[np.ndarray, int
 class GenApiCamera(CameraBase):
     """Camera protocol over :class:`GenApiSettings`; subclasses supply the grab.
 
-    Subclasses implement ``_fetch(timeout_s) -> (array, pixel_format, chunks)`` (chunks:
+    Subclasses call ``_setup`` (which also sets ``pixel_format`` when given), implement
+    ``_fetch(timeout_s) -> (array, pixel_format, chunks)`` (chunks:
     dict with optional ``"exposure_us"`` / ``"gain_db"``), raising CameraTimeout /
     CameraDisconnected, and ``_release()``.
     """
 
     def _setup(self, nodes, *, name: str, bounds: Bounds | None,
                gain_calibration: GainCalibration | None, latency_frames: int,
-               timeout_s: float, use_chunks: bool, initial: Command | None) -> None:
+               timeout_s: float, use_chunks: bool, initial: Command | None,
+               pixel_format: str | None = None) -> None:
         if not (timeout_s > 0 and math.isfinite(timeout_s)):
             raise ValueError(f"timeout_s must be a positive number of seconds, got {timeout_s}")
+        if pixel_format and not _try_put(nodes, "PixelFormat", pixel_format):
+            raise CameraError(f"{name}: cannot set PixelFormat to {pixel_format!r}")
+        fmt = nodes.node("PixelFormat")
+        self._pixel_format = "" if fmt is None else str(nodes.get(fmt))
         self.name = name
         self.timeout_s = float(timeout_s)
         self._closed = False
@@ -315,6 +328,14 @@ class GenApiCamera(CameraBase):
     @property
     def bounds(self) -> Bounds:
         return self._bounds
+
+    def _alive(self) -> bool:
+        """Whether the device still answers (its settings can be read)."""
+        try:
+            self.settings.read()
+            return True
+        except Exception:  # noqa: BLE001 - any SDK error means no
+            return False
 
     def _check_usable(self) -> None:
         if self._gone:

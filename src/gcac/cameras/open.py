@@ -11,7 +11,14 @@ spec                               camera
 ``opencv:/dev/video2``             V4L2 device by path
 ``genicam:<cti path>[#serial]``    GenICam device through harvesters and a GenTL producer
 ``pylon[:serial]``                 Basler camera through pypylon
+``aravis[:<device id>]``           GenICam device through Aravis (PyGObject)
+``aravis:fake``                    Aravis's in-process fake camera
 =================================  ==================================================
+
+``pylon`` on pylon's camera emulator (``PYLON_CAMEMU=1``) opens
+:class:`~gcac.cameras.pylon_emulator.PylonEmulatorCamera`: the real SDK and device
+node map, fed with frames of the simulated scene (``scene=``, ``seed=``, ``lux=``) for
+the settings the device holds; for a real camera those three keywords are ignored.
 
 Keyword arguments go to the backend's constructor. The simulated and bracketed
 backends are imported only when asked for, so real devices work without them.
@@ -23,7 +30,8 @@ from .base import Camera
 __all__ = ["open_camera", "SPECS"]
 
 SPECS = ("sim", "sim:<scene>", "bracketed:borealhdr", "bracketed:memorial", "opencv:<index>",
-         "opencv:<device path>", "genicam:<cti path>[#serial]", "pylon[:serial]")
+         "opencv:<device path>", "genicam:<cti path>[#serial]", "pylon[:serial]",
+         "aravis[:<device id>]", "aravis:fake")
 
 
 def _bad(spec: str, why: str) -> ValueError:
@@ -78,8 +86,10 @@ def open_camera(spec: str, **kwargs) -> Camera:
         from .genicam import GenICamCamera
         return GenICamCamera(cti, serial=serial or None, **kwargs)
     if kind == "pylon":
-        from .pylon import PylonCamera
-        return PylonCamera(arg or None, **kwargs)
+        return _pylon(arg or None, kwargs)
+    if kind == "aravis":
+        from .aravis import AravisCamera
+        return AravisCamera(arg or None, **kwargs)
     raise _bad(spec, f"unknown camera kind {kind!r}")
 
 
@@ -94,3 +104,15 @@ def _simulated(scene: str, kwargs: dict) -> Camera:
     if name is None:
         return SimulatedCamera(**kwargs)
     return SimulatedCamera(name, **kwargs)  # a name is resolved by gcac.scenes.get
+
+
+def _pylon(serial: str | None, kwargs: dict) -> Camera:
+    from ._common import import_optional
+    from .pylon import EMULATOR_CLASS, PylonCamera, find_device
+    pylon = import_optional("pypylon.pylon", extra="pylon", what="PylonCamera")
+    sim = {k: kwargs.pop(k) for k in ("scene", "seed", "lux") if k in kwargs}
+    if str(find_device(pylon, serial).GetDeviceClass()) == EMULATOR_CLASS:
+        from .pylon_emulator import PylonEmulatorCamera
+        sim = {k: v for k, v in sim.items() if v is not None}
+        return PylonEmulatorCamera(serial=serial, **sim, **kwargs)
+    return PylonCamera(serial, **kwargs)

@@ -38,7 +38,8 @@ def add_parser(sub) -> None:
                    help="frames per controller (default 450: the corridor lights go off and on)")
     p.add_argument("--camera", default="sim",
                    help="sim | bracketed:borealhdr | bracketed:memorial | opencv:INDEX | "
-                   "genicam:CTI | pylon[:SERIAL] (default: sim)")
+                   "genicam:CTI | pylon[:SERIAL] | aravis[:ID] | aravis:fake (default: sim; pylon "
+                   "on pylon's emulator, PYLON_CAMEMU=1, is fed the --scene)")
     p.add_argument("--out", default="runs/latest", help="output folder (default runs/latest)")
     p.add_argument("--seed", type=int, default=0, help="noise seed of the simulated camera")
     p.add_argument("--lux", type=float, default=None, help="scene illuminance in lux (sim)")
@@ -53,7 +54,8 @@ def add_parser(sub) -> None:
 def _open_camera(args):
     from ..cameras import open_camera
     kwargs = {}
-    if args.camera.split(":")[0] == "sim":
+    # pylon: used only when the device is pylon's camera emulator (fed the simulated scene)
+    if args.camera.split(":")[0] in ("sim", "pylon"):
         kwargs.update(scene=args.scene, seed=args.seed)
         if args.lux is not None:
             kwargs["lux"] = args.lux
@@ -140,6 +142,7 @@ def run(args) -> int:
     sample_every = max(1, args.frames // 8)
     for name in args.controller:
         camera = _open_camera(args)
+        camera_name = getattr(camera, "name", args.camera)  # says so when it is emulated
         with camera:
             controller = _controller(name, camera, args, options)
             bar = Progress(args.frames, f"{controller.name:>9}")
@@ -155,7 +158,8 @@ def run(args) -> int:
         traces.append(trace)
 
     _write_csv(traces, out / "trace.csv")
-    summary = {"scene": args.scene, "camera": args.camera, "frames": args.frames,
+    summary = {"scene": args.scene, "camera": args.camera, "camera_name": camera_name,
+               "frames": args.frames,
                "seed": args.seed, "out": str(out),
                "controllers": [summarize(t) for t in traces]}
     if not args.no_plots:
