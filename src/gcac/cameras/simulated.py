@@ -3,11 +3,14 @@
 Per frame (``grab``), for the settings in force (exposure ``t``, gain ``g``):
 
 1. **View.** The scene's map is warped (``cv2.warpAffine``, bilinear) to the image with
-   the path's similarity at mid-exposure (:mod:`gcac.scenes.paths`); the light scripts are
-   averaged over the exposure interval (8 samples), so a switch inside an exposure gives
-   a partly lit frame.
+   the path's similarity at mid-exposure (:mod:`gcac.scenes.paths`); on an
+   equirectangular panorama it is seen by a pinhole rotating along the path
+   (:mod:`gcac.scenes.panorama`: ``cv2.remap``; ``meta["homography"]`` is then ``K R^T``,
+   world direction -> pixel). The light scripts are averaged over the exposure interval
+   (8 samples), so a switch inside an exposure gives a partly lit frame.
 2. **Motion blur.** A box blur along the image motion, of length ``|v| t`` pixels (``v``
-   the image velocity of the view centre at mid-exposure; zoom changes are not blurred).
+   the image velocity of the view centre at mid-exposure; zoom changes are not blurred;
+   on a panorama ``v`` comes from the rotation, about ``f`` times the angular rate).
 3. **Electrons.** ``mu_e = radiance * lux * PHOTONS_PER_LUX_S * QE * t + dark * t``.
 4. **Noise.** Shot and read noise in one Gaussian draw:
    ``e = mu_e + sqrt(mu_e + sigma_r^2) n``, ``n ~ N(0, 1)`` drawn into a preallocated
@@ -41,6 +44,7 @@ import numpy as np
 from ..noise import IMX174, SensorModel
 from ..response.curve import ResponseCurve
 from ..scenes import PHOTONS_PER_LUX_S, Scene, get as get_scene
+from ..scenes import panorama
 from ..types import Bounds, Command, Frame
 from .base import CameraBase, CameraError
 
@@ -99,6 +103,15 @@ class SimulatedCamera(CameraBase):
         Settings before any :meth:`set` (default 5 ms, 0 dB, clipped to ``bounds``).
     seed : int
         Noise seed.
+    noise : bool
+        ``False``: noise-free frames (the mean electrons, then the same full well, gain,
+        ADC and response), for ground-truth checks.
+
+    Raises
+    ------
+    ValueError
+        A bad parameter, or a panorama path whose views leave the map
+        (:func:`gcac.scenes.panorama.check_path`).
     """
 
     def __init__(self, scene: Scene | str = "office", *, lux: float | None = None,
@@ -106,7 +119,8 @@ class SimulatedCamera(CameraBase):
                  bounds: Bounds = DEFAULT_BOUNDS, width: int = 640, height: int = 480,
                  output_bits: int = 8, latency_frames: int = 1, readout_us: float = 16_667.0,
                  motion_blur: bool = True, shot_noise: str = "gaussian",
-                 noise_backend: str = "opencv", initial: Command | None = None, seed: int = 0):
+                 noise_backend: str = "opencv", initial: Command | None = None, seed: int = 0,
+                 noise: bool = True):
         scene = scene if isinstance(scene, Scene) else get_scene(scene)
         if lux is not None:
             scene = scene.replace(lux=lux)
@@ -127,7 +141,13 @@ class SimulatedCamera(CameraBase):
             raise ValueError(f'noise_backend must be "opencv" or "numpy", got {noise_backend!r}')
         if shot_noise not in ("gaussian", "poisson"):
             raise ValueError(f'shot_noise must be "gaussian" or "poisson", got {shot_noise!r}')
+        self._panorama = None
+        if scene.projection == "equirect":
+            panorama.check_path(scene.path, int(width), int(height))
+            layers = [scene.reflectance] + ([] if scene.emission is None else [scene.emission])
+            self._panorama = panorama.Renderer(layers, int(width), int(height))
         self.scene = scene
+        self.noise = bool(noise)
         self.sensor = sensor
         self.response = ResponseCurve.linear() if response is None else response
         self._bounds = bounds
@@ -212,7 +232,10 @@ class SimulatedCamera(CameraBase):
             raise CameraError("the simulated camera is closed")
 
     def transform(self, t_s: float) -> np.ndarray:
-        """Map-to-image similarity at time ``t_s``: float64 (3, 3) homography."""
+        """Map-to-image similarity at time ``t_s``: float64 (3, 3) homography; on a
+        panorama ``K R^T`` (world direction -> pixel, :mod:`gcac.scenes.panorama`)."""
+        if self._panorama is not None:
+            return panorama.homography(self.scene.view(t_s), self.width, self.height)
         x, y, zoom = self.scene.view(t_s)
         s = zoom * self.width / _REF_WIDTH
         return np.array([[s, 0.0, self.width / 2.0 - s * x],
@@ -236,19 +259,16 @@ class SimulatedCamera(CameraBase):
         mid-exposure view."""
         tm = t0_s + exp_s / 2
         hom = self.transform(tm)
-        dt = 1e-3
-        vel = (self.transform(tm + dt)[:2, 2] - self.transform(tm - dt)[:2, 2]) / (2 * dt)
+        vel = self._velocity(tm, hom)
         blur_px = vel * exp_s
         light, emit = self._factors(t0_s, exp_s)
         length = float(np.hypot(*blur_px)) if self.motion_blur else 0.0
         if length < 1.0:
-            rad = self._warp(hom, light, emit)
+            rad = self._warp(tm, hom, light, emit)
         else:
             n = 1 << math.ceil(math.log2(length))
             step = blur_px / n
-            start = hom.copy()
-            start[:2, 2] -= step * (n - 1) / 2.0
-            rad = self._warp(start, light, emit)
+            rad = self._warp(tm, hom, light, emit, offset=step * (n - 1) / 2.0)
             shift = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
             while n > 1:
                 shift[:, 2] = step
@@ -263,10 +283,27 @@ class SimulatedCamera(CameraBase):
                 "scene": self.scene.name}
         return rad, meta
 
-    def _warp(self, hom: np.ndarray, light: float, emit: float) -> np.ndarray:
-        """The scene's layers warped by ``hom`` (map -> image) and weighted into one.
+    def _velocity(self, tm: float, hom: np.ndarray, dt: float = 1e-3) -> np.ndarray:
+        """Image velocity of the view centre at ``tm``, pixels/s, shape (2,)."""
+        if self._panorama is None:
+            return (self.transform(tm + dt)[:2, 2] - self.transform(tm - dt)[:2, 2]) / (2 * dt)
+        # The world direction at the image centre, seen a moment before and after.
+        ray = np.linalg.solve(hom, [(self.width - 1) / 2.0, (self.height - 1) / 2.0, 1.0])
+        a, b = self.transform(tm + dt) @ ray, self.transform(tm - dt) @ ray
+        return (a[:2] / a[2] - b[:2] / b[2]) / (2 * dt)
+
+    def _warp(self, tm: float, hom: np.ndarray, light: float, emit: float,
+              offset=(0.0, 0.0)) -> np.ndarray:
+        """The scene's layers seen through ``hom`` (map -> image) at ``tm``, shifted by
+        ``-offset`` pixels, and weighted into one.
         (Single-channel warps with a replicated border: 3-8x faster than 2-channel ones
         or reflected borders in OpenCV 5.1, bench/camera.py.)"""
+        if self._panorama is not None:
+            return self._panorama.render(self.scene.view(tm), (light, emit),
+                                         offset_px=offset)
+        if np.any(offset):
+            hom = hom.copy()
+            hom[:2, 2] -= offset
         size = (self.width, self.height)
         flags = dict(flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
         rad = cv2.warpAffine(self.scene.reflectance, hom[:2], size, **flags)
@@ -276,15 +313,10 @@ class SimulatedCamera(CameraBase):
         glow = cv2.warpAffine(self.scene.emission, hom[:2], size, **flags)
         return cv2.addWeighted(rad, light, glow, emit, 0.0)
 
-    def _render(self, t0_s: float, exp_s: float, gain_db: float) -> tuple[np.ndarray, dict]:
-        rad, meta = self.radiance(t0_s, exp_s)
+    def _add_noise(self, mu: np.ndarray) -> np.ndarray:
+        """Electrons with shot and read noise (module docstring, step 4), in ``mu``'s buffer
+        for the Gaussian model."""
         sensor = self.sensor
-        e_per_unit = self.scene.lux * PHOTONS_PER_LUX_S * sensor.quantum_efficiency * exp_s
-        mu = rad  # reuse the buffer: electrons from here on
-        mu *= np.float32(e_per_unit)
-        if sensor.dark_current_e_s > 0:
-            mu += np.float32(sensor.dark_current_e_s * exp_s)
-        read2 = np.float32(sensor.read_noise_e ** 2)
         noise = self._noise
         if self.noise_backend == "opencv":
             cv2.setRNGSeed(int(self._rng.integers(2 ** 31 - 1)))
@@ -295,11 +327,21 @@ class SimulatedCamera(CameraBase):
             e = self._rng.poisson(mu).astype(np.float32)
             noise *= np.float32(sensor.read_noise_e)
             e += noise
-        else:
-            std = cv2.sqrt(mu + read2)
-            noise *= std
-            e = mu
-            e += noise
+            return e
+        std = cv2.sqrt(mu + np.float32(sensor.read_noise_e ** 2))
+        noise *= std
+        mu += noise
+        return mu
+
+    def _render(self, t0_s: float, exp_s: float, gain_db: float) -> tuple[np.ndarray, dict]:
+        rad, meta = self.radiance(t0_s, exp_s)
+        sensor = self.sensor
+        e_per_unit = self.scene.lux * PHOTONS_PER_LUX_S * sensor.quantum_efficiency * exp_s
+        mu = rad  # reuse the buffer: electrons from here on
+        mu *= np.float32(e_per_unit)
+        if sensor.dark_current_e_s > 0:
+            mu += np.float32(sensor.dark_current_e_s * exp_s)
+        e = self._add_noise(mu) if self.noise else mu
         np.minimum(e, np.float32(sensor.full_well_e), out=e)
         e *= np.float32(sensor.system_gain(gain_db))
         np.clip(e, 0.0, np.float32(sensor.white_dn), out=e)

@@ -1,8 +1,8 @@
 """``gcac bench [--quick] [--out DIR] [--json]``: every controller on every built-in scene.
 
 Runs GT, T, AE, shim2014, zhang2017 and fixed (the manual reference) on the moving
-simulated scenes (corridor, office, sunset, tunnel) and the BorealHDR emulation
-(exposure only), each controller on its own camera with the same scene and noise seed,
+simulated scenes (procedural: corridor, office, sunset, tunnel; real-map panoramas: hall,
+sunrise, cloud, lights, entrance, dusk, night) and the BorealHDR emulation (exposure only), each controller on its own camera with the same scene and noise seed,
 and scores the frame streams by downstream tracking (ORB + RANSAC inliers, failures,
 KLT track length, motion error against the true motion); adds each controller's
 decision time per module and the optimizer's quality on the authors' metric grids.
@@ -10,7 +10,7 @@ Writes ``DIR/controllers.md`` (BENCHMARKS.md-ready tables), ``DIR/controllers.js
 plots (``controllers_<scene>.png``: inliers per frame with the light; and
 ``controllers_failures.png``).
 
-``--quick`` (CI): corridor and office, 200 frames at 320x240 (45 s measured on the 2-core machine);
+``--quick`` (CI): corridor, office and entrance, 200 frames at 320x240;
 the full run: 450 frames at 640x480 (well under 30 minutes on a 2-core machine).
 """
 from __future__ import annotations
@@ -26,10 +26,11 @@ def add_parser(sub) -> None:
     p = sub.add_parser("bench", help="benchmark the controllers by downstream tracking",
                        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--quick", action="store_true",
-                   help="CI subset: corridor + office, 200 frames at 320x240")
+                   help="CI subset: corridor + office + entrance, 200 frames at 320x240")
     p.add_argument("--out", default="runs/bench", help="output folder (default runs/bench)")
     p.add_argument("--scenes", nargs="+", default=None, metavar="SCENE",
-                   help="scenes (default: corridor office sunset tunnel bracketed:borealhdr)")
+                   help="scene names or .hdr/.exr files (default: corridor office sunset "
+                   "tunnel hall sunrise cloud lights entrance dusk night bracketed:borealhdr)")
     p.add_argument("--controllers", nargs="+", default=None, metavar="NAME",
                    help="controllers (default: GT T AE shim2014 zhang2017 fixed)")
     p.add_argument("--frames", type=int, default=None, help="frames per run")

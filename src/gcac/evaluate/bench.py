@@ -23,6 +23,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import platform
 import time
 from dataclasses import dataclass, field
@@ -32,17 +33,19 @@ import numpy as np
 
 from ..types import Bounds
 
-__all__ = ["SCENES", "QUICK_SCENES", "CONTROLLERS", "ControllerRun", "BenchResult", "bench",
+__all__ = ["SCENES", "QUICK_SCENES", "REAL_SCENES", "CONTROLLERS", "ControllerRun", "BenchResult", "bench",
            "run_controller", "optimizer_quality", "write_report", "to_markdown"]
 
+#: Real-map scenes (:mod:`gcac.scenes.real`: panoramas seen by a rotating camera).
+REAL_SCENES = ("hall", "sunrise", "cloud", "lights", "entrance", "dusk", "night")
 #: Built-in moving scenes of the full run (plus ``bracketed:borealhdr``).
-SCENES = ("corridor", "office", "sunset", "tunnel", "bracketed:borealhdr")
+SCENES = ("corridor", "office", "sunset", "tunnel") + REAL_SCENES + ("bracketed:borealhdr",)
 #: Scenes of ``--quick``.
-QUICK_SCENES = ("corridor", "office")
+QUICK_SCENES = ("corridor", "office", "entrance")
 #: Controllers benchmarked (``fixed``: the manual reference).
 CONTROLLERS = ("GT", "T", "AE", "shim2014", "zhang2017", "fixed")
 #: The scenes whose light changes during the run.
-LIGHT_CHANGES = ("corridor", "sunset", "tunnel")
+LIGHT_CHANGES = ("corridor", "sunset", "tunnel", "cloud", "lights", "entrance", "dusk")
 
 _PAPER_BOX = (1_000.0, 20_000.0, 0.0, 12.0)
 _EXPOSURE_ONLY_GAIN_DB = 0.01
@@ -328,7 +331,8 @@ def bench(*, quick: bool = False, scenes=None, controllers=None, frames: int | N
     ----------
     quick : bool
         CI size: :data:`QUICK_SCENES`, 200 frames at 320 x 240 (the corridor's lights go off
-        at 3 s, near frame 180), optimizer from every 7th start. Otherwise
+        at 3 s, near frame 180; the entrance's 6-stop fade starts at 2 s), optimizer from
+        every 7th start. Otherwise
         :data:`SCENES`, 450 frames at 640 x 480, every start.
     scenes, controllers : sequence of str, optional
         Override the scene and controller lists.
@@ -517,7 +521,7 @@ def _plots(result: BenchResult, out: Path) -> list:
             ax2.set_ylabel("scene light (grey)")
         ax.legend(fontsize=8, ncol=3, loc="upper right")
         fig.tight_layout()
-        name = out / f"controllers_{sc.replace(':', '_')}.png"
+        name = out / f"controllers_{re.sub(r'[^A-Za-z0-9_.-]+', '_', sc)}.png"
         fig.savefig(name, dpi=90)
         plt.close(fig)
         files.append(name)

@@ -1,4 +1,8 @@
-"""Procedural HDR scenes for the simulated camera, their illumination scripts and paths.
+"""HDR scenes for the simulated camera, their illumination scripts and paths.
+
+Procedural scenes (office, corridor, sunset, tunnel, static, flat) and real-map scenes
+(:mod:`gcac.scenes.real`: Poly Haven panoramas seen by a rotating camera, hall, sunrise,
+cloud, lights, entrance, dusk, night).
 
 A :class:`Scene` is a linear HDR radiance map (float32, a few times larger than the view,
 textured, with a dynamic range no single exposure holds) plus an illumination script
@@ -8,29 +12,29 @@ units and the lux constant: :mod:`gcac.scenes._scene`.
 >>> import gcac.scenes
 >>> scene = gcac.scenes.get("corridor", lux=50)       # doctest: +SKIP
 >>> gcac.scenes.names()                               # doctest: +SKIP
-('corridor', 'flat', 'memorial', 'office', 'static', 'sunset', 'tunnel')
+('cloud', 'corridor', 'dusk', 'entrance', 'flat', 'hall', 'lights', 'memorial', 'night', 'office', 'static', 'sunrise', 'sunset', 'tunnel')
 
 Any path ending in ``.hdr`` / ``.pic`` / ``.exr`` given to :func:`get` is read with
-:func:`from_file`.
+:func:`from_file`: a 2:1 map is a panorama (:mod:`gcac.scenes.panorama`), any other a
+flat picture.
 """
 from __future__ import annotations
 
 from pathlib import Path
 
-from . import light, paths
+from . import light, panorama, paths
 from ._scene import PHOTONS_PER_LUX_S, Scene
 from .corridor import corridor
 from .office import office
 from .radiance import from_file, load_hdr
+from .real import DATA as _DATA, REAL_SCENES, transition
 from .static import flat, static
 from .sunset import sunset
 from .tunnel import tunnel
 
 __all__ = ["Scene", "PHOTONS_PER_LUX_S", "get", "names", "from_file", "load_hdr", "memorial",
-           "office", "corridor", "sunset", "tunnel", "static", "flat", "light", "paths"]
-
-#: Where the real data lives beside the project (``../shared/data``), for "memorial".
-_DATA = Path(__file__).resolve().parents[3].parent / "shared" / "data"
+           "office", "corridor", "sunset", "tunnel", "static", "flat", "light", "paths",
+           "panorama", "transition", "REAL_SCENES"]
 
 
 def memorial(*, lux: float = 100.0, path: str | Path | None = None, **kwargs) -> Scene:
@@ -42,7 +46,7 @@ def memorial(*, lux: float = 100.0, path: str | Path | None = None, **kwargs) ->
 
 
 _REGISTRY = {"office": office, "corridor": corridor, "sunset": sunset, "tunnel": tunnel,
-             "static": static, "flat": flat, "memorial": memorial}
+             "static": static, "flat": flat, "memorial": memorial, **REAL_SCENES}
 
 
 def names() -> tuple[str, ...]:
@@ -71,4 +75,4 @@ def get(name: str | Path, **params) -> Scene:
     if Path(key).suffix.lower() in (".hdr", ".pic", ".exr") or Path(key).is_file():
         return from_file(key, **params)
     raise ValueError(f"unknown scene {key!r}; accepted: one of {', '.join(names())} or the "
-                     "path of a radiance map (.hdr)")
+                     "path of a radiance map (.hdr, .exr)")

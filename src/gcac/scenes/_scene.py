@@ -29,7 +29,8 @@ from typing import Callable
 import numpy as np
 
 from .light import Constant
-from .paths import Still
+from .panorama import is_panorama
+from .paths import Still, Sweep
 
 __all__ = ["Scene", "PHOTONS_PER_LUX_S"]
 
@@ -69,6 +70,12 @@ class Scene:
         Light sources seen directly, same units as ``reflectance``.
     emit : callable ``t_s -> factor``
         Script of the emitters.
+    projection : {"flat", "equirect"}
+        ``"flat"``: the map is a picture the camera pans over (``path -> (x, y, zoom)``);
+        ``"equirect"``: a 2:1 equirectangular panorama seen by a rotating pinhole
+        (``path -> (yaw_deg, pitch_deg, hfov_deg)``, :mod:`gcac.scenes.panorama`; default
+        path :class:`~gcac.scenes.paths.Sweep`). On a panorama ``emission`` may hold a second
+        map (a transition, :func:`gcac.scenes.real.transition`).
     """
 
     name: str
@@ -78,16 +85,29 @@ class Scene:
     path: Callable | None = None
     emission: np.ndarray | None = None
     emit: Callable = Constant()
+    projection: str = "flat"
 
     def __post_init__(self) -> None:
         refl = _layer(self.reflectance, "reflectance")
         object.__setattr__(self, "reflectance", refl)
+        if self.projection not in ("flat", "equirect"):
+            raise ValueError(f'projection must be "flat" or "equirect", got {self.projection!r}')
+        if self.projection == "equirect":
+            h, w = refl.shape
+            if not is_panorama(refl.shape):
+                raise ValueError(f"reflectance: an equirectangular panorama must be 2:1 "
+                                 f"(width = 2 x height), got {w}x{h}; accepted: a 2:1 map, or "
+                                 f'projection="flat" for a picture')
+            if not float(refl.max()) > 0:
+                raise ValueError("reflectance: the panorama holds no positive radiance; "
+                                 "accepted: finite radiance >= 0, not all zero")
         if not (isinstance(self.lux, (int, float, np.number)) and math.isfinite(self.lux)
                 and self.lux > 0):
             raise ValueError(f"lux must be a finite number > 0, got {self.lux!r}")
         if self.path is None:
             h, w = refl.shape
-            object.__setattr__(self, "path", Still(w / 2.0, h / 2.0, 1.0))
+            object.__setattr__(self, "path", Sweep() if self.projection == "equirect"
+                               else Still(w / 2.0, h / 2.0, 1.0))
         if not (callable(self.light) and callable(self.emit) and callable(self.path)):
             raise ValueError("light, emit and path must be callables of time in seconds")
         refl.setflags(write=False)
@@ -109,7 +129,8 @@ class Scene:
         return dataclasses.replace(self, **changes)
 
     def view(self, t_s: float) -> tuple[float, float, float]:
-        """``(x, y, zoom)`` of the camera path at time ``t_s`` (seconds)."""
+        """``(x, y, zoom)`` of the camera path at time ``t_s`` (seconds); on a panorama
+        ``(yaw_deg, pitch_deg, hfov_deg)``."""
         x, y, zoom = self.path(t_s)
         return float(x), float(y), float(zoom)
 

@@ -7,13 +7,17 @@ The map-to-image transform is then ``u = s (X - x) + W/2``, ``v = s (Y - y) + H/
 ``s = zoom * W / 640``: a similarity, the ground truth a tracker can be scored against.
 
 Paths are smooth (sinusoids), so consecutive frames overlap like a moving robot's.
+
+On an equirectangular panorama (``Scene.projection == "equirect"``) a path gives
+``(yaw_deg, pitch_deg, hfov_deg)`` instead: the rotating pinhole of
+:mod:`gcac.scenes.panorama` (:class:`Sweep`).
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
-__all__ = ["Still", "Lissajous", "Dolly"]
+__all__ = ["Still", "Lissajous", "Dolly", "Sweep"]
 
 
 @dataclass(frozen=True)
@@ -90,3 +94,68 @@ class Dolly:
         a = a * a * (3 - 2 * a)
         z = math.exp((1 - a) * math.log(self.zoom_start) + a * math.log(self.zoom_end))
         return (1 - a) * self.x0 + a * self.x1, (1 - a) * self.y0 + a * self.y1, z
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A rotating camera on a panorama: ``(yaw_deg, pitch_deg, hfov_deg)`` over time.
+
+    ``yaw = yaw_deg + yaw_amplitude_deg sin(2 pi t / yaw_period_s + phase)``,
+    ``pitch = pitch_deg + pitch_amplitude_deg sin(2 pi t / pitch_period_s)``: a pan from one
+    side to the other and back (shadow -> window or sun -> shadow), with a slow nod. Peak
+    angular rates are ``2 pi amplitude / period`` (:attr:`peak_rate_deg_s`); a handheld or
+    robot camera turns at 5-90 deg/s.
+
+    Parameters
+    ----------
+    yaw_deg, pitch_deg : float
+        Centre of the sweep, degrees (yaw 0 = the map's centre column, right positive; pitch
+        up positive).
+    yaw_amplitude_deg, pitch_amplitude_deg : float
+        Half swings, degrees.
+    yaw_period_s, pitch_period_s : float
+        Periods, seconds (> 0).
+    hfov_deg : float
+        Horizontal field of view, degrees, in (0, 180) (default 60).
+    phase : float
+        Phase of the yaw swing, radians.
+    """
+
+    yaw_deg: float = 0.0
+    pitch_deg: float = 0.0
+    yaw_amplitude_deg: float = 60.0
+    pitch_amplitude_deg: float = 5.0
+    yaw_period_s: float = 8.0
+    pitch_period_s: float = 11.0
+    hfov_deg: float = 60.0
+    phase: float = 0.0
+
+    def __post_init__(self) -> None:
+        vals = (self.yaw_deg, self.pitch_deg, self.yaw_amplitude_deg, self.pitch_amplitude_deg,
+                self.phase)
+        if not all(map(math.isfinite, vals)):
+            raise ValueError(f"Sweep angles must be finite, got {self}")
+        if not (self.yaw_period_s > 0 and self.pitch_period_s > 0):
+            raise ValueError(f"Sweep periods must be > 0 s, got yaw_period_s="
+                             f"{self.yaw_period_s}, pitch_period_s={self.pitch_period_s}")
+        if not (math.isfinite(self.hfov_deg) and 0 < self.hfov_deg < 180):
+            raise ValueError(f"hfov_deg must be in (0, 180) degrees, got {self.hfov_deg}")
+
+    @property
+    def pitch_range_deg(self) -> tuple[float, float]:
+        """Lowest and highest pitch of the sweep, degrees."""
+        a = abs(self.pitch_amplitude_deg)
+        return self.pitch_deg - a, self.pitch_deg + a
+
+    @property
+    def peak_rate_deg_s(self) -> float:
+        """Upper bound of the angular speed, deg/s (yaw and pitch peaks combined)."""
+        return math.hypot(2 * math.pi * self.yaw_amplitude_deg / self.yaw_period_s,
+                          2 * math.pi * self.pitch_amplitude_deg / self.pitch_period_s)
+
+    def __call__(self, t_s: float) -> tuple[float, float, float]:
+        yaw = self.yaw_deg + self.yaw_amplitude_deg * math.sin(
+            2 * math.pi * t_s / self.yaw_period_s + self.phase)
+        pitch = self.pitch_deg + self.pitch_amplitude_deg * math.sin(
+            2 * math.pi * t_s / self.pitch_period_s)
+        return yaw, pitch, float(self.hfov_deg)
