@@ -243,11 +243,12 @@ def test_real_scenes_registry_and_bench_sets():
     out_in = (np.median(ent.radiance(0.0)), np.median(ent.radiance(5.0)))
     assert math.log2(out_in[0] / out_in[1]) >= 6
     dusk = scenes.get("dusk")
-    assert math.log2(dusk.factors(0.0)[0] / dusk.factors(7.5)[0]) == pytest.approx(7)
+    assert math.log2(dusk.factors(0.0)[0] / dusk.factors(5.0)[0]) == pytest.approx(7)
     cloud = scenes.get("cloud")
-    assert [round(math.log2(cloud.factors(t)[0]), 6) for t in (1.9, 2.5, 4.9, 5.6)] == [0, -2, -2, 0]
+    assert [round(math.log2(cloud.factors(t)[0]), 6) for t in (1.4, 2.0, 3.4, 4.1)] == [0, -2, -2, 0]
+    assert 0.25 < cloud.factors(1.75)[0] < 1                   # 0.5 s to go down 2 stops
     lights = scenes.get("lights")
-    assert math.log2(lights.factors(3.0)[0]) == -3 and lights.factors(6.0)[0] == 1
+    assert math.log2(lights.factors(2.0)[0]) == -3 and lights.factors(4.0)[0] == 1
 
 
 def test_panorama_file_in_the_bench_keeps_the_motion_check():

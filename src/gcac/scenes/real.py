@@ -4,8 +4,8 @@ Each scene is a real equirectangular radiance map from ``../shared/data/hdri`` (
 its README) seen by the rotating pinhole of :mod:`gcac.scenes.panorama` along a
 :class:`~gcac.scenes.paths.Sweep` (60 deg horizontal field of view), with a global light
 script (:mod:`gcac.scenes.light`). A map's median is an 18 % grey under the stated lux
-(:func:`gcac.scenes.from_file`). Times fit the bench's runs (450 frames: 7.5-9 s of scene
-time; ``--quick``'s 200 frames: 3.3-4 s).
+(:func:`gcac.scenes.from_file`). Times fit the bench's runs (300 frames at up to 60 fps:
+5-6 s of scene time; ``--quick``'s 200 frames: 3.3-4 s, which see every first change).
 
 =========  ==============================  =======  =================================================
 scene      map                             lux      what happens
@@ -15,15 +15,15 @@ hall       st_fagans_interior              150      indoor hall, ceiling lights 
 sunrise    spruit_sunrise (4k)             1500     sun in view (8 deg up): a fast pan across it
                                                     and back, 88 deg/s
 cloud      noon_grass                      1500     open field; a cloud takes 2 stops in 0.5 s at
-                                                    2 s, gone again at 5 s (0.5 s); 24 deg/s
+                                                    1.5 s, gone again at 3.5 s (0.5 s); 24 deg/s
 lights     peppermint_powerplant           100      industrial hall with large windows; the whole
-                                                    map steps down 3 stops at 2.5 s, up at 5 s,
-                                                    every 7.5 s; 16 deg/s
+                                                    map steps down 3 stops at 1.5 s, up at 3.5 s,
+                                                    every 5 s; 16 deg/s
 entrance   noon_grass -> drachenfels_      2000 ->  walking from the sunny field into the rock
            cellar                          25       cellar: a 0.75 s cross-fade at 2 s, 6.3 stops
                                                     down; its daylight opening stays in view;
                                                     31 deg/s
-dusk       venice_sunset                   800      low sun over the water; -7 stops over 7.5 s
+dusk       venice_sunset                   800      low sun over the water; -7 stops over 5 s
                                                     (a sunset sped up); 38 deg/s
 night      moonless_golf                   20       dark field, distant lights, stars; a slow pan,
                                                     7.5 deg/s
@@ -106,15 +106,15 @@ def sunrise(*, lux: float = 1500.0, folder=None, path=None) -> Scene:
 
 
 def cloud(*, lux: float = 1500.0, folder=None, path=None, light=None) -> Scene:
-    """A cloud over the sun: -2 stops in 0.5 s at 2 s, back at 5 s (module table)."""
-    light = light or Product((Ramp(2.0, 2.5, 1.0, 0.25), Ramp(5.0, 5.5, 1.0, 4.0)))
+    """A cloud over the sun: -2 stops in 0.5 s at 1.5 s, back at 3.5 s (module table)."""
+    light = light or Product((Ramp(1.5, 2.0, 1.0, 0.25), Ramp(3.5, 4.0, 1.0, 4.0)))
     return _map("noon_grass_1k.hdr", folder, lux, name="cloud", light=light,
                 path_fn=path or Sweep(0.0, -5.0, 45.0, 4.0, 12.0, 9.0))
 
 
 def lights(*, lux: float = 100.0, folder=None, path=None, light=None) -> Scene:
     """Lights off and on: -3 stop steps (module table)."""
-    light = light or Steps((2.5, 5.0), (1.0, 0.125, 1.0), period_s=7.5)
+    light = light or Steps((1.5, 3.5), (1.0, 0.125, 1.0), period_s=5.0)
     return _map("peppermint_powerplant_1k.hdr", folder, lux, name="lights", light=light,
                 path_fn=path or Sweep(30.0, 3.0, 40.0, 5.0, 16.0, 11.0))
 
@@ -129,8 +129,8 @@ def entrance(*, lux: float = 2000.0, lux_inside: float = 25.0, t_s: float = 2.0,
 
 
 def dusk(*, lux: float = 800.0, folder=None, path=None, light=None) -> Scene:
-    """Sunset: -7 stops over 7.5 s (module table)."""
-    light = light or Ramp(0.0, 7.5, 1.0, 2.0 ** -7)
+    """Sunset: -7 stops over 5 s (module table)."""
+    light = light or Ramp(0.0, 5.0, 1.0, 2.0 ** -7)
     return _map("venice_sunset_1k.hdr", folder, lux, name="dusk", light=light,
                 path_fn=path or Sweep(0.0, 2.0, 60.0, 4.0, 10.0, 9.0))
 
