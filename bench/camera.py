@@ -3,7 +3,8 @@
 Run:  python bench/camera.py        (writes bench/results/camera.md)
 
 1. Frame time of SimulatedCamera.grab() at 640x480 for every scene (median of repeats,
-   one thread), and the noise draw alone: cv2.randn vs numpy standard_normal(out=).
+   one thread), procedural and real-map panoramas (a rotating pinhole, remap) in the same
+   run, and the noise draw alone: cv2.randn vs numpy standard_normal(out=).
 2. Exposure at 0 dB that puts the office view's median at 40 % of full scale for the
    paper's lux levels (photometric constant in gcac.scenes._scene).
 3. BorealHDR: every bracket rendered from its neighbour one stop shorter / longer in the
@@ -23,7 +24,7 @@ one_thread()
 import numpy as np  # noqa: E402
 
 from gcac.cameras.simulated import SimulatedCamera  # noqa: E402
-from gcac.scenes import names  # noqa: E402
+from gcac.scenes import REAL_SCENES, get as get_scene, names  # noqa: E402
 from gcac.synthesis import SATURATION  # noqa: E402
 from gcac.types import Command  # noqa: E402
 
@@ -33,19 +34,25 @@ PAPER = {10: (19.5, 9), 50: (12.5, 0), 80: (5.5, 0), 100: (5.0, 0), 320: (7.0, 1
 
 
 def frame_times():
+    """Rows (scene, kind, cv2 ms, numpy ms), every scene in one run, interleaved rounds."""
+    order = ([n for n in names() if n != "memorial" and n not in REAL_SCENES] + ["memorial"]
+             + list(REAL_SCENES))
     rows = []
-    for name in [n for n in names() if n != "memorial"] + ["memorial"]:
+    for name in order:
         try:
-            cam = SimulatedCamera(name, width=640, height=480)
+            scene = get_scene(name)
         except (ValueError, OSError) as exc:
-            rows.append((name, f"skipped: {exc}", ""))
+            rows.append((name, "-", f"skipped: {exc}", ""))
             continue
-        cam.set(Command(10_000.0, 6.0))
-        t = median_time_s(cam.grab, repeat=60, warmup=5)
-        nb = SimulatedCamera(name, width=640, height=480, noise_backend="numpy")
-        nb.set(Command(10_000.0, 6.0))
-        t2 = median_time_s(nb.grab, repeat=60, warmup=5)
-        rows.append((name, f"{t * 1e3:.2f}", f"{t2 * 1e3:.2f}"))
+        kind = "panorama" if scene.projection == "equirect" else "flat"
+        if scene.emission is not None and kind == "panorama":
+            kind = "panorama, 2 maps"
+        times = []
+        for backend in ("opencv", "numpy"):
+            cam = SimulatedCamera(scene, width=640, height=480, noise_backend=backend)
+            cam.set(Command(10_000.0, 6.0))
+            times.append(median_time_s(cam.grab, repeat=60, warmup=5))
+        rows.append((name, kind, f"{times[0] * 1e3:.2f}", f"{times[1] * 1e3:.2f}"))
     return rows
 
 
@@ -107,10 +114,20 @@ def main() -> None:
     lines = ["# Simulated camera and bracketed emulation", "",
              f"Machine: {machine()}", "", "Reproduce: `python bench/camera.py`", ""]
     ocv, npy = noise_times()
+    import subprocess
+    rows = frame_times()
+    load = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
     lines += ["## Frame time, 640x480, 10 ms / 6 dB, one thread (median of 60)", "",
-              "| scene | grab() ms (cv2.randn noise, default) | grab() ms (numpy noise) |",
-              "|---|---|---|"]
-    lines += [f"| {a} | {b} | {c} |" for a, b, c in frame_times()]
+              f"Load when measured: `{load}` (2 cores shared; compare rows of one run).", "",
+              "| scene | map | grab() ms (cv2.randn noise, default) | grab() ms (numpy noise) |",
+              "|---|---|---|---|"]
+    lines += [f"| {a} | {k} | {b} | {c} |" for a, k, b, c in rows]
+    flat = [float(b) for a, k, b, c in rows if k == "flat" and a != "flat"]
+    pano = [float(b) for a, k, b, c in rows if k.startswith("panorama")]
+    if flat and pano:
+        lines += ["", f"Panorama frames: median {np.median(pano):.2f} ms (max {max(pano):.2f}) "
+                  f"against {np.median(flat):.2f} ms for the procedural (flat) scenes in this "
+                  f"run: x{np.median(pano) / np.median(flat):.2f}."]
     lines += ["", f"Noise draw alone (307,200 N(0,1) float32): cv2.randn {ocv:.2f} ms, "
               f"numpy Generator.standard_normal(out=) {npy:.2f} ms.", "",
               "## Lux calibration (office view, `static` scene)", "",

@@ -12,7 +12,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "bench" / "results"
-ORDER = ("summary", "metrics", "synthesis", "optimizer", "optimizer_design", "camera", "control", "controllers",
+ORDER = ("summary", "metrics", "synthesis", "optimizer", "optimizer_design", "camera", "control", "controllers", "real_scenes",
          "lux_table", "fidelity", "tracking", "soak")
 
 

@@ -93,6 +93,7 @@ def run(args) -> None:
                             (int(i), shot[i].image, shot[i].exposure_us / 1e3, shot[i].gain_db)
                             for i in idx]
                         del shot
+                        _sheet(samples, RESULTS / "real_scenes_sheet.png")   # as it grows
                     records.append({**res.summary(), "controller": ctl, "seed": seed,
                                     "width": width, "height": height})
                     JSON.write_text(json.dumps(records, indent=1, default=float))
@@ -100,12 +101,10 @@ def run(args) -> None:
         bar.close()
     load = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
     meta = _load_meta()
-    meta[f"{width}x{height}"] = {
+    meta.setdefault(f"{width}x{height}", []).append({
         "command": "python bench/real_scenes.py " + " ".join(sys.argv[1:]),
-        "seconds": round(time.perf_counter() - t0), "uptime": load, "machine": machine()}
+        "seconds": round(time.perf_counter() - t0), "uptime": load, "machine": machine()})
     (RESULTS / "real_scenes_meta.json").write_text(json.dumps(meta, indent=1))
-    if samples:
-        _sheet(samples, RESULTS / "real_scenes_sheet.png")
 
 
 def _load_meta() -> dict:
@@ -142,11 +141,10 @@ def report() -> str:
         frames = sorted({r["frames"] for r in rs})
         scenes = list(dict.fromkeys(r["scene"] for r in rs))
         ctls = [c for c in CONTROLLERS if any(r["controller"] == c for r in rs)]
-        m = meta.get(key, {})
-        lines += [f"## {key}", "",
-                  f"Command: `{m.get('command', '?')}`; seeds {seeds}, {frames} frames per run. "
-                  f"Machine: {m.get('machine', '?')}; run {m.get('seconds', '?')} s, load "
-                  f"`{m.get('uptime', '?')}`.", "",
+        lines += [f"## {key}", "", f"Seeds {seeds}, {frames} frames per run. Commands:", ""]
+        lines += [f"- `{m['command']}` ({m['seconds']} s; load at the end `{m['uptime']}`)"
+                  for m in meta.get(key, [])]
+        lines += ["", f"Machine: {machine()}.", "",
                   "Tracking failures (pairs with < 30 inliers or > 5 px motion error), one "
                   "number per seed:", "",
                   "| scene | " + " | ".join(ctls) + " |", "|---|" + "---:|" * len(ctls)]
@@ -159,24 +157,17 @@ def report() -> str:
                 d = cell.get((sc, c), {})
                 row.append(" / ".join(str(d[s]["failures"]) if s in d else "-" for s in seeds))
             lines.append(f"| {sc} | " + " | ".join(row) + " |")
-        lines += ["", "Mean ORB inliers (mean over seeds):", "",
-                  "| scene | " + " | ".join(ctls) + " |", "|---|" + "---:|" * len(ctls)]
-        for sc in scenes:
-            row = []
-            for c in ctls:
-                d = cell.get((sc, c), {})
-                v = [x["mean_inliers"] for x in d.values() if x["mean_inliers"] is not None]
-                row.append(f"{np.mean(v):.0f}" if v else "-")
-            lines.append(f"| {sc} | " + " | ".join(row) + " |")
-        lines += ["", "Usable frames (mean intensity 0.25-0.75), % (mean over seeds):", "",
-                  "| scene | " + " | ".join(ctls) + " |", "|---|" + "---:|" * len(ctls)]
-        for sc in scenes:
-            row = []
-            for c in ctls:
-                d = cell.get((sc, c), {})
-                v = [x["usable_fraction"] for x in d.values()]
-                row.append(f"{100 * np.mean(v):.0f}" if v else "-")
-            lines.append(f"| {sc} | " + " | ".join(row) + " |")
+        for title, key, scale in (("Mean ORB inliers", "mean_inliers", 1),
+                                  ("Usable frames (mean intensity 0.25-0.75), %",
+                                   "usable_fraction", 100)):
+            lines += ["", f"{title} (mean over seeds):", "",
+                      "| scene | " + " | ".join(ctls) + " |", "|---|" + "---:|" * len(ctls)]
+            for sc in scenes:
+                row = []
+                for c in ctls:
+                    v = [x[key] for x in cell.get((sc, c), {}).values() if x[key] is not None]
+                    row.append(f"{scale * np.mean(v):.0f}" if v else "-")
+                lines.append(f"| {sc} | " + " | ".join(row) + " |")
         groups = (("real-map", [s for s in scenes if s in REAL_SCENES]),
                   ("procedural", [s for s in scenes if s not in REAL_SCENES]))
         lines += ["", "Total failures per seed over each scene group:", "",

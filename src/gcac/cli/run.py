@@ -30,7 +30,8 @@ def add_parser(sub) -> None:
     p = sub.add_parser("run", help="run controllers on a camera (simulated by default)",
                        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--scene", default="corridor",
-                   help="simulated scene name or a .hdr radiance map (default: corridor)")
+                   help="simulated scene name, or a .hdr/.exr radiance map: a 2:1 panorama is "
+                   "seen by a rotating camera, another map panned over (default: corridor)")
     p.add_argument("--controller", nargs="+", default=list(DEFAULT_CONTROLLERS),
                    metavar="NAME", help="one or several of: GT T AE shim2014 zhang2017 fixed "
                    "(default: GT AE T)")
