@@ -179,8 +179,10 @@ class Renderer:
             shape = (self.height, self.width)
         else:
             uv, shape, up = self._grid(hfov, pitch)
-        # Pitch only: longitude relative to the view's yaw stays inside (-pi, pi).
-        d = rotation(0.0, pitch) @ np.linalg.solve(k, uv)
+        # K^-1 (u, v, 1), then pitch only: longitude relative to the view's yaw stays
+        # inside (-pi, pi).
+        rays = np.stack([(uv[0] - k[0, 2]) / k[0, 0], (uv[1] - k[1, 2]) / k[1, 1], uv[2]])
+        d = rotation(0.0, pitch) @ rays
         lon = np.arctan2(d[0], d[2])
         lat = np.arctan2(-d[1], np.hypot(d[0], d[2]))
         centre = ((math.radians(yaw) + math.pi) / (2 * math.pi) * w_map) % w_map
