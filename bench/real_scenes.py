@@ -4,9 +4,9 @@
         --scenes corridor office sunset tunnel hall sunrise cloud lights entrance dusk night
     nice -n 5 python bench/real_scenes.py --size 640 480 --seeds 0 --frames 300 --sheet
 
-Each (size, seed) run appends to bench/results/real_scenes.json (so the 320x240 and
-640x480 runs can be made separately) and bench/results/real_scenes.md is rewritten from
-all of it: failures and mean ORB inliers per scene x controller and seed, totals over the
+Each run adds to bench/results/real_scenes_<W>x<H>.json (and its command, time and load to
+real_scenes_<W>x<H>_meta.json), so the 320x240 and 640x480 runs can be made separately or
+at once, and bench/results/real_scenes.md is rewritten from all of them: failures and mean ORB inliers per scene x controller and seed, totals over the
 real-map and the procedural scenes, and the pairwise verdicts (A has fewer failures than
 B on a scene in every seed, the reverse, or mixed / tied). ``--sheet`` also writes
 bench/results/real_scenes_sheet.png: five frames of every real-map scene under GT, AE and
@@ -36,13 +36,25 @@ from gcac._progress import Progress  # noqa: E402
 from gcac.evaluate.bench import CONTROLLERS, REAL_SCENES, run_controller  # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results"
-JSON = RESULTS / "real_scenes.json"
 SHEET_CONTROLLERS = ("GT", "AE", "T")
 SHEET_FRAMES = 5
 
 
+def _files(width: int, height: int) -> tuple[Path, Path]:
+    return (RESULTS / f"real_scenes_{width}x{height}.json",
+            RESULTS / f"real_scenes_{width}x{height}_meta.json")
+
+
 def _load() -> list:
-    return json.loads(JSON.read_text()) if JSON.exists() else []
+    return [r for p in sorted(RESULTS.glob("real_scenes_*x*.json")) if "_meta" not in p.name
+            for r in json.loads(p.read_text())]
+
+
+def _load_meta() -> dict:
+    out = {}
+    for p in sorted(RESULTS.glob("real_scenes_*x*_meta.json")):
+        out[p.name[len("real_scenes_"):-len("_meta.json")]] = json.loads(p.read_text())
+    return out
 
 
 def _label(img: np.ndarray, text: str) -> np.ndarray:
@@ -68,7 +80,9 @@ def run(args) -> None:
     width, height = args.size
     total = len(args.seeds) * len(args.scenes) * len(args.controllers) * args.frames
     bar = Progress(total, "real scenes")
-    records = [r for r in _load() if not (r["width"] == width and r["seed"] in args.seeds
+    data, meta_file = _files(width, height)
+    old = json.loads(data.read_text()) if data.exists() else []
+    records = [r for r in old if not (r["seed"] in args.seeds
                                           and r["scene"] in args.scenes
                                           and r["controller"] in args.controllers
                                           and r["frames"] == args.frames)]
@@ -96,20 +110,14 @@ def run(args) -> None:
                         _sheet(samples, RESULTS / "real_scenes_sheet.png")   # as it grows
                     records.append({**res.summary(), "controller": ctl, "seed": seed,
                                     "width": width, "height": height})
-                    JSON.write_text(json.dumps(records, indent=1, default=float))
+                    data.write_text(json.dumps(records, indent=1, default=float))
     finally:
         bar.close()
     load = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
-    meta = _load_meta()
-    meta.setdefault(f"{width}x{height}", []).append({
-        "command": "python bench/real_scenes.py " + " ".join(sys.argv[1:]),
-        "seconds": round(time.perf_counter() - t0), "uptime": load, "machine": machine()})
-    (RESULTS / "real_scenes_meta.json").write_text(json.dumps(meta, indent=1))
-
-
-def _load_meta() -> dict:
-    p = RESULTS / "real_scenes_meta.json"
-    return json.loads(p.read_text()) if p.exists() else {}
+    meta = json.loads(meta_file.read_text()) if meta_file.exists() else []
+    meta.append({"command": "python bench/real_scenes.py " + " ".join(sys.argv[1:]),
+                 "seconds": round(time.perf_counter() - t0), "uptime": load})
+    meta_file.write_text(json.dumps(meta, indent=1))
 
 
 def _verdict(recs, a, b, scene):

@@ -6,13 +6,15 @@ cloud, lights, entrance, dusk, night).
 
 A :class:`Scene` is a linear HDR radiance map (float32, a few times larger than the view,
 textured, with a dynamic range no single exposure holds) plus an illumination script
-``light(t_s) -> factor`` and a camera path ``path(t_s) -> (x, y, zoom)``. Photometric
-units and the lux constant: :mod:`gcac.scenes._scene`.
+``light(t_s) -> factor`` and a camera path ``path(t_s) -> (x, y, zoom)`` (on a panorama
+``(yaw_deg, pitch_deg, hfov_deg)``). Photometric units and the lux constant:
+:mod:`gcac.scenes._scene`.
 
 >>> import gcac.scenes
 >>> scene = gcac.scenes.get("corridor", lux=50)       # doctest: +SKIP
 >>> gcac.scenes.names()                               # doctest: +SKIP
-('cloud', 'corridor', 'dusk', 'entrance', 'flat', 'hall', 'lights', 'memorial', 'night', 'office', 'static', 'sunrise', 'sunset', 'tunnel')
+('cloud', 'corridor', 'dusk', 'entrance', 'flat', 'hall', 'lights', 'memorial', 'night',
+ 'office', 'static', 'sunrise', 'sunset', 'tunnel')
 
 Any path ending in ``.hdr`` / ``.pic`` / ``.exr`` given to :func:`get` is read with
 :func:`from_file`: a 2:1 map is a panorama (:mod:`gcac.scenes.panorama`), any other a
