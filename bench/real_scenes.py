@@ -140,8 +140,15 @@ def report() -> str:
     lines = ["# Controllers on real-map scenes (`bench/real_scenes.py`)", ""]
     lines += ["Real-map scenes (gcac.scenes.real; README's scene list): Poly Haven panoramas seen "
               "by a rotating 60-deg pinhole, light scripts on the maps. Procedural scenes are the "
-              "reference, run in the same command. A verdict needs every seed to agree: one "
-              "seed's difference is noise.", ""]
+              "reference, run with the same script. A verdict needs every seed to agree: one "
+              "seed's difference is noise.", "",
+              "200 frames are 3.3-4 s of scene time (a frame every max(exposure, 16.7 ms)): "
+              "they see the cloud's 2-stop drop at 1.5 s and its return at 3.5 s, the lights' "
+              "-3 stops at 1.5 s and back at 3.5 s, the entrance's 6.3-stop fade at 2 s, 4.6-5.6 "
+              "of the dusk's 7 stops; of the procedural scenes, the corridor's lights-off at 3 s "
+              "but not its lights-on (7 s), and only the first seconds of the sunset's 60-s ramp "
+              "and the tunnel, so the procedural rows here are a weaker test than the 450-frame "
+              "ones in the controllers section.", ""]
     for size in sorted({(r["width"], r["height"]) for r in recs}):
         key = f"{size[0]}x{size[1]}"
         rs = [r for r in recs if (r["width"], r["height"]) == size]
