@@ -10,7 +10,8 @@ Writes ``DIR/controllers.md`` (BENCHMARKS.md-ready tables), ``DIR/controllers.js
 plots (``controllers_<scene>.png``: inliers per frame with the light; and
 ``controllers_failures.png``).
 
-``--quick`` (CI): corridor, office and entrance, 200 frames at 320x240;
+``--quick`` (CI): corridor, office and entrance, 200 frames at 320x240 (102 s measured on the
+2-core machine at load 5.6);
 the full run: 450 frames at 640x480 (well under 30 minutes on a 2-core machine).
 """
 from __future__ import annotations
