@@ -12,7 +12,8 @@ plots (``controllers_<scene>.png``: inliers per frame with the light; and
 
 ``--quick`` (CI): corridor, office and entrance, 200 frames at 320x240 (102 s measured on the
 2-core machine at load 5.6);
-the full run: 450 frames at 640x480 (well under 30 minutes on a 2-core machine).
+the full run: 450 frames at 640x480 on 12 scenes (not timed since the 7 real-map scenes
+joined; the 5 earlier ones took 967 s on a 2-core machine, so expect about 40 minutes).
 """
 from __future__ import annotations
 
