@@ -227,13 +227,10 @@ def _unwrap_ros(data):
 def _accepted_options(name: str) -> set | None:
     """Keyword names the controller class accepts (its __init__ and its bases'), or None
     when the controller package or name is unknown (then nothing is filtered)."""
-    import importlib
     try:
         from . import control
-        lookup = {k.lower(): v for k, v in control._REGISTRY.items()}  # name -> (module, class)
-        module, clsname = lookup[str(name).lower()]
-        cls = getattr(importlib.import_module(f"{control.__name__}.{module}"), clsname)
-    except (ImportError, KeyError, AttributeError):
+        cls = control.controller_class(str(name))
+    except (ImportError, ValueError, AttributeError):
         return None
     accepted = set()
     for klass in cls.__mro__:

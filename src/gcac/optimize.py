@@ -8,12 +8,9 @@ The loop (paper III-B, "incremental learning with a maximum variance acquisition
 3. stop when ``max sigma^2 / s_f^2 < var_tol`` or after ``n_max`` objective calls;
 4. decide ``argmax mu(x)`` over the candidates.
 
-Acquisitions ``a(x)``:
-
-- ``"max_variance"``: ``sigma^2(x)`` (pure exploration; the paper's choice);
-- ``"gp_mi"`` (Contal et al. 2014, the authors' T-RO code):
-  ``mu(x) + sqrt(alpha) (sqrt(sigma^2(x) + gamma) - sqrt(gamma))`` on the standardised
-  mean, ``gamma`` the sum of ``sigma^2`` at the points chosen so far.
+Acquisitions ``a(x)`` are objects of :mod:`gcac.acquisition` (posterior in, scores out):
+``"max_variance"`` (:class:`~gcac.acquisition.MaxVariance`, the paper's choice) and
+``"gp_mi"`` (:class:`~gcac.acquisition.GPMI`, the authors' T-RO code).
 
 Objective values that are NaN / inf, or calls that raise, are skipped (reported in
 :attr:`OptimizeResult.skipped`, never added to the model) and their candidate is not
@@ -29,11 +26,15 @@ from typing import Callable, NamedTuple
 import numpy as np
 from scipy import optimize as _sopt
 
+from ._registry import validate_method
+from .acquisition import ACQUISITION_METHODS, Acquisition
+from .acquisition import get as get_acquisition
 from .gp import GaussianProcess, HyperParams, default_hyperparams
 
 __all__ = ["maximize", "OptimizeResult", "Skipped", "grid_candidates", "ACQUISITIONS", "CORNERS"]
 
-ACQUISITIONS = ("max_variance", "gp_mi")
+#: Names of the registered acquisitions (:data:`gcac.acquisition.ACQUISITION_METHODS`).
+ACQUISITIONS = tuple(ACQUISITION_METHODS)
 
 #: The four corners of the unit square, an initial design to add to the seeds (4 of the
 #: 15 evaluations; GT uses the first three). On the authors' grids, from every start, GP-MI with the corners reaches
@@ -168,17 +169,6 @@ def _call(objective, u, v):
     return val, None
 
 
-def _acquire(gp, acquisition, alpha_sqrt, gamma, taken):
-    var = gp.var
-    if acquisition == "max_variance":
-        score = var.copy()
-    else:
-        score = gp.mean_std + alpha_sqrt * (np.sqrt(var + gamma) - math.sqrt(gamma))
-    score[taken] = -np.inf
-    i = int(np.argmax(score))
-    return i, bool(np.isfinite(score[i]))
-
-
 def _refine(gp, x0, bounds, fn):
     """Continuous refinement of ``fn`` ("var" or "mean") from ``x0`` by L-BFGS-B."""
     def neg(x):
@@ -193,7 +183,7 @@ def _refine(gp, x0, bounds, fn):
 
 
 def maximize(objective: Callable[[float, float], float], *, seeds=(), hyper: HyperParams | None = None,
-             candidates="grid", acquisition: str = "max_variance", var_tol: float = 0.05,
+             candidates="grid", acquisition="max_variance", var_tol: float = 0.05,
              n_max: int = 15, gp_mi_alpha: float = math.log(2 / 1e-6), bounds=None,
              rng=None) -> OptimizeResult:
     """Maximize ``objective(u, v)`` over the unit square by GP Bayesian optimization.
@@ -213,13 +203,17 @@ def maximize(objective: Callable[[float, float], float], *, seeds=(), hyper: Hyp
     candidates : "grid", "continuous" or ndarray of shape (c, 2)
         Acquisition and decision set. ``"grid"``: 39 x 13 over ``bounds``;
         ``"continuous"``: that grid, then L-BFGS-B refinement of each arg-max.
-    acquisition : {"max_variance", "gp_mi"}
+    acquisition : {"max_variance", "gp_mi"} or Acquisition
+        A name of :data:`gcac.acquisition.ACQUISITION_METHODS` or an acquisition object
+        (:class:`~gcac.acquisition.MaxVariance`, :class:`~gcac.acquisition.GPMI`, ...;
+        reset at the start of the decision).
     var_tol : float
         Stop when ``max sigma^2 < var_tol * s_f^2`` (>= 0).
     n_max : int
         Budget of objective calls (>= 1).
     gp_mi_alpha : float
-        GP-MI exploration weight ``alpha`` (> 0); default ``log(2 / 1e-6)``.
+        GP-MI exploration weight ``alpha`` (> 0) of ``acquisition="gp_mi"``; default
+        ``log(2 / 1e-6)``.
     bounds : ((u_min, u_max), (v_min, v_max)), optional
         Sub-box of the unit square to search (default the whole square).
     rng : unused
@@ -235,104 +229,139 @@ def maximize(objective: Callable[[float, float], float], *, seeds=(), hyper: Hyp
     ValueError
         Bad ``n_max``, ``var_tol``, ``gp_mi_alpha``, ``acquisition``, ``bounds``, seeds or
         candidates.
+
+    Examples
+    --------
+    The maximum of a smooth bump at (0.3, 0.7), from one seed, in 15 evaluations:
+
+    >>> result = maximize(lambda u, v: -(u - 0.3) ** 2 - (v - 0.7) ** 2,
+    ...                   seeds=[(0.5, 0.5)], acquisition="gp_mi", n_max=15)
+    >>> [round(c, 2) for c in result.x], result.n_evaluations <= 15
+    ([0.32, 0.67], True)
     """
-    if isinstance(n_max, bool) or not isinstance(n_max, (int, np.integer)) or n_max < 1:
-        raise ValueError(f"n_max (evaluation budget) must be an integer >= 1, got {n_max!r}")
-    if not (isinstance(var_tol, (int, float)) and math.isfinite(var_tol) and var_tol >= 0):
-        raise ValueError(f"var_tol must be a finite number >= 0, got {var_tol!r}")
-    if acquisition not in ACQUISITIONS:
-        raise ValueError(f"acquisition must be one of {ACQUISITIONS}, got {acquisition!r}")
-    if not (math.isfinite(gp_mi_alpha) and gp_mi_alpha > 0):
-        raise ValueError(f"gp_mi_alpha must be > 0, got {gp_mi_alpha!r}")
-    box = _check_bounds(bounds)
-    continuous = isinstance(candidates, str) and candidates == "continuous"
-    if isinstance(candidates, str):
-        if candidates not in ("grid", "continuous"):
-            raise ValueError(f"candidates must be 'grid', 'continuous' or an (c, 2) array, "
-                             f"got {candidates!r}")
-        cand = grid_candidates(bounds=box)
-    else:
-        cand = np.asarray(candidates, dtype=float)
-        if cand.ndim != 2 or cand.shape[1] != 2 or cand.shape[0] < 1 or not np.all(np.isfinite(cand)):
-            raise ValueError(f"candidates must be a finite array of shape (c, 2), c >= 1, "
-                             f"got shape {cand.shape}")
-        (u0, u1), (v0, v1) = box
-        if np.any((cand[:, 0] < u0) | (cand[:, 0] > u1) | (cand[:, 1] < v0) | (cand[:, 1] > v1)):
-            raise ValueError(f"candidates must lie inside bounds {box}")
+    acq, box, cand, continuous = _check_inputs(acquisition, gp_mi_alpha, var_tol, n_max,
+                                               bounds, candidates)
     seed_list = _parse_seeds(seeds)
     hyper = default_hyperparams_cached() if hyper is None else hyper
-
     gp = GaussianProcess(hyper.length_scales, hyper.signal_var, hyper.noise_var,
                          candidates=cand, capacity=len(seed_list) + n_max)
-    skipped: list[Skipped] = []
-    calls = 0
-    ok_calls = 0                                       # successful calls (seeds included)
-    loop_ok = 0                                        # successful acquisitions
-    best_seed = None                                   # (value, point)
-    for pt, val in seed_list:
-        if val is None:
-            if calls >= n_max:
-                continue
-            calls += 1
-            val, why = _call(objective, *pt)
-            if why is not None:
-                skipped.append(Skipped(pt, why))
-                continue
-            ok_calls += 1
-        elif not math.isfinite(val):
-            skipped.append(Skipped(pt, "seed value nan" if math.isnan(val) else "seed value inf"))
-            continue
-        gp.add(pt, val)
-        if best_seed is None or val > best_seed[0]:
-            best_seed = (val, pt)
-
-    taken = np.zeros(cand.shape[0], dtype=bool)
-    alpha_sqrt, gamma = math.sqrt(gp_mi_alpha), 0.0
-    sf2 = hyper.signal_var
-    stop = "budget"
-    while True:
-        if float(gp.var.max()) < var_tol * sf2:
-            stop = "var_tol"
-            break
-        if calls >= n_max:
-            stop = "budget"
-            break
-        i, ok = _acquire(gp, acquisition, alpha_sqrt, gamma, taken)
-        if not ok:
-            stop = "candidates_exhausted"
-            break
-        taken[i] = True
-        pt = (float(cand[i, 0]), float(cand[i, 1]))
-        if continuous:
-            pt = _refine(gp, pt, box, "var")
-        gamma += float(gp.var[i])
-        calls += 1
-        val, why = _call(objective, *pt)
-        if why is not None:
-            skipped.append(Skipped(pt, why))
-            continue
-        ok_calls += 1
-        loop_ok += 1
-        gp.add(pt, val, index=None if continuous else i)
-
-    max_var = float(gp.var.max()) / sf2
+    run = _Run(objective, n_max)
+    best_seed = run.add_seeds(gp, seed_list)
+    stop = run.loop(gp, acq, cand, var_tol * hyper.signal_var, box if continuous else None)
+    max_var = float(gp.var.max()) / hyper.signal_var
     points, values = gp.X, gp.y
-    if ok_calls == 0 and calls > 0:
+    if run.ok_calls == 0 and run.calls > 0:
         stop = "all_failed"
-    if loop_ok == 0:                                   # nothing learnt: keep the best seed
+    skipped = tuple(run.skipped)
+    if run.loop_ok == 0:                               # nothing learnt: keep the best seed
         if best_seed is not None:
             val, pt = best_seed
         else:
             val, pt = float("nan"), seed_list[0][0] if seed_list else (0.5, 0.5)
-        return OptimizeResult(tuple(pt), float(val), calls, points, values, stop,
-                              tuple(skipped), max_var, None)
+        return OptimizeResult(tuple(pt), float(val), run.calls, points, values, stop,
+                              skipped, max_var, None)
     mean = gp.mean
     j = int(np.argmax(mean))
     x, value, index = (float(cand[j, 0]), float(cand[j, 1])), float(mean[j]), j
     if continuous:
         x = _refine(gp, x, box, "mean")
         value, index = float(gp.predict(x)[0][0]), None
-    return OptimizeResult(x, value, calls, points, values, stop, tuple(skipped), max_var, index)
+    return OptimizeResult(x, value, run.calls, points, values, stop, skipped, max_var, index)
+
+
+def _check_inputs(acquisition, gp_mi_alpha, var_tol, n_max, bounds, candidates):
+    """-> (acquisition object, box, candidates array, continuous?) or ValueError."""
+    if isinstance(n_max, bool) or not isinstance(n_max, (int, np.integer)) or n_max < 1:
+        raise ValueError(f"n_max (evaluation budget) must be an integer >= 1, got {n_max!r}")
+    if not (isinstance(var_tol, (int, float)) and math.isfinite(var_tol) and var_tol >= 0):
+        raise ValueError(f"var_tol must be a finite number >= 0, got {var_tol!r}")
+    if not (math.isfinite(gp_mi_alpha) and gp_mi_alpha > 0):
+        raise ValueError(f"gp_mi_alpha must be > 0, got {gp_mi_alpha!r}")
+    if isinstance(acquisition, Acquisition):
+        acq = acquisition
+    else:
+        key = validate_method(acquisition, ACQUISITION_METHODS, "acquisition")
+        acq = get_acquisition(key, **({"alpha": gp_mi_alpha} if key == "gp_mi" else {}))
+    acq.reset()
+    box = _check_bounds(bounds)
+    continuous = isinstance(candidates, str) and candidates == "continuous"
+    if isinstance(candidates, str):
+        if candidates not in ("grid", "continuous"):
+            raise ValueError(f"candidates must be 'grid', 'continuous' or an (c, 2) array, "
+                             f"got {candidates!r}")
+        return acq, box, grid_candidates(bounds=box), continuous
+    cand = np.asarray(candidates, dtype=float)
+    if cand.ndim != 2 or cand.shape[1] != 2 or cand.shape[0] < 1 or not np.all(np.isfinite(cand)):
+        raise ValueError(f"candidates must be a finite array of shape (c, 2), c >= 1, "
+                         f"got shape {cand.shape}")
+    (u0, u1), (v0, v1) = box
+    if np.any((cand[:, 0] < u0) | (cand[:, 0] > u1) | (cand[:, 1] < v0) | (cand[:, 1] > v1)):
+        raise ValueError(f"candidates must lie inside bounds {box}")
+    return acq, box, cand, continuous
+
+
+class _Run:
+    """The objective calls of one decision: budget, failures, counters."""
+
+    def __init__(self, objective, n_max: int):
+        self.objective, self.n_max = objective, n_max
+        self.skipped: list[Skipped] = []
+        self.calls = 0          # objective calls, failed ones included
+        self.ok_calls = 0       # successful calls (seeds included)
+        self.loop_ok = 0        # successful acquisitions
+
+    def call(self, pt):
+        """-> value, or None (the failure recorded in :attr:`skipped`)."""
+        self.calls += 1
+        val, why = _call(self.objective, *pt)
+        if why is not None:
+            self.skipped.append(Skipped(pt, why))
+            return None
+        self.ok_calls += 1
+        return val
+
+    def add_seeds(self, gp, seed_list):
+        """Seeds into the model (known values cost no call) -> best (value, point) or None."""
+        best = None
+        for pt, val in seed_list:
+            if val is None:
+                if self.calls >= self.n_max:
+                    continue
+                val = self.call(pt)
+                if val is None:
+                    continue
+            elif not math.isfinite(val):
+                self.skipped.append(Skipped(pt, "seed value nan" if math.isnan(val)
+                                            else "seed value inf"))
+                continue
+            gp.add(pt, val)
+            if best is None or val > best[0]:
+                best = (val, pt)
+        return best
+
+    def loop(self, gp, acq, cand, var_floor: float, refine_box) -> str:
+        """Acquire, evaluate, add until a stop rule fires -> the stop reason."""
+        taken = np.zeros(cand.shape[0], dtype=bool)
+        while True:
+            if float(gp.var.max()) < var_floor:
+                return "var_tol"
+            if self.calls >= self.n_max:
+                return "budget"
+            score = acq.scores(gp)
+            score[taken] = -np.inf
+            i = int(np.argmax(score))
+            if not np.isfinite(score[i]):
+                return "candidates_exhausted"
+            taken[i] = True
+            pt = (float(cand[i, 0]), float(cand[i, 1]))
+            if refine_box is not None:
+                pt = _refine(gp, pt, refine_box, "var")
+            acq.chosen(gp, i)
+            val = self.call(pt)
+            if val is None:
+                continue
+            self.loop_ok += 1
+            gp.add(pt, val, index=None if refine_box is not None else i)
 
 
 @lru_cache(maxsize=1)

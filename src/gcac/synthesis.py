@@ -37,11 +37,17 @@ import cv2
 import numpy as np
 
 from ._image import check_image, downsample, full_scale, to_gray
+from ._registry import validate_method
 from .response.curve import ResponseCurve
 
-__all__ = ["Seed", "prepare_seed", "render", "exposure_ratio", "METHODS", "SATURATION"]
+__all__ = ["Seed", "prepare_seed", "render", "exposure_ratio", "METHODS", "SYNTHESIS_METHODS",
+           "SATURATION"]
 
-METHODS = ("lut", "kim2020", "linear")
+#: name -> the :class:`Seed` method that renders with it.
+SYNTHESIS_METHODS = {"lut": "_render_lut", "kim2020": "_render_kim2020",
+                     "linear": "_render_linear"}
+#: The names of :data:`SYNTHESIS_METHODS` (kept for callers of v0.1).
+METHODS = tuple(SYNTHESIS_METHODS)
 #: Default saturation threshold, fraction of full scale (SPEC: ``I_0 >= 1 - 2/255``).
 SATURATION = 1.0 - 2.0 / 255.0
 _FLOAT_BITS = 12
@@ -162,24 +168,32 @@ class Seed:
         ValueError
             Bad settings, unknown method, ``f_n <= 0``.
         """
+        render = getattr(self, SYNTHESIS_METHODS[validate_method(method, SYNTHESIS_METHODS,
+                                                                  "synthesis method")])
         k = exposure_ratio(seed_exposure_us, seed_gain_db, exposure_us, gain_db)
-        if method == "lut":
-            tab = self.table(k)
-            out = cv2.LUT(self.codes, tab) if self._is8 else tab.take(self.codes)
-        elif method == "linear":
-            out = self._scaled(k)
-        elif method == "kim2020":
-            if not (math.isfinite(f_n) and f_n > 0):
-                raise ValueError(f"f_n must be a finite number > 0, got {f_n!r}")
-            r = float(exposure_us) / float(seed_exposure_us)
-            m = max(self.mean, 1e-6)
-            k_t = float(self.curve.f(r * self.curve.inverse(m))) / m
-            k_g = (10.0 / f_n) ** ((gain_db - seed_gain_db) / 20.0)
-            out = self._scaled(k_t * k_g)
-        else:
-            raise ValueError(f"unknown synthesis method {method!r}; accepted: {', '.join(METHODS)}")
+        out = render(k, exposure_us, gain_db, seed_exposure_us, seed_gain_db, f_n)
         unknown = self.saturated if (k < 1.0 and self._any_saturated) else None
         return out, unknown
+
+    def _render_lut(self, k, *_) -> np.ndarray:
+        """SPEC 2: one lookup ``T_k[z]`` per pixel."""
+        tab = self.table(k)
+        return cv2.LUT(self.codes, tab) if self._is8 else tab.take(self.codes)
+
+    def _render_linear(self, k, *_) -> np.ndarray:
+        """The image scaled by ``k`` (no response curve)."""
+        return self._scaled(k)
+
+    def _render_kim2020(self, k, exposure_us, gain_db, seed_exposure_us, seed_gain_db,
+                        f_n) -> np.ndarray:
+        """The paper's ``K_t K_g`` scaling (:data:`K_T_NOTE`)."""
+        if not (math.isfinite(f_n) and f_n > 0):
+            raise ValueError(f"f_n must be a finite number > 0, got {f_n!r}")
+        r = float(exposure_us) / float(seed_exposure_us)
+        m = max(self.mean, 1e-6)
+        k_t = float(self.curve.f(r * self.curve.inverse(m))) / m
+        k_g = (10.0 / f_n) ** ((gain_db - seed_gain_db) / 20.0)
+        return self._scaled(k_t * k_g)
 
     def _scaled(self, factor: float) -> np.ndarray:
         out = self.image * np.float32(factor)
@@ -282,8 +296,7 @@ def render(seed, seed_exposure_us, seed_gain_db, exposure_us, gain_db, curve: Re
     unknown : ndarray of shape (h, w), bool, or None
         Only when ``return_mask``.
     """
-    if method not in METHODS:
-        raise ValueError(f"unknown synthesis method {method!r}; accepted: {', '.join(METHODS)}")
+    validate_method(method, SYNTHESIS_METHODS, "synthesis method")
     if isinstance(seed, Seed):
         if curve is not None and curve is not seed.curve:
             raise ValueError("seed was prepared with another response curve; pass the same "

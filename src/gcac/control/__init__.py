@@ -1,16 +1,21 @@
 """Exposure/gain controllers behind one interface: ``step(frame) -> Command``.
 
-``gcac.control.get("GT", **options)`` builds one by name; :func:`names` lists them.
+``gcac.control.get("GT", **options)`` builds one by (case-insensitive) name from
+:data:`CONTROLLER_METHODS`; :func:`names` lists them. Options are checked when the
+controller is built: a bad one is a ValueError naming it.
 """
 from __future__ import annotations
 
 import importlib
 
+from .._registry import validate_method
 from .base import Controller, ControllerBase, StepRecord
 
-__all__ = ["Controller", "ControllerBase", "StepRecord", "get", "names"]
+__all__ = ["Controller", "ControllerBase", "StepRecord", "get", "names", "controller_class",
+           "CONTROLLER_METHODS"]
 
-_REGISTRY = {
+#: name -> (module of this package, class name); imported on first use.
+CONTROLLER_METHODS = {
     "GT": ("gt", "GTController"),
     "T": ("t", "TController"),
     "AE": ("ae", "AEController"),
@@ -22,14 +27,16 @@ _REGISTRY = {
 
 def names() -> list[str]:
     """Names accepted by :func:`get`."""
-    return list(_REGISTRY)
+    return list(CONTROLLER_METHODS)
+
+
+def controller_class(name: str) -> type:
+    """The class registered under ``name`` (case-insensitive; ValueError listing the names)."""
+    module, cls = CONTROLLER_METHODS[validate_method(name, CONTROLLER_METHODS, "controller",
+                                                     ignore_case=True)]
+    return getattr(importlib.import_module(f"{__name__}.{module}"), cls)
 
 
 def get(name: str, **options) -> Controller:
     """A new controller by (case-insensitive) name, e.g. ``get("GT", bounds=cam.bounds)``."""
-    lookup = {k.lower(): k for k in _REGISTRY}
-    key = lookup.get(str(name).lower())
-    if key is None:
-        raise ValueError(f"unknown controller {name!r}; accepted: {', '.join(_REGISTRY)}")
-    module, cls = _REGISTRY[key]
-    return getattr(importlib.import_module(f"{__name__}.{module}"), cls)(**options)
+    return controller_class(name)(**options)

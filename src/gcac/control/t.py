@@ -1,12 +1,15 @@
 """``T``: the ICRA 2018 controller (Kim et al., "Exposure Control using Bayesian Optimization
 based on Entropy Weighted Image Gradient") -- exposure only, EWG, gain held fixed.
 
-The same machinery as :class:`~gcac.control.gt.GTController` (synthesis, GP-BO, online
-response fit, safe fallbacks) restricted to a line of candidates at the fixed gain.
+:class:`~gcac.control.gt.GTController` over a different search space: the line of the box
+at the fixed gain (:class:`~gcac.control.space.GainLine`), which owns the candidates, the
+unit mapping and where the anchors land. Everything else (synthesis, GP-BO, online
+response fit, safe fallbacks) is GT's.
 """
 from __future__ import annotations
 
 from .gt import GTController
+from .space import GainLine
 
 __all__ = ["TController"]
 
@@ -17,14 +20,18 @@ class TController(GTController):
     Parameters
     ----------
     gain_db : float, optional
-        The fixed gain (default: the bounds' minimum).
+        The fixed gain, inside the bounds' gain range (default: the bounds' minimum).
+    metric : str
+        As GT's, default ``"ewg"``.
     **kwargs
-        As :class:`~gcac.control.gt.GTController`; ``metric`` defaults to ``"ewg"``.
+        As :class:`~gcac.control.gt.GTController`.
     """
 
     name = "T"
-    fixed_gain = True
 
-    def __init__(self, **kwargs):
-        kwargs.setdefault("metric", "ewg")
-        super().__init__(**kwargs)
+    def __init__(self, *, gain_db: float | None = None, metric: str = "ewg", **kwargs):
+        self.gain_db = gain_db
+        super().__init__(metric=metric, **kwargs)
+
+    def _make_space(self) -> GainLine:
+        return GainLine(self.bounds, gain_db=self.gain_db, log_exposure=self.log_exposure)

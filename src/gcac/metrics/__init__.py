@@ -13,7 +13,7 @@ name                 what                                        higher is bette
 ``entropy``          Lu 2010 global histogram entropy             yes
 ===================  ==========================================  ================
 
-Dispatch by name with :func:`get`; :func:`objective` wraps any metric so that larger is
+Dispatch by name with :func:`get` (the registry is :data:`METRIC_METHODS`); :func:`objective` wraps any metric so that larger is
 better (a distance is negated), which is what controllers and sweeps maximise.
 
 Fast paths for images that are already prepared (2-D float32 in [0, 1], small):
@@ -24,6 +24,8 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+from .._registry import validate_method
+
 from .entropy import entropy
 from .ewg import ewg, ewg_details, ewg_prepared
 from .intensity import mean_intensity
@@ -33,50 +35,53 @@ from .zhang2017 import zhang2017, zhang2017_details
 
 __all__ = ["ewg", "ewg_details", "ewg_prepared", "newg", "newg_details", "newg_prepared",
            "shim2014", "shim2014_map", "zhang2017", "zhang2017_details", "mean_intensity",
-           "entropy", "get", "names", "higher_is_better", "objective"]
+           "entropy", "get", "names", "higher_is_better", "objective", "METRIC_METHODS",
+           "PREPARED_METRIC_METHODS", "DISTANCES"]
 
 # The package attributes ``ewg``/``newg`` are the functions (they shadow the submodules);
 # hang the fast paths on them so ``gcac.metrics.newg.newg_prepared`` also resolves.
 newg.newg_prepared = newg_prepared
 ewg.ewg_prepared = ewg_prepared
 
-#: name -> (function, higher_is_better)
-_REGISTRY: dict[str, tuple[Callable[..., float], bool]] = {
-    "newg": (newg, True),
-    "ewg": (ewg, True),
-    "shim2014": (shim2014, True),
-    "zhang2017": (zhang2017, True),
-    "mean_intensity": (mean_intensity, False),
-    "entropy": (entropy, True),
+#: name -> metric function ``fn(image, *, bits=None, max_side=320, ...) -> float``.
+METRIC_METHODS: dict[str, Callable[..., float]] = {
+    "newg": newg,
+    "ewg": ewg,
+    "shim2014": shim2014,
+    "zhang2017": zhang2017,
+    "mean_intensity": mean_intensity,
+    "entropy": entropy,
+}
+#: The registered metrics that are distances (smaller is better).
+DISTANCES = frozenset({"mean_intensity"})
+#: Fast paths on prepared images (2-D float32 in [0, 1], ``saturated`` mask) that an
+#: optimizer scores renders with: name -> (function, noise-aware). A noise-aware one takes
+#: the SNR in dB as its second argument and NEWG's ``kappa`` / ``snr_ref``.
+PREPARED_METRIC_METHODS: dict[str, tuple[Callable[..., float], bool]] = {
+    "newg": (newg_prepared, True),
+    "ewg": (ewg_prepared, False),
 }
 
 
 def names() -> tuple[str, ...]:
     """Names of the registered metrics, in a fixed order."""
-    return tuple(_REGISTRY)
-
-
-def _entry(name: str) -> tuple[Callable[..., float], bool]:
-    try:
-        return _REGISTRY[name]
-    except (KeyError, TypeError):
-        raise ValueError(f"unknown metric {name!r}; known: {', '.join(_REGISTRY)}") from None
+    return tuple(METRIC_METHODS)
 
 
 def get(name: str) -> Callable[..., float]:
     """The metric function registered under ``name`` (ValueError listing the known ones)."""
-    return _entry(name)[0]
+    return METRIC_METHODS[validate_method(name, METRIC_METHODS, "metric")]
 
 
 def higher_is_better(name: str) -> bool:
     """Whether a larger value of metric ``name`` means a better image."""
-    return _entry(name)[1]
+    return validate_method(name, METRIC_METHODS, "metric") not in DISTANCES
 
 
 def objective(name: str) -> Callable[..., float]:
     """``fn(image, **kwargs) -> float`` to *maximise*: the metric, negated if a distance."""
-    fn, higher = _entry(name)
-    if higher:
+    fn = get(name)
+    if higher_is_better(name):
         return fn
 
     def negated(image, *args, **kwargs) -> float:

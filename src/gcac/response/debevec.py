@@ -21,12 +21,10 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .._image import check_image, full_scale, to_gray
+from .._registry import validate_method
 from .curve import ResponseCurve
 
-__all__ = ["fit_debevec", "check_stack"]
-
-METHODS = ("auto", "opencv", "lstsq")
-
+__all__ = ["fit_debevec", "check_stack", "DEBEVEC_METHODS"]
 
 def check_stack(images, exposures_us, *, bits=None, mask=None):
     """Validate a bracketed stack; return (gray images (P, H, W), exposures_us (P,), mask).
@@ -227,8 +225,7 @@ def fit_debevec(images, exposures_us, *, bits: int = 8, mask=None, samples: int 
         Bad stack (see :func:`check_stack`), ``method="opencv"`` on a non-uint8 stack,
         unknown ``method``, too few samples.
     """
-    if method not in METHODS:
-        raise ValueError(f"unknown method {method!r}; accepted: {', '.join(METHODS)}")
+    method = validate_method(method, DEBEVEC_METHODS, "method")
     if samples < 16:
         raise ValueError(f"samples must be >= 16, got {samples}")
     stack, t_us, mask = check_stack(images, exposures_us, bits=bits, mask=mask)
@@ -241,13 +238,30 @@ def fit_debevec(images, exposures_us, *, bits: int = 8, mask=None, samples: int 
     rng = np.random.default_rng(seed)
     flat = stack.reshape(stack.shape[0], -1)
     z = flat[:, _sample_pixels(stack, mask, samples, rng)]
-    if method == "opencv" or (method == "auto" and is8):
-        g = _fit_opencv(z, t_us, smoothness)
-        return _to_curve(g, _observed(z / 255.0, 256), name="debevec-opencv")
-    scale = full_scale(stack.dtype, bits)
-    nodes = levels or (256 if is8 else min(2 ** bits, 1024))
-    if nodes < 3:
-        raise ValueError(f"levels must be >= 3, got {nodes}")
+    if method == "auto":
+        method = "opencv" if is8 else "lstsq"
+    return DEBEVEC_METHODS[method](z, t_us, smoothness=smoothness,
+                                   scale=full_scale(stack.dtype, bits),
+                                   levels=levels or (256 if is8 else min(2 ** bits, 1024)))
+
+
+def _solve_opencv(z, t_us, *, smoothness, **_) -> ResponseCurve:
+    """OpenCV's ``CalibrateDebevec`` (uint8 samples ``z``)."""
+    g = _fit_opencv(z, t_us, smoothness)
+    return _to_curve(g, _observed(z / 255.0, 256), name="debevec-opencv")
+
+
+def _solve_lstsq(z, t_us, *, smoothness, scale, levels) -> ResponseCurve:
+    """Our sparse least squares over ``levels`` nodes of ``g``."""
+    if levels < 3:
+        raise ValueError(f"levels must be >= 3, got {levels}")
     u = z.astype(float) / scale
-    g = _fit_lstsq(u, t_us, nodes, smoothness)
-    return _to_curve(g, _observed(u, nodes), name="debevec-lstsq")
+    g = _fit_lstsq(u, t_us, levels, smoothness)
+    return _to_curve(g, _observed(u, levels), name="debevec-lstsq")
+
+
+#: name -> solver of sampled pixel values; ``"auto"``: OpenCV for uint8 stacks, our least
+#: squares otherwise.
+DEBEVEC_METHODS = {"auto": None, "opencv": _solve_opencv, "lstsq": _solve_lstsq}
+#: The names of :data:`DEBEVEC_METHODS` (kept for callers of v0.1).
+METHODS = tuple(DEBEVEC_METHODS)

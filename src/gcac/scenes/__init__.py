@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .._registry import validate_method
 from . import light, paths
 from ._scene import PHOTONS_PER_LUX_S, Scene
 from .corridor import corridor
@@ -26,7 +27,7 @@ from .static import flat, static
 from .sunset import sunset
 from .tunnel import tunnel
 
-__all__ = ["Scene", "PHOTONS_PER_LUX_S", "get", "names", "from_file", "load_hdr", "memorial",
+__all__ = ["Scene", "PHOTONS_PER_LUX_S", "SCENE_METHODS", "get", "names", "from_file", "load_hdr", "memorial",
            "office", "corridor", "sunset", "tunnel", "static", "flat", "light", "paths"]
 
 #: Where the real data lives beside the project (``../shared/data``), for "memorial".
@@ -41,13 +42,14 @@ def memorial(*, lux: float = 100.0, path: str | Path | None = None, **kwargs) ->
     return from_file(file, lux=lux, name="memorial", **kwargs)
 
 
-_REGISTRY = {"office": office, "corridor": corridor, "sunset": sunset, "tunnel": tunnel,
-             "static": static, "flat": flat, "memorial": memorial}
+#: name -> scene builder ``fn(**params) -> Scene``.
+SCENE_METHODS = {"office": office, "corridor": corridor, "sunset": sunset, "tunnel": tunnel,
+                 "static": static, "flat": flat, "memorial": memorial}
 
 
 def names() -> tuple[str, ...]:
     """Names :func:`get` accepts (sorted)."""
-    return tuple(sorted(_REGISTRY))
+    return tuple(sorted(SCENE_METHODS))
 
 
 def get(name: str | Path, **params) -> Scene:
@@ -63,12 +65,14 @@ def get(name: str | Path, **params) -> Scene:
     if isinstance(name, Scene):
         return name.replace(**params) if params else name
     key = str(name)
-    if key in _REGISTRY:
-        try:
-            return _REGISTRY[key](**params)
-        except TypeError as exc:
-            raise ValueError(f"scene {key!r}: {exc}") from exc
-    if Path(key).suffix.lower() in (".hdr", ".pic", ".exr") or Path(key).is_file():
+    if key not in SCENE_METHODS and (Path(key).suffix.lower() in (".hdr", ".pic", ".exr")
+                                     or Path(key).is_file()):
         return from_file(key, **params)
-    raise ValueError(f"unknown scene {key!r}; accepted: one of {', '.join(names())} or the "
-                     "path of a radiance map (.hdr)")
+    try:
+        key = validate_method(key, names(), "scene")
+    except ValueError as exc:
+        raise ValueError(f"{exc}; or the path of a radiance map (.hdr)") from None
+    try:
+        return SCENE_METHODS[key](**params)
+    except TypeError as exc:
+        raise ValueError(f"scene {key!r}: {exc}") from exc

@@ -1,0 +1,131 @@
+"""``OnlineCalibration``: the camera response fitted online from two real frames.
+
+Two frames at the same gain and different exposures, intensities paired by quantile
+(:func:`gcac.response.fit_online`). The paper takes them at the exposure bounds
+(``calibration="bounds"``, often mostly black or saturated at one end, which leaves few
+usable levels); by default (``"adaptive"``) the current frame is paired with one two
+stops toward mid-grey, which keeps most levels unclipped in both. Targets are snapped to
+the camera's increments (what it will really be sent). A fit that fails, or a camera that
+does not apply the calibration exposures within ``settle_frames + 4`` frames, falls back
+to a linear response: the controller never locks up waiting.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .._image import downsample, to_float, to_gray
+from ..response.online import MODELS
+from ..types import Command
+from ._options import check_choice
+
+__all__ = ["OnlineCalibration", "CalibrationStep", "CALIBRATIONS", "ONLINE_MODELS"]
+
+#: Accepted ``calibration`` values.
+CALIBRATIONS = ("adaptive", "bounds")
+#: The models of :func:`gcac.response.fit_online` that need no EMoR basis (the
+#: controller has none to give).
+ONLINE_MODELS = tuple(m for m in MODELS if not m.startswith("emor"))
+
+
+@dataclass(frozen=True)
+class CalibrationStep:
+    """One frame of the calibration: a ``command`` to go on with, or the fitted ``curve``
+    (then ``command`` is None); ``note`` says which, for the step record."""
+
+    command: Command | None
+    curve: object
+    note: str
+
+
+class OnlineCalibration:
+    """Collects the two calibration frames and fits the response.
+
+    Parameters
+    ----------
+    calibration : {"adaptive", "bounds"}
+        Where the two frames are taken (module docstring).
+    online_model : {"gamma", "gamma_black"}
+        Curve model of :func:`gcac.response.fit_online`.
+
+    Raises
+    ------
+    ValueError
+        An unknown ``calibration`` or ``online_model`` (the message lists the accepted).
+    """
+
+    def __init__(self, *, calibration: str = "adaptive", online_model: str = "gamma"):
+        self.calibration = check_choice("calibration", calibration, CALIBRATIONS)
+        self.online_model = check_choice("online_model", online_model, ONLINE_MODELS)
+        self.reset()
+
+    def reset(self) -> None:
+        """Start over: no frames collected, no targets."""
+        self._frames: list = []
+        self._targets: tuple = ()
+        self._wait = 0
+
+    def targets(self, frame, image, bits, bounds) -> tuple[float, float]:
+        """The two exposures of the fit (us, at one gain), snapped to the camera's steps."""
+        def snap(t: float) -> float:
+            return float(bounds.clip(Command(t, bounds.gain_db_min)).exposure_us)
+
+        if self.calibration == "bounds":
+            return snap(bounds.exposure_us_min), snap(bounds.exposure_us_max)
+        t0 = snap(frame.exposure_us)
+        mean = float(to_float(downsample(to_gray(image), 64), bits).mean())
+        up = snap(min(t0 * 4.0, bounds.exposure_us_max))
+        down = snap(max(t0 / 4.0, bounds.exposure_us_min))
+        # Two stops toward mid-grey; the other way when the box does not allow it; the
+        # larger ratio when neither direction has two stops.
+        if up / t0 >= 2.0 and (mean < 0.5 or t0 / down < 2.0):
+            second = up
+        elif t0 / down >= 2.0:
+            second = down
+        else:
+            second = up if up / t0 >= t0 / down else down
+        return t0, second
+
+    def step(self, frame, image, bits, *, bounds, gain_db: float,
+             settle_frames: int) -> CalibrationStep:
+        """Take ``frame`` if it is at the exposure wanted; fit once two are in.
+
+        Parameters
+        ----------
+        frame : Frame
+        image : ndarray
+            The frame's checked image.
+        bits : int or None
+            Significant bits of a uint16 image.
+        bounds : Bounds
+        gain_db : float
+            The gain the calibration frames are commanded at.
+        settle_frames : int
+            The controller's settling; ``settle_frames + 4`` frames off target give up.
+        """
+        from ..response import ResponseCurve, fit_online
+        if not self._targets:
+            self._targets = self.targets(frame, image, bits, bounds)
+        want = self._targets[len(self._frames)]
+        if abs(frame.exposure_us - want) <= 0.02 * want + 1.0:
+            self._frames.append((image, float(frame.exposure_us), float(frame.gain_db), bits))
+            self._wait = 0
+        else:
+            self._wait += 1
+        if len(self._frames) == 2:
+            (ia, ta, ga, bits_a), (ib, tb, gb, _) = self._frames
+            self.reset()
+            try:
+                curve = fit_online(ia, ta, ib, tb, gain_a_db=ga, gain_b_db=gb,
+                                   bits=bits_a or 8, model=self.online_model)
+                return CalibrationStep(None, curve, f"response fitted online ({curve.name})")
+            except Exception as exc:  # noqa: BLE001 - any failed fit falls back, never locks up
+                return CalibrationStep(None, ResponseCurve.linear(),
+                                       f"fallback: online response fit failed ({exc}); using linear")
+        if self._wait > settle_frames + 4:
+            self.reset()
+            return CalibrationStep(None, ResponseCurve.linear(),
+                                   "fallback: the camera did not apply the calibration "
+                                   "exposures; using a linear response")
+        want = self._targets[len(self._frames)]
+        return CalibrationStep(Command(want, gain_db),  None,
+                               f"calibrating response: frame {len(self._frames) + 1}/2 at {want:.0f} us")

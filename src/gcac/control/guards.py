@@ -1,0 +1,72 @@
+"""``ClipGuard``: frames too clipped to optimise over step the exposure amount instead.
+
+A frame with more than ``clipped_fraction`` of its (seed) pixels black or white carries no
+information to optimise over: the exposure amount is stepped by ``clipped_factor`` (up
+when black, down when white) until the image is back in range. A frame with more than
+``white_guard`` of its pixels saturated steps down by half: a saturated pixel cannot be
+rendered darker (SPEC 2 marks it unknown), so from such a seed every darker candidate
+looks no better and the optimizer would stay overexposed.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ._options import check_number
+
+__all__ = ["ClipGuard"]
+
+#: A seed pixel at or below this level counts as black.
+BLACK_LEVEL = 2.0 / 255.0
+
+
+class ClipGuard:
+    """The clipped-frame fallback of the synthesis controllers.
+
+    Parameters
+    ----------
+    clipped_fraction : float
+        Fraction of black or white pixels in (0, 1] beyond which the frame is clipped.
+    clipped_factor : float
+        Exposure-amount step of a clipped frame (> 1): x factor when black, / when white.
+    white_guard : float
+        Fraction of saturated pixels in (0, 1] beyond which the amount is halved.
+
+    Raises
+    ------
+    ValueError
+        An option outside its range (the message names it).
+    """
+
+    def __init__(self, *, clipped_fraction: float = 0.9, clipped_factor: float = 4.0,
+                 white_guard: float = 0.4):
+        self.clipped_fraction = check_number("clipped_fraction", clipped_fraction, lo=0,
+                                             hi=1, lo_open=True)
+        self.clipped_factor = check_number("clipped_factor", clipped_factor, lo=1, lo_open=True)
+        self.white_guard = check_number("white_guard", white_guard, lo=0, hi=1, lo_open=True)
+
+    def reset(self) -> None:
+        """Stateless: nothing to forget."""
+
+    def step(self, seed) -> tuple[float, str] | None:
+        """``(factor, note)`` for the exposure amount when ``seed`` is too clipped, else None.
+
+        Parameters
+        ----------
+        seed : Seed
+            The prepared frame (:func:`gcac.synthesis.prepare_seed`): ``image`` (h, w) in
+            [0, 1] and its ``saturated`` mask.
+        """
+        dark = float(np.mean(seed.image <= BLACK_LEVEL))
+        white = float(np.mean(seed.saturated))
+        if not (dark > self.clipped_fraction
+                or white > min(self.white_guard, self.clipped_fraction)):
+            return None
+        if dark > self.clipped_fraction and dark > white:
+            factor = self.clipped_factor
+        elif white > self.clipped_fraction:
+            factor = 1.0 / self.clipped_factor
+        else:
+            factor = 0.5
+        note = (f"fallback: {100 * max(dark, white):.0f} % of pixels "
+                f"{'black' if factor > 1 else 'white'}; exposure amount x{factor:g}")
+        return factor, note

@@ -1,0 +1,98 @@
+"""``RenderedMetric``: a candidate's score is the metric of the seed rendered there.
+
+The metric comes from :data:`gcac.metrics.PREPARED_METRIC_METHODS` (the fast paths on
+prepared images); a noise-aware one (NEWG) also gets the SNR the sensor model predicts
+at the candidate's gain (SPEC 1): the ISO SNR (a function of gain alone, cached), or the
+photon SNR from the candidate's exposure and the seed's level.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .. import metrics
+from ..noise import IMX174, SensorModel, predict_snr_db
+from ._options import check_choice, check_instance, check_number
+
+__all__ = ["RenderedMetric", "SNR_DEFINITIONS"]
+
+#: Accepted ``snr`` values (SPEC 1).
+SNR_DEFINITIONS = ("iso", "photon")
+_CACHE_SIZE = 4096
+
+
+class RenderedMetric:
+    """Scores renders of a seed with a registered metric.
+
+    Parameters
+    ----------
+    metric : str
+        A name of :data:`gcac.metrics.PREPARED_METRIC_METHODS` ("newg", "ewg").
+    sensor : SensorModel, optional
+        Noise model of the SNR term (default IMX174-like).
+    snr : {"iso", "photon"}
+        SNR definition (SPEC 1).
+    snr_level : float
+        Output level of the ISO SNR, fraction of full scale in (0, 1).
+    kappa, snr_ref : float
+        NEWG's weights (> 0; SPEC 1).
+
+    Raises
+    ------
+    ValueError
+        An option outside what is accepted (the message names it).
+    """
+
+    def __init__(self, metric: str = "newg", *, sensor=None, snr: str = "iso",
+                 snr_level: float = 0.18, kappa: float = 5.0, snr_ref: float = 20.0):
+        self.metric = check_choice("metric", metric, metrics.PREPARED_METRIC_METHODS)
+        self._fn, self._noise_aware = metrics.PREPARED_METRIC_METHODS[metric]
+        self.sensor = IMX174 if check_instance("sensor", sensor, SensorModel,
+                                               "a gcac.noise.SensorModel") is None else sensor
+        self.snr = check_choice("snr", snr, SNR_DEFINITIONS)
+        self.snr_level = check_number("snr_level", snr_level, lo=0, hi=1, lo_open=True,
+                                      hi_open=True)
+        self.kappa = check_number("kappa", kappa, lo=0, lo_open=True)
+        self.snr_ref = check_number("snr_ref", snr_ref, lo=0, lo_open=True)
+        self.reset()
+
+    def reset(self) -> None:
+        """Empty the SNR cache."""
+        self._snr_cache: dict = {}      # ISO SNR by gain (a function of gain alone)
+
+    def scorer(self, seed, t0: float, g0: float, timers: dict):
+        """``score(exposure_us, gain_db) -> metric`` of ``seed`` (captured at ``t0`` us,
+        ``g0`` dB) rendered there; adds render and metric time (s) to
+        ``timers["synthesis"]`` and ``timers["metric"]``."""
+        seed_level = None
+        if self._noise_aware and self.snr == "photon":
+            seed_level = float(np.mean(seed.linear))
+        fn, noise_aware = self._fn, self._noise_aware
+
+        def score(exposure_us: float, gain_db: float) -> float:
+            ts = time.perf_counter()
+            img, mask = seed.render(exposure_us, gain_db, seed_exposure_us=t0, seed_gain_db=g0)
+            tm = time.perf_counter()
+            if noise_aware:
+                value = fn(img, self._snr_db(exposure_us, gain_db, t0, g0, seed_level),
+                           kappa=self.kappa, snr_ref=self.snr_ref, saturated=mask)
+            else:
+                value = fn(img, saturated=mask)
+            te = time.perf_counter()
+            timers["synthesis"] += tm - ts
+            timers["metric"] += te - tm
+            return float(value)
+        return score
+
+    def _snr_db(self, exposure_us, gain_db, t0, g0, seed_level) -> float:
+        if self.snr == "photon":
+            return predict_snr_db(gain_db, sensor=self.sensor, snr="photon",
+                                  exposure_us=exposure_us, seed_exposure_us=t0,
+                                  seed_gain_db=g0, seed_level=seed_level)
+        snr_db = self._snr_cache.get(gain_db)
+        if snr_db is None:
+            snr_db = predict_snr_db(gain_db, sensor=self.sensor, level=self.snr_level)
+            if len(self._snr_cache) < _CACHE_SIZE:
+                self._snr_cache[gain_db] = snr_db
+        return snr_db
