@@ -19,10 +19,10 @@ Registry: :data:`ACQUISITION_METHODS` (name -> class), :func:`get`.
 >>> import numpy as np
 >>> from types import SimpleNamespace
 >>> posterior = SimpleNamespace(var=np.array([0.2, 0.9, 0.5]), mean_std=np.array([1.0, -1.0, 0.5]))
->>> MaxVariance().scores(posterior)
-array([0.2, 0.9, 0.5])
->>> int(np.argmax(GPMI().scores(posterior)))
+>>> int(np.argmax(MaxVariance().scores(posterior)))     # the most uncertain candidate
 1
+>>> int(np.argmax(GPMI().scores(posterior)))            # GP-MI trades some variance for mean
+2
 """
 from __future__ import annotations
 

@@ -235,6 +235,21 @@ def prepare_seed(image, curve: ResponseCurve, *, bits: int | None = None,
     ValueError
         Bad image (dtype, shape, NaN, values above ``bits``), ``curve`` not a
         ResponseCurve, ``saturation`` outside (0, 1].
+
+    Examples
+    --------
+    A 16 x 8 ramp with a linear response, rendered at twice its exposure: twice as bright,
+    and nothing unknown (no pixel was saturated and the render is brighter):
+
+    >>> import numpy as np
+    >>> from gcac.response import ResponseCurve
+    >>> frame = np.tile(np.arange(0, 256, 16, dtype=np.uint8), (8, 1))
+    >>> seed = prepare_seed(frame, ResponseCurve.linear())
+    >>> seed
+    Seed(16x8, 8-bit, 'linear', 0 saturated)
+    >>> image, unknown = seed.render(2000.0, 0.0, seed_exposure_us=1000.0, seed_gain_db=0.0)
+    >>> image[0, :4].astype(float).round(3).tolist(), unknown is None
+    ([0.0, 0.125, 0.251, 0.376], True)
     """
     if not isinstance(curve, ResponseCurve):
         raise ValueError(f"curve must be a ResponseCurve, got {type(curve).__name__}")

@@ -15,6 +15,7 @@ import math
 
 from .._image import to_float, to_gray
 from ..types import Command, Frame
+from ._options import check_number
 from .base import ControllerBase, StepRecord
 
 __all__ = ["AEController", "split_exposure_amount"]
@@ -61,13 +62,9 @@ class AEController(ControllerBase):
     name = "AE"
 
     def __init__(self, *, target: float = 0.5, k: float = 0.2, max_factor: float = 4.0, **kwargs):
-        if not 0 < target < 1:
-            raise ValueError(f"target must be in (0, 1), got {target}")
-        if not 0 < k <= 1:
-            raise ValueError(f"k must be in (0, 1], got {k}")
-        if not max_factor > 1:
-            raise ValueError(f"max_factor must be > 1, got {max_factor}")
-        self.target, self.k, self.max_factor = target, k, max_factor
+        self.target = check_number("target", target, lo=0, hi=1, lo_open=True, hi_open=True)
+        self.k = check_number("k", k, lo=0, hi=1, lo_open=True)
+        self.max_factor = check_number("max_factor", max_factor, lo=1, lo_open=True)
         super().__init__(**kwargs)
 
     def _decide(self, frame: Frame, image, record: StepRecord) -> Command:

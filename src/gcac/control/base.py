@@ -24,6 +24,7 @@ import numpy as np
 
 from .._image import check_image
 from ..types import Bounds, Command, Frame
+from ._options import check_instance, check_int, check_number
 
 __all__ = ["Controller", "ControllerBase", "StepRecord"]
 
@@ -100,15 +101,13 @@ class ControllerBase:
 
     def __init__(self, *, bounds: Bounds | None = None, settle_frames: int = 1,
                  max_step_stops: float | None = None, max_step_db: float | None = None):
-        if not isinstance(settle_frames, (int, np.integer)) or settle_frames < 0:
-            raise ValueError(f"settle_frames must be an integer >= 0, got {settle_frames!r}")
-        for label, value in (("max_step_stops", max_step_stops), ("max_step_db", max_step_db)):
-            if value is not None and not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{label} must be > 0 or None, got {value!r}")
-        self.bounds = Bounds() if bounds is None else bounds
-        self.settle_frames = int(settle_frames)
-        self.max_step_stops = max_step_stops
-        self.max_step_db = max_step_db
+        self.bounds = Bounds() if check_instance("bounds", bounds, Bounds,
+                                                 "a gcac.types.Bounds") is None else bounds
+        self.settle_frames = check_int("settle_frames", settle_frames, lo=0)
+        self.max_step_stops = check_number("max_step_stops", max_step_stops, lo=0,
+                                           lo_open=True, none_ok=True)
+        self.max_step_db = check_number("max_step_db", max_step_db, lo=0, lo_open=True,
+                                        none_ok=True)
         self.last_record: StepRecord | None = None
         self.reset()
 

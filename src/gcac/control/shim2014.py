@@ -20,6 +20,7 @@ import numpy as np
 
 from .._image import downsample, to_float, to_gray
 from ..types import Command, Frame
+from ._options import check_instance, check_int, check_number
 from .base import ControllerBase, StepRecord
 
 __all__ = ["Shim2014Controller", "GAMMAS"]
@@ -37,7 +38,9 @@ class Shim2014Controller(ControllerBase):
     gain_db : float, optional
         Gain held fixed (default: the bounds' minimum).
     max_side : int
-        Working size of the metric (longer side, pixels).
+        Working size of the metric (longer side, pixels, >= 8).
+    curve : ResponseCurve, optional
+        Accepted for a uniform CLI and unused: the method works on the frame's intensities.
     **kwargs
         ControllerBase options.
     """
@@ -46,10 +49,14 @@ class Shim2014Controller(ControllerBase):
 
     def __init__(self, *, kp: float = 0.8, gain_db: float | None = None, max_side: int = 320,
                  curve=None, **kwargs):
-        if not kp > 0:
-            raise ValueError(f"kp must be > 0, got {kp}")
-        self.kp, self.gain_db, self.max_side = kp, gain_db, max_side
+        from ..response import ResponseCurve
+        check_instance("curve", curve, ResponseCurve, "a gcac.response.ResponseCurve")
+        self.kp = check_number("kp", kp, lo=0, lo_open=True)
+        self.max_side = check_int("max_side", max_side, lo=8)
         super().__init__(**kwargs)
+        b = self.bounds
+        self.gain_db = check_number("gain_db", gain_db, lo=b.gain_db_min, hi=b.gain_db_max,
+                                    none_ok=True)
         self._dense = np.linspace(GAMMAS[0], GAMMAS[-1], 200)
 
     def _decide(self, frame: Frame, image, record: StepRecord) -> Command:

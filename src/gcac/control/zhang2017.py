@@ -20,6 +20,7 @@ import math
 import time
 
 from ..types import Command, Frame
+from ._options import check_instance, check_int, check_number
 from .base import ControllerBase, StepRecord
 
 __all__ = ["Zhang2017Controller"]
@@ -49,13 +50,15 @@ class Zhang2017Controller(ControllerBase):
     def __init__(self, *, curve=None, step: float = 1.0, max_log_step: float = 0.5,
                  h: float = 0.15, gain_step_db: float = 1.0, gain_release: float = 0.5,
                  synth_max_side: int = 160, **kwargs):
-        if not (step > 0 and max_log_step > 0 and h > 0):
-            raise ValueError("step, max_log_step and h must be > 0")
         from ..response import ResponseCurve
+        curve = check_instance("curve", curve, ResponseCurve, "a gcac.response.ResponseCurve")
         self.curve = ResponseCurve.linear() if curve is None else curve
-        self.step_size, self.max_log_step, self.h = step, max_log_step, h
-        self.gain_step_db, self.gain_release = gain_step_db, gain_release
-        self.synth_max_side = synth_max_side
+        self.step_size = check_number("step", step, lo=0, lo_open=True)
+        self.max_log_step = check_number("max_log_step", max_log_step, lo=0, lo_open=True)
+        self.h = check_number("h", h, lo=0, lo_open=True)
+        self.gain_step_db = check_number("gain_step_db", gain_step_db, lo=0)
+        self.gain_release = check_number("gain_release", gain_release, lo=0, hi=1)
+        self.synth_max_side = check_int("synth_max_side", synth_max_side, lo=8)
         super().__init__(**kwargs)
 
     def _decide(self, frame: Frame, image, record: StepRecord) -> Command:

@@ -93,6 +93,18 @@ def newg(image, snr_db: float | None = None, *, bits: int | None = None,
     ------
     ValueError
         On an image or parameter outside what is accepted.
+
+    Examples
+    --------
+    A textured image scores above a flat one, and the same image scores higher when its
+    SNR is higher (less noise penalty):
+
+    >>> import numpy as np
+    >>> texture = (np.random.default_rng(0).random((120, 160)) * 255).astype(np.uint8)
+    >>> round(newg(texture, 30.0), 4), newg(np.full((120, 160), 128, np.uint8), 30.0)
+    (0.0339, 0.0)
+    >>> newg(texture, 30.0) > newg(texture, 10.0)
+    True
     """
     params = check_params(**params)
     image = check_image(image, bits=bits)

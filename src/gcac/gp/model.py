@@ -31,36 +31,12 @@ the point is treated as slightly noisier (jitter), counted in :attr:`n_jitter`.
 """
 from __future__ import annotations
 
-import io
-import json
 import math
-import os
 from dataclasses import asdict, dataclass, field
-from importlib import resources
-from pathlib import Path
 
 import numpy as np
-from scipy import linalg, optimize
 
-from ._files import read_text
-
-__all__ = [
-    "HyperParams",
-    "GaussianProcess",
-    "MetricGrid",
-    "se_kernel",
-    "fit_hyperparams",
-    "log_marginal_likelihood",
-    "load_metric_grid",
-    "load_hyperparams",
-    "save_hyperparams",
-    "default_hyperparams",
-    "default_params_path",
-    "PARAMS_ENV",
-]
-
-#: Environment variable naming the hyper-parameter file ``gcac run`` reads.
-PARAMS_ENV = "GCAC_GP_PARAMS"
+__all__ = ["HyperParams", "GaussianProcess", "se_kernel"]
 
 
 def _check_positive(name: str, value) -> float:
@@ -173,6 +149,18 @@ class GaussianProcess:
         running standard deviation of the observed values (1 until two differ).
     min_pivot : float
         Jitter floor of a Cholesky pivot, relative to ``signal_var``.
+
+    Examples
+    --------
+    Two observations; the posterior over three candidates (the third is far from both:
+    the prior mean, the running mean of the values, and the prior variance):
+
+    >>> gp = GaussianProcess((0.1, 0.3), 1.0, 1e-3,
+    ...                      candidates=[[0.0, 0.0], [0.5, 0.5], [1.0, 1.0]])
+    >>> gp.add((0.5, 0.5), 2.0)
+    >>> gp.add((0.0, 0.0), 1.0)
+    >>> gp.mean.round(3).tolist(), gp.var.round(3).tolist()
+    ([1.0, 2.0, 1.5], [0.001, 0.001, 1.0])
     """
 
     def __init__(self, length_scales, signal_var, noise_var, *, candidates=None,
@@ -400,280 +388,3 @@ class GaussianProcess:
         da = np.einsum("ij,kjd->kid", Linv, dk)                    # (k, n, 2)
         gvar = -2.0 * np.einsum("kn,knd->kd", a, da)
         return mean, var, gmean, gvar
-
-
-# ----------------------------------------------------------------------------------
-# offline fit
-# ----------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class MetricGrid:
-    """A full exposure x gain sweep of a metric.
-
-    Attributes
-    ----------
-    values : ndarray of shape (n_gain, n_exposure)
-        Metric values; rows are gain, columns exposure (the authors' CSV layout).
-    exposure_us : ndarray of shape (n_exposure,)
-        Column settings (microseconds), increasing.
-    gain_db : ndarray of shape (n_gain,)
-        Row settings (dB), increasing.
-    name : str
-    """
-
-    values: np.ndarray
-    exposure_us: np.ndarray
-    gain_db: np.ndarray
-    name: str = ""
-
-    def unit_axes(self, *, log_exposure: bool = False):
-        """Grid coordinates in the unit square of the grid's own range: ``(u (n_exp,), v (n_gain,))``."""
-        t = np.log(self.exposure_us) if log_exposure else self.exposure_us
-        u = (t - t[0]) / (t[-1] - t[0])
-        v = (self.gain_db - self.gain_db[0]) / (self.gain_db[-1] - self.gain_db[0])
-        return u, v
-
-    def interpolator(self):
-        """The grid as a function of the unit square: ``f(u, v) -> float``, bilinear
-        between grid points (evenly spaced axes, as the authors' grids are); what a
-        benchmark of the optimizer maximizes."""
-        values = self.values
-        nv, nu = values.shape
-
-        def f(u: float, v: float) -> float:
-            x, y = u * (nu - 1), v * (nv - 1)
-            i, j = min(int(x), nu - 2), min(int(y), nv - 2)
-            a, b = x - i, y - j
-            return float((1 - b) * ((1 - a) * values[j, i] + a * values[j, i + 1])
-                         + b * ((1 - a) * values[j + 1, i] + a * values[j + 1, i + 1]))
-        return f
-
-    def points(self, *, log_exposure: bool = False) -> np.ndarray:
-        """All grid points ``(u, v)``, shape (n_gain * n_exposure, 2), in ``values.ravel()`` order."""
-        u, v = self.unit_axes(log_exposure=log_exposure)
-        uu, vv = np.meshgrid(u, v)
-        return np.column_stack([uu.ravel(), vv.ravel()])
-
-
-def load_metric_grid(path, table=None, *, name: str | None = None) -> MetricGrid:
-    """Read one of the authors' metric grids (CSV, rows = gain index, cols = exposure index).
-
-    Parameters
-    ----------
-    path : str or Path
-        CSV of shape (n_gain, n_exposure).
-    table : str or Path, optional
-        Index-to-settings table, one ``exposure_us,gain`` row per grid point, exposure
-        major (``exp_gain_table.csv``). ``None``: that file beside ``path`` if present,
-        else index units (exposure 1..n_exp, gain 1..n_gain; fine for a linear-exposure fit,
-        which only uses the unit square).
-
-    Raises
-    ------
-    ValueError
-        If the grid is not a finite 2-D table with at least 2 x 2 values, or the table does
-        not describe a grid of the same shape.
-    """
-    path = Path(path)
-    text = read_text(path, what="metric grid")
-    if not text.strip():
-        raise ValueError(f"{path}: the metric grid file is empty")
-    try:
-        values = np.loadtxt(io.StringIO(text), delimiter=",", ndmin=2)
-    except ValueError as exc:
-        raise ValueError(f"{path}: not a numeric CSV grid ({exc})") from None
-    if values.ndim != 2 or min(values.shape) < 2:
-        raise ValueError(f"{path}: a metric grid needs >= 2 x 2 values, got shape {values.shape}")
-    if not np.all(np.isfinite(values)):
-        raise ValueError(f"{path}: the grid has non-finite values")
-    n_gain, n_exp = values.shape
-    if table is None and (path.parent / "exp_gain_table.csv").exists():
-        table = path.parent / "exp_gain_table.csv"
-    if table is None:
-        exposure = np.arange(1.0, n_exp + 1)
-        gain = np.arange(1.0, n_gain + 1)
-    else:
-        tab = np.loadtxt(table, delimiter=",", ndmin=2)
-        if tab.shape != (n_gain * n_exp, 2):
-            raise ValueError(f"{table}: expected {n_gain * n_exp} rows of 'exposure_us,gain' for "
-                             f"a {n_gain} x {n_exp} grid, got shape {tab.shape}")
-        tab = tab.reshape(n_exp, n_gain, 2)
-        exposure, gain = tab[:, 0, 0], tab[0, :, 1]
-        if not (np.allclose(tab[:, :, 0], exposure[:, None])
-                and np.allclose(tab[:, :, 1], gain[None, :])):
-            raise ValueError(f"{table}: rows are not an exposure-major grid")
-        if np.any(np.diff(exposure) <= 0) or np.any(np.diff(gain) <= 0) or exposure[0] <= 0:
-            raise ValueError(f"{table}: exposure (> 0) and gain must increase")
-    return MetricGrid(values, np.asarray(exposure, float), np.asarray(gain, float),
-                      name if name is not None else path.stem)
-
-
-def _as_training_set(grid, log_exposure: bool):
-    if isinstance(grid, MetricGrid):
-        x, y = grid.points(log_exposure=log_exposure), grid.values.ravel()
-    else:
-        x, y = grid
-        x = np.asarray(x, dtype=float)
-        y = np.asarray(y, dtype=float).ravel()
-    if x.ndim != 2 or x.shape[1] != 2 or x.shape[0] != y.shape[0] or y.shape[0] < 3:
-        raise ValueError("a training set is a MetricGrid or (points (n, 2), values (n,)), n >= 3; "
-                         f"got points {x.shape}, values {y.shape}")
-    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
-        raise ValueError("training points and values must be finite")
-    std = y.std()
-    if not std > 0:
-        raise ValueError("a training set's values are all equal: nothing to fit")
-    return x, (y - y.mean()) / std
-
-
-def _nlml(theta, sets, want_grad=True):
-    """Negative summed log marginal likelihood and its gradient in log parameters."""
-    ls = np.exp(theta[:2])
-    sf2, sn2 = np.exp(theta[2]), np.exp(theta[3])
-    total, grad = 0.0, np.zeros(4)
-    for x, z, sq in sets:
-        kf = sf2 * np.exp(-0.5 * (sq[0] / ls[0] ** 2 + sq[1] / ls[1] ** 2))
-        K = kf + sn2 * np.eye(len(z))
-        try:
-            c = linalg.cho_factor(K, lower=True, check_finite=False)
-        except linalg.LinAlgError:
-            return (1e25, np.zeros(4)) if want_grad else 1e25
-        alpha = linalg.cho_solve(c, z, check_finite=False)
-        total += 0.5 * z @ alpha + np.log(np.diag(c[0])).sum() + 0.5 * len(z) * math.log(2 * math.pi)
-        if want_grad:
-            W = linalg.cho_solve(c, np.eye(len(z)), check_finite=False) - np.outer(alpha, alpha)
-            # d nlml / d theta = 0.5 tr(W dK)
-            grad[0] += 0.5 * np.sum(W * kf * sq[0]) / ls[0] ** 2
-            grad[1] += 0.5 * np.sum(W * kf * sq[1]) / ls[1] ** 2
-            grad[2] += 0.5 * np.sum(W * kf)
-            grad[3] += 0.5 * sn2 * np.trace(W)
-    return (total, grad) if want_grad else total
-
-
-def log_marginal_likelihood(hyper: HyperParams, grids) -> float:
-    """Summed log marginal likelihood of z-scored training sets under ``hyper``."""
-    sets = []
-    for g in grids:
-        x, z = _as_training_set(g, hyper.log_exposure)
-        sets.append((x, z, [np.subtract.outer(x[:, d], x[:, d]) ** 2 for d in range(2)]))
-    theta = np.log([*hyper.length_scales, hyper.signal_var, max(hyper.noise_var, 1e-300)])
-    return -float(_nlml(theta, sets, want_grad=False))
-
-
-def fit_hyperparams(grids, *, log_exposure: bool = False, n_restarts: int = 4,
-                    length_scale_range=(0.01, 3.0), signal_var_range=(0.05, 20.0),
-                    noise_var_range=(1e-6, 1.0), rng=None) -> HyperParams:
-    """Fit SE-ARD hyper-parameters by maximum log marginal likelihood.
-
-    Each training set is z-scored on its own (so sets of different scale share one
-    ``s_f^2``); the objective is the sum of the sets' log marginal likelihoods (shared
-    hyper-parameters, independent functions). L-BFGS-B in log parameters with the
-    analytic gradient, from a fixed start and ``n_restarts`` random ones; the best wins.
-
-    Why scipy and not scikit-learn: scikit-learn is not a core dependency, and its
-    ``GaussianProcessRegressor`` fits one data set, not shared parameters over several.
-
-    Parameters
-    ----------
-    grids : sequence of MetricGrid or (points (n, 2), values (n,))
-    log_exposure : bool
-        Fit in log-exposure coordinates (MetricGrid inputs only change).
-    n_restarts : int
-        Random restarts besides the fixed start (>= 0).
-    length_scale_range, signal_var_range, noise_var_range : pair of float
-        Search box of each parameter.
-    rng : numpy Generator or int, optional
-
-    Returns
-    -------
-    HyperParams
-        With ``meta`` holding the log marginal likelihood and the set names.
-    """
-    grids = list(grids)
-    if not grids:
-        raise ValueError("fit_hyperparams needs at least one training grid")
-    if int(n_restarts) < 0:
-        raise ValueError(f"n_restarts must be >= 0, got {n_restarts}")
-    sets, names = [], []
-    for g in grids:
-        x, z = _as_training_set(g, log_exposure)
-        sets.append((x, z, [np.subtract.outer(x[:, d], x[:, d]) ** 2 for d in range(2)]))
-        names.append(getattr(g, "name", "") or f"set{len(names)}")
-    box = np.log([length_scale_range, length_scale_range, signal_var_range, noise_var_range])
-    if not np.all(box[:, 0] < box[:, 1]):
-        raise ValueError("each search range must be (low, high) with 0 < low < high")
-    rng = np.random.default_rng(rng)
-    starts = [np.log([0.1, 0.3, 1.0, 1e-2])]
-    starts += [rng.uniform(box[:, 0], box[:, 1]) for _ in range(int(n_restarts))]
-    best = None
-    for start in starts:
-        start = np.clip(start, box[:, 0], box[:, 1])
-        res = optimize.minimize(_nlml, start, args=(sets,), jac=True, method="L-BFGS-B",
-                                bounds=box)
-        if best is None or res.fun < best.fun:
-            best = res
-    p = np.exp(best.x)
-    return HyperParams((float(p[0]), float(p[1])), float(p[2]), float(p[3]),
-                       log_exposure=bool(log_exposure),
-                       meta={"log_marginal_likelihood": float(-best.fun), "training": names,
-                             "n_points": [len(s[1]) for s in sets],
-                             "standardisation": "per-set z-score"})
-
-
-# ----------------------------------------------------------------------------------
-# files
-# ----------------------------------------------------------------------------------
-def default_params_path() -> Path:
-    """Where ``gcac tune-gp`` writes and ``gcac run`` reads: ``$GCAC_GP_PARAMS`` if set,
-    else ``$XDG_CONFIG_HOME/gcac/gp.json`` (``~/.config/gcac/gp.json``)."""
-    env = os.environ.get(PARAMS_ENV)
-    if env:
-        return Path(env).expanduser()
-    base = os.environ.get("XDG_CONFIG_HOME") or Path.home() / ".config"
-    return Path(base) / "gcac" / "gp.json"
-
-
-def _read(path) -> HyperParams:
-    try:
-        data = json.loads(read_text(path, what="hyper-parameter file"))
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{path}: not valid JSON ({exc})") from None
-    try:
-        return HyperParams.from_dict(data)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{path}: {exc}") from None
-
-
-def default_hyperparams() -> HyperParams:
-    """The shipped defaults (``gcac/data/gp_defaults.json``, fitted on the authors' grids)."""
-    ref = resources.files("gcac") / "data" / "gp_defaults.json"
-    with resources.as_file(ref) as path:
-        return _read(path)
-
-
-def load_hyperparams(path=None) -> HyperParams:
-    """Hyper-parameters from ``path``; ``None``: :func:`default_params_path` if that file
-    exists, else the shipped defaults.
-
-    Raises
-    ------
-    FileNotFoundError
-        If an explicit ``path`` does not exist.
-    ValueError
-        If the file is not a valid hyper-parameter JSON object.
-    """
-    if path is not None:
-        return _read(Path(path).expanduser())
-    user = default_params_path()
-    if user.exists():
-        return _read(user)
-    return default_hyperparams()
-
-
-def save_hyperparams(hyper: HyperParams, path=None) -> Path:
-    """Write ``hyper`` as JSON to ``path`` (default :func:`default_params_path`); returns the path."""
-    path = Path(path).expanduser() if path is not None else default_params_path()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w", encoding="utf-8") as fh:
-        json.dump(hyper.to_dict(), fh, indent=2)
-        fh.write("\n")
-    return path
