@@ -85,11 +85,13 @@ and `fidelity_orb1000.md` (the tracking module's default 1000 features, seed 0).
   SNR term (kappa <= 2) costs sunset t = 40 s (0.61: too little gain in the dark). At
   kappa >= 10 NEWG's choices equal EWG's on this tracker.
 
-**Recommendation to the lead** (defaults not changed in code): keep `snr="iso"` and
-`L_ref = 0.18` (no setting tested does better; iso depends on the gain alone and needs no
-seed level), and raise `kappa` from 5 to **10**: it matches the best mean fraction with
+**Decisions.** `snr="iso"` and `L_ref = 0.18` stay the defaults (no setting tested does
+better; iso depends on the gain alone and needs no seed level). `kappa` stays 5 for now
+although 10 scored as well or better here -- it matches the best mean fraction with
 4000 features (0.905 vs 0.889 at kappa 5, same minimum 0.63) and is neutral with 1000
-(0.766 vs 0.767). kappa 20 scores the same with 4000 features and better with 1000
+(0.766 vs 0.767) -- because this tracker-fidelity run alone is one measure on one
+simulated sensor; the change waits for the full tracking bench over several noise seeds
+(the stable-GT issue, 13, chooses every default that way). kappa 20 scores the same with 4000 features and better with 1000
 (0.811), but the 1000-feature score is the flawed one (above), and at 20 NEWG starts to
 give back its preference for low gain, the paper's point (bench/results/lux_table.md,
 kappa table: 17.0 ms / 2 dB instead of 19.0 / 1 at 100 lux); kappa 10 keeps all of it.

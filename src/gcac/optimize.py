@@ -37,11 +37,8 @@ __all__ = ["maximize", "OptimizeResult", "Skipped", "grid_candidates", "ACQUISIT
 ACQUISITIONS = tuple(ACQUISITION_METHODS)
 
 #: The four corners of the unit square, an initial design to add to the seeds (4 of the
-#: 15 evaluations; GT uses the first three). On the authors' grids, from every start, GP-MI with the corners reaches
-#: a median of 0.998 (2pm_750) and 1.000 (6pm_344) of the way from the minimum to the
-#: maximum, against 0.998 / 0.966 from the start alone (bench/optimizer.py). The corners
-#: were the best of four designs tried on those same grids (none, three corners, three
-#: corners + centre, four corners), so the figure is partly fitted to them.
+#: 15 evaluations; GT uses the first three). Chosen among four designs on the authors'
+#: grids: bench/results/optimizer_design.md.
 CORNERS = ((0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0))
 _STOP = ("var_tol", "budget", "candidates_exhausted", "all_failed")
 
