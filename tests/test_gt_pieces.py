@@ -1,0 +1,206 @@
+"""GT's named pieces, one at a time: the clip guard, the hold rule, the prediction monitor,
+the online calibration, the search spaces and the rendered metric."""
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from gcac.control.calibration import ONLINE_MODELS, OnlineCalibration
+from gcac.control.guards import ClipGuard
+from gcac.control.hold import HoldRule
+from gcac.control.monitor import PredictionMonitor
+from gcac.control.objective import RenderedMetric
+from gcac.control.space import ExposureGainBox, GainLine
+from gcac.control.base import StepRecord
+from gcac.metrics import ewg_prepared, newg_prepared
+from gcac.noise import predict_snr_db
+from gcac.response import ResponseCurve
+from gcac.synthesis import prepare_seed
+from gcac.types import Bounds, Command, Frame
+
+
+def fake_seed(black=0.0, white=0.0, n=1000):
+    """A seed-like object with the given fractions of black and saturated pixels."""
+    img = np.full(n, 0.5, np.float32)
+    sat = np.zeros(n, bool)
+    nb, nw = int(round(black * n)), int(round(white * n))
+    img[:nb] = 0.0
+    img[n - nw:] = 1.0
+    sat[n - nw:] = True
+    return SimpleNamespace(image=img, saturated=sat)
+
+
+def frame(exposure_us=4000.0, gain_db=0.0, level=100, shape=(48, 64)):
+    rng = np.random.default_rng(0)
+    img = np.clip(level + 40 * rng.standard_normal(shape), 0, 255).astype(np.uint8)
+    return Frame(img, exposure_us, gain_db)
+
+
+# -- ClipGuard -------------------------------------------------------------------------
+
+@pytest.mark.parametrize("black, white, factor", [
+    (0.95, 0.0, 4.0),        # black: up by the factor
+    (0.0, 0.95, 0.25),       # white beyond clipped_fraction: down by the factor
+    (0.0, 0.5, 0.5),         # white beyond white_guard only: halve
+    (0.3, 0.3, None),        # neither: optimise
+    (0.0, 0.4, None),        # exactly at the guard: optimise
+])
+def test_clip_guard_steps_the_amount_of_clipped_frames_only(black, white, factor):
+    out = ClipGuard().step(fake_seed(black, white))
+    if factor is None:
+        assert out is None
+    else:
+        assert out[0] == pytest.approx(factor)
+        assert out[1].startswith("fallback:") and ("black" if factor > 1 else "white") in out[1]
+
+
+def test_clip_guard_options_move_its_thresholds():
+    assert ClipGuard(white_guard=0.6).step(fake_seed(0.0, 0.5)) is None
+    assert ClipGuard(clipped_factor=2.0).step(fake_seed(0.95, 0.0))[0] == 2.0
+
+
+# -- HoldRule --------------------------------------------------------------------------
+
+def result(value, values):
+    return SimpleNamespace(value=value, values=np.asarray(values, float))
+
+
+def test_hold_rule_keeps_unless_the_decision_beats_the_margin():
+    rule = HoldRule(hysteresis=0.2)
+    values = [0.0, 1.0, 0.5]              # spread 1
+    assert rule.holds(result(0.65, values), current_value=0.5)        # +0.15 <= 0.2
+    assert not rule.holds(result(0.75, values), current_value=0.5)    # +0.25 > 0.2
+    assert not HoldRule(hysteresis=0.0).holds(result(0.5, values), 0.5)
+    assert not rule.holds(result(0.5, values), float("nan"))         # no baseline
+    assert not rule.holds(result(0.5, [0.5]), 0.5)                    # one value: no spread
+
+
+# -- PredictionMonitor ------------------------------------------------------------------
+
+class FixedRender:
+    """A seed whose every render is the same image (a prediction we control)."""
+
+    def __init__(self, image):
+        self.image = image
+
+    def render(self, *args, **kwargs):
+        return self.image, None
+
+
+def ramp(offset=0.0):
+    return np.clip(np.linspace(0.1, 0.9, 400) + offset, 0, 1).reshape(20, 20)
+
+
+def test_monitor_fires_after_refit_after_failures_in_a_row_then_starts_over():
+    mon = PredictionMonitor(refit_tol=0.05, refit_after=3)
+    mon.remember(FixedRender(ramp()), 1000.0, 0.0)
+    moved = SimpleNamespace(exposure_us=2000.0, gain_db=0.0)
+    rec = StepRecord(0, Command(0, 0))
+    assert not mon.failed(moved, ramp(0.1), rec) and rec.extra["prediction_residual"] > 0.05
+    assert not mon.failed(moved, ramp(0.1), rec)
+    assert mon.failed(moved, ramp(0.1), rec)
+    assert mon.failures == 0                            # counting restarts after firing
+    assert not mon.failed(moved, ramp(0.1), rec)
+
+
+def test_monitor_a_good_prediction_resets_the_count_and_small_changes_are_not_checked():
+    mon = PredictionMonitor(refit_tol=0.05, refit_after=2)
+    mon.remember(FixedRender(ramp()), 1000.0, 0.0)
+    moved = SimpleNamespace(exposure_us=2000.0, gain_db=0.0)
+    rec = StepRecord(0, Command(0, 0))
+    assert not mon.failed(moved, ramp(0.1), rec)
+    assert not mon.failed(moved, ramp(0.0), rec)       # a good check: count back to 0
+    assert not mon.failed(moved, ramp(0.1), rec)
+    held = SimpleNamespace(exposure_us=1100.0, gain_db=0.0)    # 0.14 stop: not checked
+    rec2 = StepRecord(0, Command(0, 0))
+    assert not mon.failed(held, ramp(0.5), rec2) and "prediction_residual" not in rec2.extra
+    mon.forget()
+    assert not mon.failed(moved, ramp(0.1), rec) and mon.failures == 1
+    mon.reset()
+    assert mon.failures == 0
+
+
+# -- OnlineCalibration ------------------------------------------------------------------
+
+def test_calibration_targets_two_stops_toward_mid_grey():
+    cal, b = OnlineCalibration(), Bounds()
+    dark, bright = frame(4000.0, level=30), frame(4000.0, level=220)
+    assert cal.targets(dark, dark.image, None, b) == (4000.0, 16000.0)
+    assert cal.targets(bright, bright.image, None, b) == (4000.0, 1000.0)
+    near_top = frame(18000.0, level=30)     # no two stops up: the other way
+    assert cal.targets(near_top, near_top.image, None, b) == (18000.0, 4500.0)
+    paper = OnlineCalibration(calibration="bounds")
+    assert paper.targets(dark, dark.image, None, b) == (b.exposure_us_min, b.exposure_us_max)
+
+
+def test_calibration_collects_two_frames_then_fits_and_starts_over():
+    cal, b = OnlineCalibration(), Bounds()
+    first = frame(4000.0, level=30)
+    step = cal.step(first, first.image, None, bounds=b, gain_db=0.0, settle_frames=1)
+    assert step.curve is None and step.command == Command(16000.0, 0.0)
+    assert "frame 2/2" in step.note
+    rng = np.random.default_rng(1)
+    second_img = np.clip(first.image.astype(float) * 4 + rng.normal(0, 1, first.image.shape),
+                         0, 255).astype(np.uint8)
+    second = Frame(second_img, 16000.0, 0.0)
+    step = cal.step(second, second.image, None, bounds=b, gain_db=0.0, settle_frames=1)
+    assert step.command is None and step.note.startswith("response fitted online")
+    assert isinstance(step.curve, ResponseCurve)
+    again = cal.step(first, first.image, None, bounds=b, gain_db=0.0, settle_frames=1)
+    assert again.curve is None and "frame 2/2" in again.note     # a fresh calibration
+
+
+def test_calibration_gives_up_when_the_camera_ignores_it():
+    cal, b = OnlineCalibration(), Bounds()
+    f = frame(4000.0, level=30)
+    cal.step(f, f.image, None, bounds=b, gain_db=0.0, settle_frames=1)
+    steps = [cal.step(f, f.image, None, bounds=b, gain_db=0.0, settle_frames=1)
+             for _ in range(6)]
+    assert all(s.curve is None for s in steps[:5])
+    assert steps[5].curve is not None and "did not apply" in steps[5].note
+
+
+def test_calibration_accepts_only_models_it_can_fit_without_a_basis():
+    assert ONLINE_MODELS == ("gamma", "gamma_black")
+    for bad in ("emor", "emor2", "nope"):
+        with pytest.raises(ValueError, match="online_model"):
+            OnlineCalibration(online_model=bad)
+
+
+# -- search spaces ----------------------------------------------------------------------
+
+def test_box_and_line_candidates_mapping_and_projection():
+    b = Bounds(1000, 20000, 0, 12)
+    box, line = ExposureGainBox(b), GainLine(b, gain_db=6.0)
+    assert box.candidates.shape == (39 * 13, 2)
+    assert line.candidates.shape == (39, 2) and np.all(line.candidates[:, 1] == 0.5)
+    assert line.project((0.3, 1.0)) == (0.3, 0.5) and box.project((0.3, 1.0)) == (0.3, 1.0)
+    f = Frame(np.zeros((4, 4), np.uint8), 20000.0, 12.0)
+    assert box.current(f) == (1.0, 1.0) and line.current(f) == (1.0, 0.5)
+    assert line.settings(1.0, 0.5) == (20000.0, 6.0)
+    assert line.calibration_gain_db(f) == 6.0 and box.calibration_gain_db(f) == 12.0
+
+
+def test_box_spends_a_larger_amount_on_gain_the_line_only_on_exposure():
+    b = Bounds(1000, 20000, 0, 12)
+    f = Frame(np.zeros((4, 4), np.uint8), 10000.0, 0.0)
+    up = ExposureGainBox(b).scale_amount(f, 4.0)
+    assert up.exposure_us == 20000.0 and up.gain_db == pytest.approx(20 * math.log10(2), abs=0.01)
+    assert GainLine(b).scale_amount(f, 4.0) == Command(40000.0, 0.0)   # the base clips it
+
+
+# -- RenderedMetric ---------------------------------------------------------------------
+
+def test_rendered_metric_is_the_registered_prepared_metric_of_the_render():
+    f = frame(4000.0, level=100, shape=(120, 160))
+    seed = prepare_seed(f.image, ResponseCurve.linear(), max_side=160)
+    img, mask = seed.render(8000.0, 6.0, seed_exposure_us=4000.0, seed_gain_db=0.0)
+    timers = {"synthesis": 0.0, "metric": 0.0}
+    newg = RenderedMetric("newg").scorer(seed, 4000.0, 0.0, timers)(8000.0, 6.0)
+    assert newg == newg_prepared(img, predict_snr_db(6.0, level=0.18), saturated=mask)
+    assert timers["synthesis"] > 0 and timers["metric"] > 0
+    ewg = RenderedMetric("ewg").scorer(seed, 4000.0, 0.0, timers)(8000.0, 6.0)
+    assert ewg == ewg_prepared(img, saturated=mask)
+    with pytest.raises(ValueError, match="metric"):
+        RenderedMetric("mean_intensity")      # registered, but no prepared fast path
