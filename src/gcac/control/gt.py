@@ -59,14 +59,9 @@ class GTController(ControllerBase):
     metric : {"newg", "ewg"}
         The objective, a name of :data:`gcac.metrics.PREPARED_METRIC_METHODS` (NEWG for
         GT; the T controller uses EWG).
-    sensor : SensorModel, optional
-        Noise model for NEWG's SNR term (default: IMX174-like).
-    snr : {"iso", "photon"}
-        SNR definition (SPEC 1).
-    snr_level : float
-        Output level of the ISO SNR, fraction of full scale in (0, 1).
-    kappa, snr_ref : float
-        NEWG's weights (> 0; SPEC 1).
+    sensor, snr, snr_level, kappa, snr_ref
+        The noise-aware metric's options (NEWG's SNR term, SPEC 1; accepted values:
+        :class:`~gcac.control.objective.RenderedMetric`).
     synth_max_side : int
         Longer side of the seed the candidates are rendered from, pixels (>= 8).
     hyper : HyperParams, optional

@@ -34,7 +34,7 @@ class ClipGuard:
     Raises
     ------
     ValueError
-        An option outside its range (the message names it).
+        ``clipped_fraction``, ``clipped_factor`` or ``white_guard`` outside its range.
     """
 
     def __init__(self, *, clipped_fraction: float = 0.9, clipped_factor: float = 4.0,

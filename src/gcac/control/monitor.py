@@ -35,7 +35,7 @@ class PredictionMonitor:
     Raises
     ------
     ValueError
-        An option outside its range (the message names it).
+        ``refit_tol``, ``refit_after`` or ``min_change_stops`` outside its range.
     """
 
     def __init__(self, *, refit_tol: float = 0.08, refit_after: int = 3,
