@@ -23,6 +23,12 @@ One decision, :meth:`GTController._decide`, reads top-down as its named pieces:
 
 Every option is checked when the controller is built (ValueError naming it). Why each
 default is what it is: BENCHMARKS.md (bench/results/controllers.md, optimizer.md).
+
+Where new rules go: a rule that decides *whether* to re-optimise (an event trigger) is a
+piece beside the monitor, asked before step 5; one that shapes the command (smoothing,
+rate limits) a piece after the hold rule; what a candidate costs (saturated area, motion
+blur from ``frame.meta``) belongs to the objective; each with its options, ``reset()``
+and checks, built in ``__init__`` and reset in :meth:`GTController.reset`.
 """
 from __future__ import annotations
 
