@@ -11,10 +11,12 @@ subprocesses, one thread each, and compared:
    frames, noise seed 0, ``score=False``): the settings of every frame and every step note.
 3. **Decision time**: what ``bench/control.py`` times (GT, linear response, ``var_tol=0``,
    the same 640x480 office frame fed again and again, warm-started), median ``total_ms``
-   of the controller's own ``StepRecord``; old and new alternate ``--rounds`` times in
-   the same run, each round a fresh subprocess per tree.
+   of the controller's own ``StepRecord``, and its minimum (the least disturbed by other
+   processes on a shared machine); old and new alternate ``--rounds`` times in the same
+   run, each round a fresh subprocess per tree.
 
-    python bench/restructure.py --old /tmp/old --new . [--rounds 5] [--out bench/results/restructure.md]
+    python bench/restructure.py --old /tmp/old --new . [--rounds 11] [--old-label 0009401]
+        [--new-label HEAD] [--out bench/results/restructure.md]
 
 4. **Tracking tables**: ``gcac bench --quick`` and ``gcac bench --scenes corridor office
    --size 320 240`` (450 frames) run from each tree (``--json``, noise seed 0): every
@@ -147,8 +149,10 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--old", required=True, help="folder of the reference tree (holds src/)")
     ap.add_argument("--new", default=str(ROOT), help="folder of the restructured tree")
-    ap.add_argument("--rounds", type=int, default=5)
-    ap.add_argument("--decisions", type=int, default=40, help="timed decisions per round")
+    ap.add_argument("--rounds", type=int, default=11)
+    ap.add_argument("--decisions", type=int, default=30, help="timed decisions per round")
+    ap.add_argument("--old-label", default="old", help="what the reference tree is (a commit)")
+    ap.add_argument("--new-label", default="new", help="what the new tree is (a commit)")
     ap.add_argument("--frames", type=int, default=200)
     ap.add_argument("--no-tracking", dest="tracking", action="store_false",
                     help="skip the gcac bench comparison (the slow part)")
@@ -156,7 +160,9 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     old, new = Path(args.old).resolve(), Path(args.new).resolve()
     lines = [f"## Restructure of GT / T / the optimizer: before and after\n",
-             f"`python bench/restructure.py --old <reference tree> --new .` on {machine()}.\n"]
+             f"`python bench/restructure.py --old <tree of {args.old_label}> --new <tree of "
+             f"{args.new_label}>` (each tree a `git archive` of the commit) on {machine()}. "
+             f"Before: {args.old_label}; after: {args.new_label}.\n"]
     print("decisions on the authors' grids ...", flush=True)
     a, b = run_child(old, "decisions"), run_child(new, "decisions")
     same, total, diff = compare(a, b)
@@ -170,23 +176,34 @@ def main(argv=None) -> None:
     lines.append(f"- GT and T on {', '.join(SCENES)} (320x240, {args.frames} frames, noise seed 0): "
                  f"{same}/{total} runs with every frame's exposure, gain and step note "
                  f"bit-identical{'' if not diff else '; differ: ' + ', '.join(diff)}.")
-    medians = {"old": [], "new": []}
+    stats = {"old": {"median": [], "min": []}, "new": {"median": [], "min": []}}
     load = []
     for r in range(args.rounds):
         print(f"timing round {r + 1}/{args.rounds}", flush=True)
         for label, tree in (("old", old), ("new", new)) if r % 2 == 0 else (("new", new), ("old", old)):
-            medians[label].append(statistics.median(run_child(tree, "time", args.decisions)))
+            times = run_child(tree, "time", args.decisions)
+            stats[label]["median"].append(statistics.median(times))
+            stats[label]["min"].append(min(times))
         load.append(os.getloadavg()[0])
-    mo, mn = statistics.median(medians["old"]), statistics.median(medians["new"])
-    ratios = [n / o for n, o in zip(medians["new"], medians["old"])]
     lines.append(f"- GT decision time (bench/control.py's decision: 640x480 office frame, 15 "
                  f"evaluations, {args.decisions} decisions per round, {args.rounds} rounds "
-                 f"alternating old/new, 1-minute load {min(load):.1f}-{max(load):.1f}): median "
-                 f"{mo:.2f} ms before, {mn:.2f} ms after; per-round ratio new/old median "
-                 f"{statistics.median(ratios):.3f} (range {min(ratios):.3f}-{max(ratios):.3f}).")
+                 f"alternating before/after, 1-minute load {min(load):.1f}-{max(load):.1f}):")
     lines.append("")
-    lines.append("Per-round medians, ms: before " + ", ".join(f"{m:.2f}" for m in medians["old"])
-                 + "; after " + ", ".join(f"{m:.2f}" for m in medians["new"]) + ".")
+    lines.append("| per round | before, ms (median of rounds) | after, ms | after / before, "
+                 "median of rounds (range) |")
+    lines.append("|---|---:|---:|---:|")
+    for stat in ("median", "min"):
+        o, n = stats["old"][stat], stats["new"][stat]
+        ratios = [b / a for a, b in zip(o, n)]
+        lines.append(f"| {stat} of the round's decisions | {statistics.median(o):.2f} | "
+                     f"{statistics.median(n):.2f} | {statistics.median(ratios):.3f} "
+                     f"({min(ratios):.3f}-{max(ratios):.3f}) |")
+    lines.append("")
+    for stat in ("median", "min"):
+        lines.append(f"Per-round {stat}s, ms: before "
+                     + ", ".join(f"{m:.2f}" for m in stats["old"][stat]) + "; after "
+                     + ", ".join(f"{m:.2f}" for m in stats["new"][stat]) + ".")
+    lines.append("")
     if args.tracking:
         for bench_args in BENCHES:
             print("gcac bench " + " ".join(bench_args) + " ...", flush=True)
