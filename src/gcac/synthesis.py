@@ -168,8 +168,10 @@ class Seed:
         ValueError
             Bad settings, unknown method, ``f_n <= 0``.
         """
-        render = getattr(self, SYNTHESIS_METHODS[validate_method(method, SYNTHESIS_METHODS,
-                                                                  "synthesis method")])
+        attr = SYNTHESIS_METHODS.get(method) if isinstance(method, str) else None
+        if attr is None:       # the hot path (GT renders 15 times a decision) skips this
+            validate_method(method, SYNTHESIS_METHODS, "synthesis method")
+        render = getattr(self, attr)
         k = exposure_ratio(seed_exposure_us, seed_gain_db, exposure_us, gain_db)
         out = render(k, exposure_us, gain_db, seed_exposure_us, seed_gain_db, f_n)
         unknown = self.saturated if (k < 1.0 and self._any_saturated) else None
