@@ -32,7 +32,7 @@ def test_each_family_lists_its_mapping(mapping, names):
 @pytest.mark.parametrize("call, what", [
     (lambda: metrics.get("nope"), "unknown metric 'nope'; accepted: newg"),
     (lambda: control.get("nope"), "unknown controller 'nope'; accepted: GT"),
-    (lambda: scenes.get("nope"), "unknown scene 'nope'; accepted: corridor.*radiance map"),
+    (lambda: scenes.get("nope"), "unknown scene 'nope'; accepted: .*corridor.*entrance.*radiance map"),
     (lambda: acquisition.get("nope"), "unknown acquisition 'nope'; accepted: max_variance"),
     (lambda: synthesis.render(np.zeros((4, 4), np.uint8), 1000, 0, 2000, 0,
                               ResponseCurve.linear(), method="nope"),
