@@ -11,7 +11,10 @@ sleeps inside; the caller owns timing (SPEC 4). Shared behaviour, implemented on
   ``settle_frames`` frames before deciding again.
 - **Damping**: optional ``max_step_stops`` (log2 exposure) and ``max_step_db`` per decision.
 - **Bounds**: every command is clipped to :attr:`bounds` (and its increments); a decision
-  that raises falls back to holding, so no command ever leaves the box.
+  that raises falls back to holding, so no command ever leaves the box. Because the clip
+  and the fallback hide what went wrong, the record says so: :attr:`StepRecord.clipped`
+  (the decision asked for settings outside the box) and :attr:`StepRecord.failed` (the
+  decision raised); tests and benchmarks count them (``Trace.clipped``, ``Trace.failed``).
 """
 from __future__ import annotations
 
@@ -49,6 +52,11 @@ class StepRecord:
     note : str
         Why the controller did what it did when it was not a plain decision
         ("settling", "bad frame: ...", "calibrating response", "fallback: ...").
+    clipped : bool
+        True if the decision's command (after damping) lay outside :attr:`bounds` and was
+        clipped into it (snapping to the increments alone does not count).
+    failed : bool
+        True if the decision raised and the controller fell back to holding.
     """
 
     index: int
@@ -61,6 +69,8 @@ class StepRecord:
     gp_ms: float = 0.0
     total_ms: float = 0.0
     note: str = ""
+    clipped: bool = False
+    failed: bool = False
     extra: dict = field(default_factory=dict)
 
 
@@ -133,11 +143,15 @@ class ControllerBase:
         try:
             command = self._decide(frame, image, record)
         except Exception as exc:  # noqa: BLE001 - the loop must not crash (SPEC 4)
+            record.failed = True
             return self._finish(record, self._hold(frame), t0,
                                 note=f"fallback: decision failed ({type(exc).__name__}: {exc})")
         if command is None:  # the subclass chose to hold (e.g. waiting for a calibration frame)
             return self._finish(record, self._hold(frame), t0, note=record.note)
-        command = self.bounds.clip(self._damp(command, frame))
+        raw = self._damp(command, frame)
+        command = self.bounds.clip(raw)
+        record.clipped = not (math.isfinite(raw.exposure_us) and math.isfinite(raw.gain_db)
+                              and self.bounds.contains(raw))
         record.decided = True
         self._since_decision = 0
         return self._finish(record, command, t0, note=record.note)

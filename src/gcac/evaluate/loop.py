@@ -56,6 +56,8 @@ class Trace:
     samples: dict = field(default_factory=dict)  # frame index -> gray uint8 image
     timeouts: int = 0
     out_of_bounds: int = 0
+    clipped: int = 0     # decisions whose command was outside the box (StepRecord.clipped)
+    failed: int = 0      # decisions that raised and fell back to holding (StepRecord.failed)
     error: str = ""
 
     def column(self, name: str) -> np.ndarray:
@@ -156,6 +158,9 @@ def run_loop(camera, controller, frames: int, *, sample_every: int | None = None
             exc.trace = trace
             raise
         rec = controller.last_record
+        if rec is not None:
+            trace.clipped += bool(getattr(rec, "clipped", False))
+            trace.failed += bool(getattr(rec, "failed", False))
         metric = rec.metric if rec is not None else float("nan")
         if metric_fn is not None:
             try:
