@@ -68,10 +68,20 @@ def test_every_controller_survives_bad_frames_in_bounds(name):
         Frame(np.zeros((120, 160), np.uint8), 5000, float("nan")),
         Frame((rng.random((120, 160, 3)) * 255).astype(np.uint8), 1e9, 99),  # outside the box
     ]
+    held = 0
     for f in frames * 2:
         cmd = ctrl.step(f)
+        rec = ctrl.last_record
         assert bounds.contains(cmd), (name, f.image.dtype, cmd)
         assert math.isfinite(cmd.exposure_us) and math.isfinite(cmd.gain_db)
+        # the clip and the catch in ControllerBase make the two lines above hold whatever
+        # the decision did; the record says what they hid
+        assert not rec.failed, (name, rec.note)
+        inside = (math.isfinite(f.exposure_us) and math.isfinite(f.gain_db)
+                  and bounds.contains(Command(f.exposure_us, f.gain_db)))
+        assert not (rec.clipped and inside), (name, f.image.shape, cmd, rec.note)
+        held += rec.note.startswith("bad frame")
+    assert held == 6, name      # NaN image, inf exposure, NaN gain (x2); the rest decided
 
 
 def test_gt_steps_out_of_a_black_frame():

@@ -404,8 +404,11 @@ def test_controller_step_always_commands_in_bounds(name, frames):
             cmd = ctl.step(frame)  # never raises: bad frames are held
         COUNTS.setdefault(f"{name}.step", [0, 0])[0] += 1
         assert math.isfinite(cmd.exposure_us) and math.isfinite(cmd.gain_db)
-        assert ctl.bounds.contains(cmd), (name, cmd, ctl.last_record.note)
         assert ctl.last_record is not None
+        assert ctl.bounds.contains(cmd), (name, cmd, ctl.last_record.note)
+        # the base class catches every exception and holds, so the command above cannot
+        # show a decision that raised: the record does (a bad frame is held, not failed)
+        assert not ctl.last_record.failed, (name, ctl.last_record.note)
 
 
 # -- tracking, buffers, config -------------------------------------------------------------

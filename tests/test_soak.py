@@ -1,6 +1,8 @@
 """CI-sized soak (bench/soak.py is the 100,000-decision run): 2,000 GT decisions on the
 simulated camera under a random light script (steps and ramps, 1 %..300 % of the
-office's 320 lux). Asserts that no command leaves the box or is non-finite, that the
+office's 320 lux). Asserts that no command leaves the box or is non-finite, that no
+decision raised (``StepRecord.failed``) or asked for settings outside the box
+(``StepRecord.clipped``: the base class clips, so the command alone cannot show it), that the
 resident memory grows by less than MAX_RSS_GROWTH_MB after a warm-up, and that no
 container in the controller's or camera's state grows without bound. No timing
 assertions (speed is measured in bench/soak.py)."""
@@ -63,6 +65,7 @@ def test_soak_2000_gt_decisions_in_bounds_and_bounded_memory():
     bounds = ctl.bounds
     bad = 0
     decided = 0
+    clipped = failed = optimized = 0
     lux = []
     rss0 = None
     for i in range(STEPS):
@@ -72,13 +75,22 @@ def test_soak_2000_gt_decisions_in_bounds_and_bounded_memory():
                 and bounds.contains(cmd)):
             bad += 1
         cam.set(cmd)
-        decided += ctl.last_record.decided
+        rec = ctl.last_record
+        decided += rec.decided
+        # what the clip in ControllerBase would hide: a decision outside the box, or one
+        # that raised and was replaced by a hold
+        clipped += rec.clipped
+        failed += rec.failed
+        optimized += rec.evaluations > 0
         lux.append(frame.meta["lux"])
         if i == WARMUP:
             rss0 = _rss_mb()
     growth = _rss_mb() - rss0
     assert bad == 0
+    assert failed == 0, f"{failed} decisions raised and fell back to holding"
+    assert clipped == 0, f"{clipped} decisions asked for settings outside the box"
     assert decided == STEPS  # settle_frames=0: every frame is a decision
+    assert optimized >= STEPS // 4  # not all clipped-frame fallbacks: the optimizer ran
     assert max(lux) / min(lux) > 50  # the light really changed
     assert growth < MAX_RSS_GROWTH_MB, f"RSS grew {growth:.1f} MB after warm-up"
     for owner in (ctl, cam):
