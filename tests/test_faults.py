@@ -42,8 +42,10 @@ FAULTS = {
 #: frames after the fault clears within which the controller must have recovered
 RECOVERY_BOUND = {
     ("GT", name): 12 for name in FAULTS
-} | {("AE", name): 4 for name in FAULTS} | {("AE", "light_x0.001"): 80,
+} | {("AE", name): 4 for name in FAULTS} | {("AE", "light_x0.001"): 60,
                                             ("AE", "light_x1000"): 12}
+# every bound must be below what recovery_frames returns for a run that never recovers
+# (FRAMES - STOP): the AE x0.001 bound was 80 with 75 possible, so it could not fail
 
 
 def camera(seed: int = 1) -> SimulatedCamera:
@@ -80,6 +82,7 @@ def recovery_frames(trace, ref_amount: float, clear_row: int) -> int:
 
 def assert_in_bounds(trace, bounds: Bounds) -> None:
     assert trace.out_of_bounds == 0
+    assert trace.failed == 0, "a decision raised and was replaced by a hold"
     for row in trace.rows:
         cmd = Command(row.command_exposure_us, row.command_gain_db)
         assert math.isfinite(cmd.exposure_us) and math.isfinite(cmd.gain_db)
@@ -98,6 +101,7 @@ def test_fault_in_bounds_and_recovers(ctl_name, fault):
     # the row index at which the fault has cleared (stalled grabs make no rows)
     clear_row = STOP if fault != "stall" else START
     n = recovery_frames(trace, reference(ctl_name), clear_row)
+    assert RECOVERY_BOUND[(ctl_name, fault)] < len(trace.rows) - clear_row  # can fail
     assert n <= RECOVERY_BOUND[(ctl_name, fault)], (ctl_name, fault, n)
 
 

@@ -37,6 +37,14 @@ def _switch(run) -> int:
     return int(off[0])
 
 
+def _first_dark(run) -> int:
+    """Index of the first frame exposed wholly in the dark (the switch frame is partly lit:
+    its light is between full and the dark level)."""
+    sw = _switch(run)
+    dark = np.flatnonzero(run.light[sw:] <= 1.01 * run.light[sw:].min())
+    return sw + int(dark[0])
+
+
 def _best_fixed(times_s):
     """Best fixed (exposure, gain) for the dark corridor at ``times_s``: exhaustive search over
     the 1-20 ms x 0-12 dB box (11 x 7 settings), by NEWG averaged over the times."""
@@ -50,25 +58,34 @@ def _best_fixed(times_s):
     return cam, best
 
 
+def _usable(run, frames, cam, e_best, g_best, n=6) -> list:
+    """Frames k = 0..n-1 after the first dark frame whose image is usable: mean intensity in
+    [0.25, 0.75] and NEWG >= 0.9 x the best fixed setting's at the same scene time."""
+    k0 = _first_dark(run)
+    out = []
+    for k in range(k0, min(k0 + n, run.frames)):
+        f = frames[k]
+        ref = np.mean([_newg(cam.capture(e_best, g_best, t_s=f.meta["t_s"])) for _ in range(3)])
+        m = frame_mean(f)
+        # ref > 0: where the reference is not positive (the partly lit switch frame) the
+        # ratio is no bar at all
+        if ref > 0 and 0.25 <= m <= 0.75 and _newg(f) >= 0.9 * ref:
+            out.append(k - k0)
+    return out
+
+
 def test_gt_recovers_after_lights_off_where_t_cannot(corridor):
     gt, gt_frames = corridor["GT"]
     t, t_frames = corridor["T"]
-    sw = _switch(gt)
-    window = range(sw, min(sw + 6, gt.frames))                # the switch frame + 5
-    times = [gt_frames[k].meta["t_s"] for k in range(sw + 1, sw + 4)]
+    k0 = _first_dark(gt)
+    times = [gt_frames[k].meta["t_s"] for k in range(k0, k0 + 3)]
     cam, (_, e_best, g_best) = _best_fixed(times)
     assert g_best >= 6                                        # the dark needs gain
-    recovered = []
-    for k in window:
-        f = gt_frames[k]
-        ref = np.mean([_newg(cam.capture(e_best, g_best, t_s=f.meta["t_s"])) for _ in range(3)])
-        m = frame_mean(f)
-        if 0.25 <= m <= 0.75 and _newg(f) >= 0.9 * ref:
-            recovered.append(k - sw)
-    assert recovered, "GT did not recover a usable image within 5 frames of the switch"
-    # T (exposure only, gain fixed at 0 dB) never gets a usable image while the lights are off
-    sw_t = _switch(t)
-    t_means = [frame_mean(f) for f in t_frames[sw_t + 1:]]
+    recovered = _usable(gt, gt_frames, cam, e_best, g_best)
+    assert recovered and recovered[0] <= 5, "GT did not recover within 5 frames of the dark"
+    # the same criterion on T (exposure only, gain fixed at 0 dB): never usable in the dark
+    assert _usable(t, t_frames, cam, e_best, g_best) == []
+    t_means = [frame_mean(f) for f in t_frames[_first_dark(t):]]
     assert max(t_means) < 0.25
     assert np.all(t.gain_db == t.gain_db[0])
 
