@@ -91,10 +91,18 @@ def test_optimizer_quality_on_real_grids():
     data_path("metric_grids", "2pm_750.csv")
     q = B.optimizer_quality(data=data_path(), step=50)
     assert [x["grid"] for x in q] == ["2pm_750", "6pm_344"]
+    from gcac.gp import load_metric_grid
+    rng = np.random.default_rng(0)
     for x in q:
-        assert x["starts"] == 11
+        assert x["starts"] == 11 and x["evaluations"] == 15
         assert 0.0 <= x["p10"] <= x["median"] <= 1.0
-        assert x["median"] > 0.8                    # better than a random guess by far
+        # better than random search with the same 15 evaluations (median 0.95 / 0.92,
+        # p10 0.64 / 0.77 on these grids): a bound of 0.8 was below what random search gets
+        v = load_metric_grid(data_path("metric_grids", f"{x['grid']}.csv")).values.ravel()
+        rand = [(v[rng.choice(v.size, 15, replace=False)].max() - v.min()) / np.ptp(v)
+                for _ in range(500)]
+        assert x["median"] > np.median(rand) + 0.01, (x, np.median(rand))
+        assert x["p10"] > np.percentile(rand, 10) + 0.1, (x, np.percentile(rand, 10))
     assert B.optimizer_quality(data="/nonexistent") == []
 
 

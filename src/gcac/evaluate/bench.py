@@ -297,8 +297,9 @@ def optimizer_quality(*, data=None, n_max: int = 15, step: int = 1, acquisition:
 
         fr = []
         for s in pts[::step]:
+            # the known start is one of the n_max evaluations (as in GT's decisions)
             res = maximize(f, seeds=[(tuple(s), f(*s))], candidates=pts,
-                           acquisition=acquisition, n_max=n_max)
+                           acquisition=acquisition, n_max=max(1, n_max - 1))
             fr.append((f(*res.x) - lo) / (hi - lo))
         fr = np.array(fr)
         out.append({"grid": name, "starts": int(fr.size), "evaluations": n_max,
