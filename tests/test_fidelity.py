@@ -62,3 +62,13 @@ def test_bad_input(grid):
         grid.score(np.zeros((3, 3)))
     with pytest.raises(ValueError, match="n_pairs"):
         fidelity("static", n_pairs=0)
+
+
+def test_newg_optimum_tracks_and_its_opposite_does_not(grid):
+    """Not only shapes: on this office grid (1-20 ms x 0/12 dB, 160x120, noise seed of the
+    fidelity default) NEWG's best setting is the tracking-best one (measured fraction 1.0:
+    10.5 ms, 0 dB, 157 inliers) and NEWG's worst setting tracks badly (measured 0.0), while
+    mean intensity's choice (1 ms, 12 dB) gets 0.43."""
+    assert grid.score("newg").fraction >= 0.9
+    assert grid.score(-grid.metric_grid("newg")).fraction <= 0.5
+    assert grid.score("mean_intensity").fraction < grid.score("newg").fraction

@@ -69,6 +69,9 @@ def _bad_variants(name: str, good: bytes | None) -> dict:
         out["truncated"] = good[: max(1, len(good) // 3)]
         out["truncated_end"] = good[:-7] if len(good) > 8 else good[:1]
         out["corrupt"] = good.replace(b"0", b"x", 3).replace(b"1", b"\xff", 2)
+        if out["corrupt"] == good:      # no 0 or 1 to replace (the .hdr): damage the middle
+            mid = len(good) // 2
+            out["corrupt"] = good[:mid] + b"\xff\x00x" + good[mid + 3:]
         out["utf16"] = good.decode("latin-1").encode("utf-16")
     return out
 
@@ -102,10 +105,45 @@ def test_bad_file_gives_a_clear_error(tmp_path, name, defect):
     except Exception as exc:  # noqa: BLE001 - the type is what is tested
         _check_error(exc, path)
     else:
-        # a mangled file may still be valid (e.g. a truncated list of numbers); if so it
-        # must have loaded something usable, which the loader checked
-        assert defect in ("truncated", "truncated_end", "corrupt", "nan", "whitespace"), \
-            f"{name}: {defect} file loaded without an error"
+        # a truncated list of numbers is still a valid, shorter file (these formats carry no
+        # length): exactly these load, and what they load is the file's own prefix
+        assert (name, defect) in LOADS_SHORTER, f"{name}: {defect} file loaded without an error"
+        _check_prefix(name, loader(path), loader(tmp_path / _write_good(tmp_path, name, good)),
+                      cut=not variants[defect].endswith(b"\n"))
+
+
+#: the defects that still make a valid (shorter) file of their format
+LOADS_SHORTER = {("curve_csv", "truncated"), ("pcalib", "truncated"),
+                 ("pcalib", "truncated_end"), ("gfunc", "truncated"),
+                 ("gfunc", "truncated_end"), ("list", "truncated")}
+
+
+def _write_good(tmp: Path, name: str, good: bytes) -> str:
+    fname = f"good_{name}{LOADERS[name][1]}"
+    (tmp / fname).write_bytes(good)
+    return fname
+
+
+def _check_prefix(name, got, full, cut: bool) -> None:
+    """What a truncated file loaded is a usable, shorter version of the full file's.
+    ``cut``: the file ends inside a line, whose number may be cut short ("a.png 1" of
+    "a.png 1000" loads 1 us: no format here has a length to tell; known, not fixed)."""
+    if name == "list":
+        paths, exposures = got
+        assert 1 <= len(paths) < len(full[0])
+        assert [p.name for p in paths] == [p.name for p in full[0][:len(paths)]]
+        whole = len(exposures) - cut
+        assert list(exposures[:whole]) == list(full[1][:whole])
+        assert all(e > 0 for e in exposures)
+        return
+    assert isinstance(got, ResponseCurve)
+    x, y = got.exposure, got.intensity
+    assert 2 <= x.size < full.exposure.size, (name, x.size, full.exposure.size)
+    assert np.all(np.isfinite(x)) and np.all(np.isfinite(y))
+    assert np.all(np.diff(y) >= 0) and y.min() >= 0 and y.max() <= 1
+    if name == "curve_csv":      # explicit (exposure, intensity) rows: the first ones, unchanged
+        np.testing.assert_allclose(x, full.exposure[:x.size])
+        np.testing.assert_allclose(y, full.intensity[:y.size])
 
 
 @pytest.mark.parametrize("name", list(LOADERS))

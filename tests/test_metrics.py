@@ -252,7 +252,11 @@ def test_higher_gain_lowers_newg_of_the_same_image():
     img = texture()
     values = [newg_prepared(img, predict_snr_db(g)) for g in (0.0, 6.0, 12.0)]
     assert values[0] > values[1] > values[2]
-    assert M.ewg(img) == pytest.approx(M.ewg(img))  # EWG does not see the gain at all
+    # the gain enters only through the SNR penalty: without it (kappa -> inf) every gain
+    # gives EWG's value (the line here compared ewg(img) with itself, which cannot fail)
+    from gcac.metrics.ewg import ewg_prepared
+    no_penalty = [newg_prepared(img, predict_snr_db(g), kappa=1e12) for g in (0.0, 6.0, 12.0)]
+    assert no_penalty == pytest.approx([ewg_prepared(img)] * 3, rel=1e-9)
 
 
 @pytest.mark.parametrize("name", ["ewg", "newg", "zhang2017", "mean_intensity", "entropy"])
