@@ -104,31 +104,53 @@ def _crop_valid(blue_any):
     return slice(top, bottom), slice(left, right)
 
 
-def test_metric_argmax_and_rank_from_synthesized_images(memorial):
-    metrics = pytest.importorskip("gcac.metrics")
-    if not hasattr(metrics, "newg"):
-        pytest.skip("gcac.metrics.newg is not available yet")
+def _argmax_and_rank(memorial, stops: int) -> list:
+    """(seed index, synthesized argmax - real argmax in stops, Spearman rho) for every
+    seed of mean 0.15-0.6, over the real exposures within ``stops`` of the seed's."""
+    from gcac.metrics import newg
     from gcac.metrics.newg import newg_prepared
     from gcac.noise import predict_snr_db
     gray, exposures, blue, curve = memorial
     rows, cols = _crop_valid(blue.any(axis=0))
     gray = [g[rows, cols] for g in gray]
     snr = float(predict_snr_db(0.0))  # film scans: no sensor noise to estimate
-    real = np.array([metrics.newg(g, snr) for g in gray])
-    held = 0
+    real = np.array([newg(g, snr) for g in gray])
+    out = []
     for i, seed_img in enumerate(gray):
         seed = prepare_seed(seed_img, curve, max_side=160)
         if not 0.15 <= seed.mean <= 0.6:
             continue
-        held += 1
-        js = [j for j in range(len(gray)) if abs(i - j) <= 4]
+        js = [j for j in range(len(gray)) if abs(i - j) <= stops]
         syn = []
         for j in js:
-            out, unknown = seed.render(exposures[j], 0.0, seed_exposure_us=exposures[i],
+            img, unknown = seed.render(exposures[j], 0.0, seed_exposure_us=exposures[i],
                                        seed_gain_db=0.0)
-            syn.append(newg_prepared(out, snr, saturated=unknown))
+            syn.append(newg_prepared(img, snr, saturated=unknown))
         best_syn, best_real = js[int(np.argmax(syn))], js[int(np.argmax(real[js]))]
-        assert abs(best_syn - best_real) <= 1, (i, best_syn, best_real)
-        rho = spearmanr(real[js], syn).statistic
-        assert rho >= 0.9, (i, rho)
-    assert held >= 3
+        out.append((i, best_syn - best_real, spearmanr(real[js], syn).statistic))
+    return out
+
+
+@pytest.mark.parametrize("stops", [3, 4, 16])
+def test_metric_argmax_from_synthesized_images(memorial, stops):
+    """NEWG's argmax on renders lands within 1 stop of the real images' for every seed and
+    window (+-3, +-4 stops, all 16 exposures; measured: 0 or 1 stop)."""
+    got = _argmax_and_rank(memorial, stops)
+    assert len(got) >= 3
+    assert all(abs(d) <= 1 for _, d, _ in got), got
+
+
+def test_metric_rank_from_synthesized_images_over_4_stops(memorial):
+    """Rank correlation >= 0.9 over +-4 stops (measured 0.93-1.00). The same target misses
+    on the other windows (next test): +-4 is where it holds, not a window chosen at random."""
+    got = _argmax_and_rank(memorial, 4)
+    assert len(got) >= 3
+    assert all(rho >= 0.9 for *_, rho in got), got
+
+
+@pytest.mark.xfail(strict=True, reason="target missed: Spearman 0.886 at +-3 stops (seed 2; "
+                   "0.93-1.00 for the others) and 0.86-0.88 over all 16 exposures")
+@pytest.mark.parametrize("stops", [3, 16])
+def test_metric_rank_from_synthesized_images_other_windows(memorial, stops):
+    got = _argmax_and_rank(memorial, stops)
+    assert all(rho >= 0.9 for *_, rho in got), got
