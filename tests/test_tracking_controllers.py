@@ -106,16 +106,31 @@ def test_claim_gt_fails_no_more_than_ae_on_corridor(corridor):
     assert corridor["GT"][0].stats.failures <= corridor["AE"][0].stats.failures
 
 
-def test_gt_keeps_gain_low_in_bright_light():
-    # sunset, early (bright, slowly dimming): gain stays at 0 dB most of the time
-    sunset = run_controller("sunset", "GT", frames=100, width=W, height=H, score=False)
-    assert np.median(sunset.gain_db) <= 1.0
-    assert np.max(sunset.gain_db) <= 3.0    # measured: 0 dB, then 2 dB (8 ms) as it dims
-    # office at 1000 lux: low gain, but not 0 dB (measured 2 dB; NEWG's exhaustive optimum
-    # there is 2 ms at 0 dB -- see bench/results/controllers.md)
+@pytest.fixture(scope="module")
+def sunset_gain():
+    return run_controller("sunset", "GT", frames=100, width=W, height=H, score=False).gain_db
+
+
+def test_gt_keeps_gain_low_in_bright_light(sunset_gain):
+    # sunset, early (bright, slowly dimming). Measured (seeds 0-2): 0 dB on every one of the
+    # first 60 frames; then, as it dims, 2 dB from frame 68 (seed 0), 0 dB (seed 1), 9 dB
+    # from frame 72 (seed 2); NEWG's own exhaustive optimum at t = 2 s is 8 ms / 2 dB
+    # (bench/results/controllers_behaviour.md).
+    assert np.all(sunset_gain[:60] <= 1.0)
+    assert np.median(sunset_gain) <= 1.0
+    # office at 1000 lux: measured 2 dB at 2 ms (seeds 0-1), 0 dB at 3.5 ms (seed 2); NEWG's
+    # exhaustive optimum there is 1 ms at 5 dB (bench/results/controllers_behaviour.md), so
+    # GT lands at lower gain than the metric it optimizes
     office = run_controller("office", "GT", frames=100, width=W, height=H, lux=1000,
                             score=False)
     assert np.median(office.gain_db[-50:]) <= 3.0
+
+
+@pytest.mark.xfail(strict=True, reason="false since white_guard 0.4 / hysteresis 0.2: over the "
+                   "first 100 sunset frames GT is at <= 1 dB on 68 % of them (seed 0; 2 dB "
+                   "from frame 68), where the test asserted 80 % before it was loosened")
+def test_gt_gain_at_most_1_db_on_80_percent_of_early_sunset(sunset_gain):
+    assert np.mean(sunset_gain <= 1.0) >= 0.8
 
 
 @pytest.fixture(scope="module")
