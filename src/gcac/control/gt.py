@@ -21,12 +21,22 @@ refitted when it stops predicting the next real frame: the quantiles of the real
 are compared with those of its prediction from the previous seed (distributions, not
 pixels, so small motion does not count). No free brightness scale is fitted: for a
 power-law response a wrong gamma is exactly a brightness scale, so a scale would hide it.
-A light change therefore also fails a check, but a step fails one check, not several:
-a residual above ``refit_tol`` (default 0.08 of full scale, about 20 DN at 8 bits) on
-``refit_after`` (3) consecutive checks with an exposure change of at least a quarter stop
-triggers a new calibration. Measured (tests/test_control_gt.py): with a correct curve up to 0.044 on a
-mostly saturated static view and 0.06 on the moving corridor (0.17 across a light step);
-after the camera switched to a gamma-2.2 LUT, 0.22 on every check -- hence 0.08, three
+The check measures what the fit estimates: the fit reads ``1/gamma = ln rho / ln k`` off
+the intensity ratio ``rho`` of two frames ``k`` apart in exposure, so a curve with the wrong
+exponent mispredicts every level by the same *ratio*, ``k^(1/gamma_true - 1/gamma_fit)``;
+the residual is the median ``|ln(real / predicted)| / |ln k|`` over the quantile pairs the
+fit itself would use (256 levels, neither black nor saturated in either, at least 8),
+i.e. the error of the curve's exponent, whatever the step size and the brightness. (The
+first version compared absolute intensities over 32 quantiles with 4 needed: a wrong
+curve showed up only in the few unclipped dark levels of a bright frame, as a small
+difference, or not at all -- with the shipped defaults GT never refitted after a tone
+change, curve error 0.28.) A light change therefore also fails a check, but a step fails
+one check, not several: a residual above ``refit_tol`` (default 0.2: a render one stop
+away off by 15 %) on ``refit_after`` (3) consecutive checks with an exposure change of at
+least a quarter stop triggers a new calibration. Measured (tests/test_control_gt.py,
+simulated scenes at 320x240, noise seeds 0-2): with a correct curve 0.06 on the static
+view, up to 0.10 on the corridor, 0.035 on the office; after the camera switched to a
+gamma-2.2 LUT, 0.55 on every check (theory: 1 - 1/2.2 = 0.545) -- hence 0.2, three
 in a row. A held setting predicts itself, so the check only runs when the settings change.
 
 Frames that are almost entirely clipped (more than ``clipped_fraction`` of the pixels
@@ -87,7 +97,8 @@ class GTController(ControllerBase):
     warm_start : bool
         Seed the optimizer with the previous decision.
     refit_tol : float
-        Prediction residual that counts as a failed check (fraction of full scale).
+        Prediction residual that counts as a failed check: the error of the response
+        curve's exponent implied by the real frame (module docstring), dimensionless.
     refit_after : int
         Consecutive failed checks that trigger recalibration.
     clipped_fraction, clipped_factor : float
@@ -135,7 +146,7 @@ class GTController(ControllerBase):
                  snr_level: float = 0.18, kappa: float = 5.0, snr_ref: float = 20.0,
                  synth_max_side: int = 160, hyper=None, n_max: int = 15, var_tol: float = 0.05,
                  acquisition: str = "gp_mi", log_exposure: bool = False,
-                 warm_start: bool = True, refit_tol: float = 0.08, refit_after: int = 3,
+                 warm_start: bool = True, refit_tol: float = 0.2, refit_after: int = 3,
                  clipped_fraction: float = 0.9, clipped_factor: float = 4.0,
                  white_guard: float = 0.4, hysteresis: float = 0.2,
                  anchors=CORNERS[:3],
@@ -399,8 +410,10 @@ class GTController(ControllerBase):
             return False
         pred, unknown = seed.render(float(frame.exposure_us), float(frame.gain_db),
                                     seed_exposure_us=t_prev, seed_gain_db=g_prev)
-        top = 0.95 if unknown is None else min(0.95, 1.0 - float(unknown.mean()) - 0.02)
-        residual = quantile_residual(pred, small, top=top)
+        top = 1.0 if unknown is None else 1.0 - float(unknown.mean()) - 0.02
+        log_k = (math.log(frame.exposure_us / t_prev)
+                 + (frame.gain_db - g_prev) / 20.0 * math.log(10.0))
+        residual = quantile_residual(pred, small, log_k=log_k, top=top)
         record.extra["prediction_residual"] = residual
         if residual is None:
             return False
@@ -408,18 +421,40 @@ class GTController(ControllerBase):
         return self._refit_failures >= self.refit_after
 
 
-def quantile_residual(pred: np.ndarray, real: np.ndarray, *, n: int = 32, top: float = 0.95):
-    """Median |quantile difference| between a real frame and its prediction, over the
-    quantiles 0.05..``top`` unclipped in both (comparing distributions, not pixels, makes
-    it insensitive to small motion); None when fewer than 4 quantiles are usable.
-    ``top`` leaves out the brightest quantiles when the prediction there is only a lower
-    bound (pixels saturated in the seed, rendered darker)."""
-    lo, hi = 0.02, 0.98
-    if top <= 0.1:
+def quantile_residual(pred: np.ndarray, real: np.ndarray, *, log_k: float, top: float = 1.0,
+                      n: int = 256, low: float = 0.02, high: float = 1.0 - 2.0 / 255.0):
+    """The response curve's exponent error implied by a real frame and its prediction.
+
+    Parameters
+    ----------
+    pred, real : ndarray of shape (h, w), float in [0, 1]
+        The prediction (the previous seed rendered at the real frame's settings) and the
+        real frame, one size.
+    log_k : float
+        ``ln`` of the exposure-amount ratio between the real frame and the seed.
+    top : float
+        Leave out the quantiles above ``top``: where the prediction is only a lower bound
+        (pixels saturated in the seed, rendered darker).
+    n, low, high :
+        Quantile levels and the black / saturation thresholds, as the online fit pairs
+        intensities (:func:`gcac.response.online.pixel_pairs`).
+
+    Returns
+    -------
+    float or None
+        Median ``|ln(real / pred)| / |ln k|`` over the quantile levels unclipped in both
+        (for power-law curves exactly ``|1/gamma_true - 1/gamma_curve|``; comparing
+        distributions, not pixels, makes it insensitive to small motion); None when fewer
+        than 8 levels are usable (the online fit's own minimum) or ``|ln k| < 1e-3``.
+    """
+    if abs(log_k) < 1e-3:
         return None
-    qs = np.linspace(0.05, top, n)
-    qp, qr = np.quantile(pred, qs), np.quantile(real, qs)
-    ok = (qp > lo) & (qp < hi) & (qr > lo) & (qr < hi)
-    if ok.sum() < 4:
+    levels = np.linspace(0.0, 1.0, n + 2)[1:-1]
+    levels = levels[levels <= top]
+    if levels.size < 8:
         return None
-    return float(np.median(np.abs(qp[ok] - qr[ok])))
+    qp, qr = np.quantile(pred, levels), np.quantile(real, levels)
+    ok = (qp > low) & (qp < high) & (qr > low) & (qr < high)
+    if ok.sum() < 8:
+        return None
+    return float(np.median(np.abs(np.log(qr[ok]) - np.log(qp[ok])))) / abs(log_k)
