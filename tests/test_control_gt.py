@@ -104,8 +104,15 @@ def test_quantile_residual_small_for_the_right_curve_large_for_a_wrong_one():
     s_wrong = prepare_seed(seed_img, ResponseCurve.linear(), max_side=None)
     pr, _ = s_right.render(2000, 0, seed_exposure_us=1000, seed_gain_db=0)
     pw, _ = s_wrong.render(2000, 0, seed_exposure_us=1000, seed_gain_db=0)
-    assert quantile_residual(pr, brighter) < 0.01
-    assert quantile_residual(pw, brighter) > 0.03
+    k = math.log(2.0)
+    assert quantile_residual(pr, brighter, log_k=k) < 0.01
+    # the exponent error: linear (1) where the camera has 1 / 2.2
+    assert quantile_residual(pw, brighter, log_k=k) == pytest.approx(1 - 1 / 2.2, abs=0.02)
+    # a frame 80 % saturated still gives a check (the fit's minimum: 8 of 256 levels)
+    x_bright = np.where(rng.random(x.shape) < 0.8, 1.0, x).astype(np.float32)
+    pw_b, _ = prepare_seed(right.f(x_bright), ResponseCurve.linear(), max_side=None).render(
+        2000, 0, seed_exposure_us=1000, seed_gain_db=0)
+    assert quantile_residual(pw_b, right.f(np.minimum(2 * x_bright, 1)), log_k=k) > 0.4
 
 
 def test_gt_option_errors():
@@ -152,9 +159,10 @@ class _ToneChange:
 
 def test_gt_refits_the_response_when_it_stops_predicting_frames():
     cam = _ToneChange(camera("static", initial=Command(3000, 0)), at=40, gamma=2.2)
-    # the refit mechanism alone: saturation handling off, so that the dithered settings,
-    # not the guards, decide which frames are compared
-    gt = GTController(settle_frames=1, white_guard=0.9, hysteresis=0.05)
+    # the shipped defaults (this test ran white_guard=0.9, hysteresis=0.05 before: with the
+    # defaults GT never refitted, curve error 0.28, because the checks it could run were on
+    # mostly saturated frames, where an absolute residual over 32 quantiles saw nothing)
+    gt = GTController(settle_frames=1)
     residuals = []
 
     def on_frame(row):
