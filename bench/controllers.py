@@ -48,44 +48,81 @@ def exhaustive(scene, times, w, h, lux=None):
     return cam, grid, EXPOSURES[i], GAINS[j]
 
 
-def corridor(w, h, frames=200):
-    lines = ["## Night corridor: lights to 10 % at 3 s", ""]
+def first_dark(run) -> int:
+    """The first frame exposed wholly in the dark (the switch frame is partly lit)."""
+    sw = int(np.flatnonzero(run.light < 0.99)[0])
+    return sw + int(np.flatnonzero(run.light[sw:] <= 1.01 * run.light[sw:].min())[0])
+
+
+def usable(run, fr, cam, e_best, g_best, n=11):
+    """(k, frame, mean, NEWG, NEWG / best, usable) for k = 0..n-1 from the first dark frame."""
+    s = first_dark(run)
+    out = []
+    for k in range(s, min(s + n, run.frames)):
+        f = fr[k]
+        ref = np.mean([q(cam.capture(e_best, g_best, t_s=f.meta["t_s"])) for _ in range(3)])
+        m, v = frame_mean(f), q(f)
+        out.append((k - s, f, m, v, v / ref, ref > 0 and 0.25 <= m <= 0.75 and v >= 0.9 * ref))
+    return out
+
+
+CORRIDOR_CONTROLLERS = ("GT", "T", "AE", "shim2014", "zhang2017")
+
+
+def corridor_runs(w, h, frames, seed):
     runs = {c: run_controller("corridor", c, frames=frames, width=w, height=h, keep_frames=True,
-                              score=False) for c in ("GT", "T", "AE", "shim2014", "zhang2017")}
+                              score=False, seed=seed) for c in CORRIDOR_CONTROLLERS}
     gt, gt_frames = runs["GT"]
-    sw = int(np.flatnonzero(gt.light < 0.99)[0])
-    times = [gt_frames[k].meta["t_s"] for k in range(sw + 1, sw + 4)]
+    s = first_dark(gt)
+    times = [gt_frames[k].meta["t_s"] for k in range(s, s + 3)]
+    return runs, times
+
+
+def corridor(w, h, frames=200, seeds=range(6)):
+    lines = ["## Night corridor: lights to 10 % at 3 s", ""]
+    runs, times = corridor_runs(w, h, frames, 0)
     cam, grid, e_best, g_best = exhaustive("corridor", times, w, h)
     best_mean = np.mean([frame_mean(cam.capture(e_best, g_best, t_s=t)) for t in times])
     lines += [f"Best fixed setting for the dark corridor (exhaustive, {len(EXPOSURES)} x "
-              f"{len(GAINS)} settings, NEWG averaged over 3 instants after the switch): "
+              f"{len(GAINS)} settings, NEWG averaged over the first 3 dark frames' instants): "
               f"**{e_best / 1e3:.1f} ms, {g_best:.0f} dB** (NEWG {grid.max():.5f}, mean intensity "
               f"{best_mean:.3f}). Best at 0 dB: {EXPOSURES[np.argmax(grid[0])] / 1e3:.1f} ms, "
               f"NEWG {grid[0].max():.5f}.", "",
-              "Per frame from the switch (k = 0: the first frame exposed partly or wholly in "
-              "the dark); 'NEWG / best' = the frame's NEWG over the mean of 3 captures at the "
-              "best fixed setting at the same scene time; usable = mean in [0.25, 0.75] and "
-              "NEWG / best >= 0.9.", "",
+              "Per frame from the first dark frame (k = 0: the first frame exposed wholly in "
+              "the dark; the frame before it, exposed across the switch, is partly lit and its "
+              "reference NEWG is not positive, so it cannot count); 'NEWG / best' = the "
+              "frame's NEWG over the mean of 3 captures at the best fixed setting at the same "
+              "scene time; usable = mean in [0.25, 0.75] and NEWG / best >= 0.9. Noise seed 0:", "",
               "| controller | k | exposure ms | gain dB | mean intensity | NEWG | NEWG / best | usable |",
               "|---|---:|---:|---:|---:|---:|---:|---|"]
-    summary = []
-    for c, (run, fr) in runs.items():
-        s = int(np.flatnonzero(run.light < 0.99)[0])
-        first = None
-        for k in range(s, min(s + 11, run.frames)):
-            f = fr[k]
-            ref = np.mean([q(cam.capture(e_best, g_best, t_s=f.meta["t_s"])) for _ in range(3)])
-            m, v = frame_mean(f), q(f)
-            ok = 0.25 <= m <= 0.75 and v >= 0.9 * ref
-            if ok and first is None:
-                first = k - s
-            if k - s <= 6:
-                lines.append(f"| {c} | {k - s} | {f.exposure_us / 1e3:.2f} | {f.gain_db:.1f} | "
-                             f"{m:.3f} | {v:.5f} | {v / ref:.2f} | {'yes' if ok else 'no'} |")
-        dark = [frame_mean(f) for f in fr[s + 1:]]
-        summary.append(f"| {c} | {'-' if first is None else first} | {max(dark):.3f} |")
-    lines += ["", "| controller | first usable frame after the switch (k) | max mean intensity "
-              "in the dark |", "|---|---:|---:|"] + summary
+    first, dark_max = {}, {}
+    for seed in seeds:
+        if seed != 0:
+            runs, times = corridor_runs(w, h, frames, seed)
+            cam, grid, e_best, g_best = exhaustive("corridor", times, w, h)
+        for c, (run, fr) in runs.items():
+            rows = usable(run, fr, cam, e_best, g_best)
+            ok = [k for k, *_, u in rows if u]
+            first.setdefault(c, []).append(ok[0] if ok else None)
+            if seed == 0:
+                dark_max[c] = max(frame_mean(f) for f in fr[first_dark(run):])
+                for k, f, m, v, ratio, u in rows[:7]:
+                    lines.append(f"| {c} | {k} | {f.exposure_us / 1e3:.2f} | {f.gain_db:.1f} | "
+                                 f"{m:.3f} | {v:.5f} | {ratio:.2f} | {'yes' if u else 'no'} |")
+        print(f"corridor seed {seed}: " + ", ".join(f"{c} {v[-1]}" for c, v in first.items()),
+              flush=True)
+    seeds = list(seeds)
+    lines += ["", f"First usable frame k after the first dark frame ('-': none within 10), "
+              f"noise seeds {seeds[0]}-{seeds[-1]} (each seed its own best fixed setting):", "",
+              "| controller | " + " | ".join(f"seed {s}" for s in seeds) + " | median | "
+              "max mean intensity in the dark (seed 0) |",
+              "|---|" + "---:|" * (len(seeds) + 2)]
+    for c, ks in first.items():
+        got = [k for k in ks if k is not None]
+        med = f"{np.median(got):.0f}" if len(got) == len(ks) else "-" if not got else \
+            f"{len(ks) - len(got)} of {len(ks)} never"
+        lines.append(f"| {c} | " + " | ".join("-" if k is None else str(k) for k in ks)
+                     + f" | {med} | {dark_max[c]:.3f} |")
     return lines
 
 
@@ -130,7 +167,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "controllers_behaviour.md"))
     a = ap.parse_args(argv)
     w, h = a.size
-    lines = ["# Issue 6 behaviour numbers (simulated camera, noise seed 0)", "",
+    lines = ["# Issue 6 behaviour numbers (simulated camera, noise seed 0 unless a table "
+             "says otherwise)", "",
              f"Machine: {machine()}", "",
              f"Reproduce: `python bench/controllers.py --size {w} {h}`; controllers with their "
              "default options (GT and T fit the response online), each on its own camera.", ""]
