@@ -146,6 +146,12 @@ def soak(decisions: int, *, width: int = 160, height: int = 120, window: int = 1
     rows = []
     if trace_python:
         tracemalloc.start()
+    # controller time of every step, allocated once (a growing list would be the memory
+    # growth this run looks for); kind 1 = a full decision (the optimizer ran), 0 = any
+    # other step (clipped-frame fallback, calibration frame, hold)
+    step_ms = np.zeros(decisions, np.float32)
+    full = np.zeros(decisions, bool)
+    hidden = {"failed": 0, "clipped": 0}   # what the base class's catch and clip hide
     t_start = time.perf_counter()
     t_win = t_start
     decided = 0
@@ -159,6 +165,9 @@ def soak(decisions: int, *, width: int = 160, height: int = 120, window: int = 1
         cam.set(cmd)
         rec = ctl.last_record
         decided += bool(rec.decided)
+        step_ms[i], full[i] = rec.total_ms, rec.evaluations > 0
+        hidden["failed"] += bool(rec.failed)
+        hidden["clipped"] += bool(rec.clipped)
         key = rec.note.split(":")[0].split("(")[0].strip() or "decision"
         notes[key] = notes.get(key, 0) + 1
         if (i + 1) % window == 0 or i + 1 == decisions:
@@ -175,14 +184,30 @@ def soak(decisions: int, *, width: int = 160, height: int = 120, window: int = 1
                     f"{row['decisions_per_s']:.1f}/s, rss {row['rss_mb']:.1f} MB, heap "
                     f"{heap:.2f} MB, out of bounds {out_of_bounds}")
             if checkpoint is not None and len(rows) % checkpoint_every == 0:
-                checkpoint(_result(rows, i + 1, decided, out_of_bounds, notes, t_start))
+                checkpoint(_result(rows, i + 1, decided, out_of_bounds, notes, t_start,
+                                   step_ms[:i + 1], full[:i + 1], hidden))
     if trace_python:
         tracemalloc.stop()
-    return _result(rows, decisions, decided, out_of_bounds, notes, t_start)
+    return _result(rows, decisions, decided, out_of_bounds, notes, t_start, step_ms, full,
+                   hidden)
 
 
-def _result(rows, decisions, decided, out_of_bounds, notes, t_start) -> dict:
+def _split(step_ms: np.ndarray, full: np.ndarray) -> dict:
+    """Controller time of full decisions and of the other steps: count, median ms, and
+    the rate one would get if every step were of that kind (1000 / median)."""
+    out = {}
+    for kind, sel in (("full", full), ("other", ~full)):
+        ms = step_ms[sel]
+        med = float(np.median(ms)) if ms.size else float("nan")
+        out[kind] = {"steps": int(ms.size), "median_ms": med,
+                     "total_s": float(ms.sum()) / 1e3, "per_s": 1e3 / med if ms.size else 0.0}
+    return out
+
+
+def _result(rows, decisions, decided, out_of_bounds, notes, t_start, step_ms, full,
+            hidden) -> dict:
     return {"rows": list(rows), "decisions": decisions, "decided": decided,
+            "split": _split(step_ms, full), "hidden": dict(hidden),
             "out_of_bounds": out_of_bounds, "notes": dict(notes),
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
             "seconds": time.perf_counter() - t_start}
@@ -196,7 +221,7 @@ def _plot(result: dict, path: Path) -> None:
     x = [r["decisions"] for r in rows]
     fig, (a, b) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
     a.plot(x, [r["decisions_per_s"] for r in rows], lw=1)
-    a.set_ylabel("GT decisions / s")
+    a.set_ylabel("GT steps / s")
     a.set_ylim(bottom=0)
     a.grid(alpha=0.3)
     warm = rows[min(len(rows) - 1, max(1, len(rows) // 10))]
@@ -245,6 +270,7 @@ def _report(result: dict, args, command: str) -> str:
     rss = [r["rss_mb"] for r in warm]
     rates = np.array([r["decisions_per_s"] for r in rows])
     heap = [r["heap_mb"] for r in warm if math.isfinite(r["heap_mb"])]
+    sp = result["split"]
     lines = [
         "# Soak: long GT runs on the simulated camera", "",
         f"Machine: {machine()}; one thread; load average at the end "
@@ -263,10 +289,21 @@ def _report(result: dict, args, command: str) -> str:
         f"| decisions (controller steps) | {result['decisions']:,} |",
         f"| of which new decisions (`decided`) | {result['decided']:,} |",
         f"| out-of-bounds or non-finite commands | {result['out_of_bounds']} |",
+        f"| decisions that raised (held instead) / asked outside the box (clipped) | "
+        f"{result['hidden']['failed']} / {result['hidden']['clipped']} |",
         f"| wall time | {result['seconds']:.0f} s |",
-        f"| decisions/s, whole run | {result['decisions'] / result['seconds']:.1f} |",
-        f"| decisions/s per window: median (min-max) | {np.median(rates):.1f} "
+        f"| steps/s, whole run (camera included; full decisions and fallback steps mixed) "
+        f"| {result['decisions'] / result['seconds']:.1f} |",
+        f"| steps/s per window: median (min-max) | {np.median(rates):.1f} "
         f"({rates.min():.1f}-{rates.max():.1f}) |",
+        f"| full decisions (optimizer ran): steps, median controller ms, 1000 / median "
+        f"| {sp['full']['steps']:,}, {sp['full']['median_ms']:.2f} ms, "
+        f"{sp['full']['per_s']:.0f}/s |",
+        f"| other steps (clipped-frame fallback, calibration, hold): steps, median ms, "
+        f"1000 / median | {sp['other']['steps']:,}, {sp['other']['median_ms']:.3f} ms, "
+        f"{sp['other']['per_s']:.0f}/s |",
+        f"| full decision / other step, median time ratio | "
+        f"{sp['full']['median_ms'] / sp['other']['median_ms']:.0f}x |",
         f"| peak RSS (getrusage) | {result['peak_rss_mb']:.1f} MB |",
         f"| RSS after warm-up (window {warm[0]['window']}) -> end | {rss[0]:.1f} -> "
         f"{rss[-1]:.1f} MB (max {max(rss):.1f}) |",
