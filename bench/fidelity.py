@@ -52,16 +52,24 @@ BASE = (("NEWG iso L=0.18 k=5", "newg", dict(snr="iso", snr_level=0.18, kappa=5.
 NOTES = """## Conclusions
 
 Recorded runs: `fidelity.md` (ORB capped at 4000 features, 2 noise seeds x 9 conditions)
-and `fidelity_orb1000.md` (the tracking module's default 1000 features, seed 0).
+and `fidelity_orb1000.md` (1000 features -- the tracking module's default, the tracker
+`gcac bench` counts failures with -- noise seed 0 only).
 
-- **The tracking score needs more than 1000 ORB features.** With the module's cap of 1000
-  keypoints the inlier count saturates on every well-exposed frame and the cap is then
-  spent wherever texture is left, so the count hardly falls with saturation (office 320
-  lux: ~370 inliers at 15 ms / 0 dB with 86 % of the frame white, ~150 at a well-exposed
-  4.2 ms). With 4000 features saturated frames lose inliers as they should (office 320
-  lux: best 13.7 ms / 0 dB, falling beyond). The 4000-feature run is the one to read.
-- **Every gradient metric lands at 0.89-0.91 of the tracking optimum on average**
-  (4000 features: EWG 0.904, shim2014 0.905, zhang2017 0.906, NEWG at the SPEC defaults
+- **Headline, with the benchmark's own tracker (1000 features, seed 0): NEWG at the SPEC
+  defaults does not beat the simple metrics.** Mean fraction of the tracking optimum: NEWG
+  0.767, EWG 0.770, shim2014 0.809, mean intensity 0.824, zhang2017 0.869. One noise seed:
+  no spread is known for this run (the 4000-feature seeds agree to +-0.02 per condition).
+- **With 4000 features (seeds 0-1) the order changes**: NEWG 0.889, EWG 0.904, shim2014
+  0.905, zhang2017 0.906, mean intensity 0.855. Which proxy is right is a judgement made
+  after seeing both: with 1000 keypoints the inlier count saturates on well-exposed frames
+  and the cap is then spent wherever texture is left, so the count hardly falls with
+  saturation (office 320 lux: ~370 inliers at 15 ms / 0 dB with 86 % of the frame white,
+  ~150 at a well-exposed 4.2 ms); with 4000 saturated frames lose inliers as they should.
+  But 1000 is what the tracking benchmark uses, so the first figure is the one that
+  matches the project's other results; the 4000-feature figure is the more favourable one
+  for the gradient metrics and is reported as that, not as the headline.
+- **With 4000 features every gradient metric lands at 0.89-0.91 of the tracking optimum**
+  (on average: EWG 0.904, shim2014 0.905, zhang2017 0.906, NEWG at the SPEC defaults
   0.889; firmware-style mean intensity 0.855, worst 0.40 at sunset t = 10 s, where mid-grey
   under a bright sky underexposes the ground). The two seeds agree to +-0.02 per
   condition: the differences are systematic, not noise. No pair failed (< 30 inliers or
@@ -238,7 +246,17 @@ def main() -> int:
     ap.add_argument("--out", default="fidelity", help="results name (bench/results/NAME.md)")
     ap.add_argument("--cache", default=None, help="default /tmp/gcac_<out>.pkl")
     ap.add_argument("--analyse", action="store_true", help="re-score the cached grids only")
+    ap.add_argument("--notes-only", action="store_true",
+                    help="only rewrite the Conclusions section of bench/results/NAME.md "
+                         "(the recorded tables are kept; nothing is measured)")
     args = ap.parse_args()
+    if args.notes_only:
+        path = RESULTS / f"{args.out}.md"
+        text = path.read_text()
+        start, end = text.index("## Conclusions"), text.index("![tracking inliers")
+        path.write_text(text[:start] + NOTES + "\n\n" + text[end:])
+        print(f"rewrote the conclusions of {path}")
+        return 0
     args.cache = args.cache or f"/tmp/gcac_{args.out}.pkl"
     t0 = time.perf_counter()
     if args.analyse:
