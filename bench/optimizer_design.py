@@ -35,12 +35,35 @@ def fractions(grid, design):
     return np.array(out)
 
 
+GRIDS = ("2pm_750", "6pm_344")
+
+
+def cross_grid(results: dict) -> list:
+    """Out of sample: on each grid, the design that was best (median, then 10th
+    percentile) on the *other* grid, next to what GT ships (the three corners)."""
+    lines = ["| reported on | design chosen on | chosen design | its median there | "
+             "10th percentile | GT's three corners: median | meets 98 % median? |",
+             "|---|---|---|---:|---:|---:|---|"]
+    gt_label = "three corners (GT's anchors)"
+    for name in GRIDS:
+        other = next(g for g in GRIDS if g != name)
+        best = max(DESIGNS, key=lambda d: (np.median(results[other, d]),
+                                           np.percentile(results[other, d], 10)))
+        fr, gt = results[name, best], results[name, gt_label]
+        lines.append(f"| {name} | {other} | {best} | {np.median(fr):.3f} | "
+                     f"{np.percentile(fr, 10):.3f} | {np.median(gt):.3f} | chosen: "
+                     f"{'yes' if np.median(fr) >= 0.98 else 'no'}; GT's: "
+                     f"{'yes' if np.median(gt) >= 0.98 else 'no'} |")
+    return lines
+
+
 def main() -> None:
-    rows = []
-    for name in ("2pm_750", "6pm_344"):
+    rows, results = [], {}
+    for name in GRIDS:
         grid = load_metric_grid(DATA / "metric_grids" / f"{name}.csv")
         for label, design in DESIGNS.items():
             fr = fractions(grid, design)
+            results[name, label] = fr
             rows.append(f"| {name} | {label} | {np.median(fr):.3f} | {np.percentile(fr, 10):.3f} "
                         f"| {np.mean(fr >= 0.98):.2f} |")
             print(rows[-1], flush=True)
@@ -52,12 +75,15 @@ def main() -> None:
         "the way from the grid's minimum to its maximum reached by the decision.", "",
         "| grid | design | median | 10th percentile | share >= 0.98 |",
         "|---|---|---:|---:|---:|", *rows, "",
-        "The four-corner design (`gcac.optimize.CORNERS`) meets the issue's 98 % median on "
-        "both grids; it was the best of these four designs on these same grids, so the figure "
-        "is partly fitted to them. GT uses the first three corners: with the fourth (shortest "
-        "exposure, highest gain) GT tracked worse on the simulated scenes (tests/"
-        "test_tracking_controllers.py failed: corridor failures above AE's, gain not low in "
-        "bright light).", ""])
+        "The table above is in-sample: each design is scored on the grids it was chosen on. "
+        "Out of sample, each grid is scored with the design chosen on the other one (two "
+        "grids are all there are), next to what GT actually runs:", "", *cross_grid(results),
+        "", "The four-corner design (`gcac.optimize.CORNERS`) meets the 98 % median on both "
+        "grids in and out of sample. **GT does not run it**: it uses the first three corners "
+        "(with the fourth, shortest exposure at the highest gain, GT tracked worse on the "
+        "simulated scenes: corridor failures above AE's, gain not low in bright light), and "
+        "with those GT's optimizer meets 98 % on 2pm_750 only; on 6pm_344 it misses "
+        "(target not moved).", ""])
     out = Path(__file__).resolve().parent / "results" / "optimizer_design.md"
     out.write_text(text)
     print(f"wrote {out}")
