@@ -91,7 +91,9 @@ def test_gt_recovers_after_lights_off_where_t_cannot(corridor):
 
 
 def test_ci_tracking_corridor(corridor):
-    """What is true today (seed 0, 200 frames): GT 5 failures, AE 2, T 41. GT's extra three
+    """What is true today (seed 0 -- the seed GT's guards were tuned on --, 200 frames): GT 2
+    failures, AE 2 (before the guards' retuning GT 5; on held-out seeds GT 9 / 9 / 4 against
+    AE 2 / 1 / 2, test below). Written when GT had 5, AE 2, T 41: GT's extra three
     are its own moves: the online-calibration probe (5 -> 20 ms on frame 2) and a jump from
     13 ms / 0 dB to 14 ms / 6 dB at full light (59 % white, then two halvings)."""
     gt, ae, t = corridor["GT"][0], corridor["AE"][0], corridor["T"][0]
@@ -101,9 +103,17 @@ def test_ci_tracking_corridor(corridor):
     assert gt.stats.median_inliers > 100
 
 
-def test_claim_gt_fails_no_more_than_ae_on_corridor(corridor):
-    # true since white_guard 0.4 / hysteresis 0.2 (it was GT 5 vs AE 2 before)
+def test_gt_fails_no_more_than_ae_on_corridor_tuning_seed(corridor):
+    # in-sample: white_guard 0.4 / hysteresis 0.2 were chosen on this seed (0): GT 2, AE 2
     assert corridor["GT"][0].stats.failures <= corridor["AE"][0].stats.failures
+
+
+@pytest.mark.xfail(strict=True, reason="false out of sample: 200 frames, noise seed 3: GT 9 "
+                   "failures, AE 2 (seed 4: 9 vs 1; seed 5: 4 vs 2); see bench/results/guards.md")
+def test_claim_gt_fails_no_more_than_ae_on_corridor_held_out_seed():
+    runs = {c: run_controller("corridor", c, frames=CORRIDOR_FRAMES, width=W, height=H, seed=3)
+            for c in ("GT", "AE")}
+    assert runs["GT"].stats.failures <= runs["AE"].stats.failures
 
 
 @pytest.fixture(scope="module")
