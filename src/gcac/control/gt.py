@@ -37,7 +37,13 @@ least a quarter stop triggers a new calibration. Measured (tests/test_control_gt
 simulated scenes at 320x240, noise seeds 0-2): with a correct curve 0.06 on the static
 view, up to 0.10 on the corridor, 0.035 on the office; after the camera switched to a
 gamma-2.2 LUT, 0.55 on every check (theory: 1 - 1/2.2 = 0.545) -- hence 0.2, three
-in a row. A held setting predicts itself, so the check only runs when the settings change.
+in a row. The cost, measured: a light *ramp* the controller follows fails consecutive
+checks like a wrong curve would (the frames come out darker than predicted each time),
+so the tunnel entry now triggers one needless recalibration per run (noise seeds 0-5;
+refitted gamma 0.88-0.90 where the camera is linear, the old check: one in seeds 0-2),
+and the random-light soak one per ~1,000 steps (was one per ~5,000); corridor, office
+and sunset: none in seeds 0-5. A held setting predicts itself, so the check only runs
+when the settings change.
 
 Frames that are almost entirely clipped (more than ``clipped_fraction`` of the pixels
 black or white) carry no information to optimise over: the controller then steps the
