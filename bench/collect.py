@@ -13,7 +13,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "bench" / "results"
 ORDER = ("summary", "metrics", "synthesis", "optimizer", "optimizer_design", "camera", "control", "install",
-         "controllers", "real_scenes", "restructure", "lux_table", "fidelity", "tracking", "soak")
+         "controllers", "real_scenes", "guards", "restructure", "lux_table", "fidelity", "tracking", "soak",
+         "soak_rates")
 
 
 def main() -> None:

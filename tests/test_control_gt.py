@@ -68,10 +68,20 @@ def test_every_controller_survives_bad_frames_in_bounds(name):
         Frame(np.zeros((120, 160), np.uint8), 5000, float("nan")),
         Frame((rng.random((120, 160, 3)) * 255).astype(np.uint8), 1e9, 99),  # outside the box
     ]
+    held = 0
     for f in frames * 2:
         cmd = ctrl.step(f)
+        rec = ctrl.last_record
         assert bounds.contains(cmd), (name, f.image.dtype, cmd)
         assert math.isfinite(cmd.exposure_us) and math.isfinite(cmd.gain_db)
+        # the clip and the catch in ControllerBase make the two lines above hold whatever
+        # the decision did; the record says what they hid
+        assert not rec.failed, (name, rec.note)
+        inside = (math.isfinite(f.exposure_us) and math.isfinite(f.gain_db)
+                  and bounds.contains(Command(f.exposure_us, f.gain_db)))
+        assert not (rec.clipped and inside), (name, f.image.shape, cmd, rec.note)
+        held += rec.note.startswith("bad frame")
+    assert held == 6, name      # NaN image, inf exposure, NaN gain (x2); the rest decided
 
 
 def test_gt_steps_out_of_a_black_frame():
@@ -94,8 +104,15 @@ def test_quantile_residual_small_for_the_right_curve_large_for_a_wrong_one():
     s_wrong = prepare_seed(seed_img, ResponseCurve.linear(), max_side=None)
     pr, _ = s_right.render(2000, 0, seed_exposure_us=1000, seed_gain_db=0)
     pw, _ = s_wrong.render(2000, 0, seed_exposure_us=1000, seed_gain_db=0)
-    assert quantile_residual(pr, brighter) < 0.01
-    assert quantile_residual(pw, brighter) > 0.03
+    k = math.log(2.0)
+    assert quantile_residual(pr, brighter, log_k=k) < 0.01
+    # the exponent error: linear (1) where the camera has 1 / 2.2
+    assert quantile_residual(pw, brighter, log_k=k) == pytest.approx(1 - 1 / 2.2, abs=0.02)
+    # a frame 80 % saturated still gives a check (the fit's minimum: 8 of 256 levels)
+    x_bright = np.where(rng.random(x.shape) < 0.8, 1.0, x).astype(np.float32)
+    pw_b, _ = prepare_seed(right.f(x_bright), ResponseCurve.linear(), max_side=None).render(
+        2000, 0, seed_exposure_us=1000, seed_gain_db=0)
+    assert quantile_residual(pw_b, right.f(np.minimum(2 * x_bright, 1)), log_k=k) > 0.4
 
 
 def test_gt_option_errors():
@@ -142,9 +159,10 @@ class _ToneChange:
 
 def test_gt_refits_the_response_when_it_stops_predicting_frames():
     cam = _ToneChange(camera("static", initial=Command(3000, 0)), at=40, gamma=2.2)
-    # the refit mechanism alone: saturation handling off, so that the dithered settings,
-    # not the guards, decide which frames are compared
-    gt = GTController(settle_frames=1, white_guard=0.9, hysteresis=0.05)
+    # the shipped defaults (this test ran white_guard=0.9, hysteresis=0.05 before: with the
+    # defaults GT never refitted, curve error 0.28, because the checks it could run were on
+    # mostly saturated frames, where an absolute residual over 32 quantiles saw nothing)
+    gt = GTController(settle_frames=1)
     residuals = []
 
     def on_frame(row):

@@ -37,6 +37,14 @@ def _switch(run) -> int:
     return int(off[0])
 
 
+def _first_dark(run) -> int:
+    """Index of the first frame exposed wholly in the dark (the switch frame is partly lit:
+    its light is between full and the dark level)."""
+    sw = _switch(run)
+    dark = np.flatnonzero(run.light[sw:] <= 1.01 * run.light[sw:].min())
+    return sw + int(dark[0])
+
+
 def _best_fixed(times_s):
     """Best fixed (exposure, gain) for the dark corridor at ``times_s``: exhaustive search over
     the 1-20 ms x 0-12 dB box (11 x 7 settings), by NEWG averaged over the times."""
@@ -50,31 +58,42 @@ def _best_fixed(times_s):
     return cam, best
 
 
+def _usable(run, frames, cam, e_best, g_best, n=6) -> list:
+    """Frames k = 0..n-1 after the first dark frame whose image is usable: mean intensity in
+    [0.25, 0.75] and NEWG >= 0.9 x the best fixed setting's at the same scene time."""
+    k0 = _first_dark(run)
+    out = []
+    for k in range(k0, min(k0 + n, run.frames)):
+        f = frames[k]
+        ref = np.mean([_newg(cam.capture(e_best, g_best, t_s=f.meta["t_s"])) for _ in range(3)])
+        m = frame_mean(f)
+        # ref > 0: where the reference is not positive (the partly lit switch frame) the
+        # ratio is no bar at all
+        if ref > 0 and 0.25 <= m <= 0.75 and _newg(f) >= 0.9 * ref:
+            out.append(k - k0)
+    return out
+
+
 def test_gt_recovers_after_lights_off_where_t_cannot(corridor):
     gt, gt_frames = corridor["GT"]
     t, t_frames = corridor["T"]
-    sw = _switch(gt)
-    window = range(sw, min(sw + 6, gt.frames))                # the switch frame + 5
-    times = [gt_frames[k].meta["t_s"] for k in range(sw + 1, sw + 4)]
+    k0 = _first_dark(gt)
+    times = [gt_frames[k].meta["t_s"] for k in range(k0, k0 + 3)]
     cam, (_, e_best, g_best) = _best_fixed(times)
     assert g_best >= 6                                        # the dark needs gain
-    recovered = []
-    for k in window:
-        f = gt_frames[k]
-        ref = np.mean([_newg(cam.capture(e_best, g_best, t_s=f.meta["t_s"])) for _ in range(3)])
-        m = frame_mean(f)
-        if 0.25 <= m <= 0.75 and _newg(f) >= 0.9 * ref:
-            recovered.append(k - sw)
-    assert recovered, "GT did not recover a usable image within 5 frames of the switch"
-    # T (exposure only, gain fixed at 0 dB) never gets a usable image while the lights are off
-    sw_t = _switch(t)
-    t_means = [frame_mean(f) for f in t_frames[sw_t + 1:]]
+    recovered = _usable(gt, gt_frames, cam, e_best, g_best)
+    assert recovered and recovered[0] <= 5, "GT did not recover within 5 frames of the dark"
+    # the same criterion on T (exposure only, gain fixed at 0 dB): never usable in the dark
+    assert _usable(t, t_frames, cam, e_best, g_best) == []
+    t_means = [frame_mean(f) for f in t_frames[_first_dark(t):]]
     assert max(t_means) < 0.25
     assert np.all(t.gain_db == t.gain_db[0])
 
 
 def test_ci_tracking_corridor(corridor):
-    """What is true today (seed 0, 200 frames): GT 5 failures, AE 2, T 41. GT's extra three
+    """What is true today (seed 0 -- the seed GT's guards were tuned on --, 200 frames): GT 2
+    failures, AE 2 (before the guards' retuning GT 5; on held-out seeds GT 9 / 9 / 4 against
+    AE 2 / 1 / 2, test below). Written when GT had 5, AE 2, T 41: GT's extra three
     are its own moves: the online-calibration probe (5 -> 20 ms on frame 2) and a jump from
     13 ms / 0 dB to 14 ms / 6 dB at full light (59 % white, then two halvings)."""
     gt, ae, t = corridor["GT"][0], corridor["AE"][0], corridor["T"][0]
@@ -84,21 +103,44 @@ def test_ci_tracking_corridor(corridor):
     assert gt.stats.median_inliers > 100
 
 
-def test_claim_gt_fails_no_more_than_ae_on_corridor(corridor):
-    # true since white_guard 0.4 / hysteresis 0.2 (it was GT 5 vs AE 2 before)
+def test_gt_fails_no_more_than_ae_on_corridor_tuning_seed(corridor):
+    # in-sample: white_guard 0.4 / hysteresis 0.2 were chosen on this seed (0): GT 2, AE 2
     assert corridor["GT"][0].stats.failures <= corridor["AE"][0].stats.failures
 
 
-def test_gt_keeps_gain_low_in_bright_light():
-    # sunset, early (bright, slowly dimming): gain stays at 0 dB most of the time
-    sunset = run_controller("sunset", "GT", frames=100, width=W, height=H, score=False)
-    assert np.median(sunset.gain_db) <= 1.0
-    assert np.max(sunset.gain_db) <= 3.0    # measured: 0 dB, then 2 dB (8 ms) as it dims
-    # office at 1000 lux: low gain, but not 0 dB (measured 2 dB; NEWG's exhaustive optimum
-    # there is 2 ms at 0 dB -- see bench/results/controllers.md)
+@pytest.mark.xfail(strict=True, reason="false out of sample: 200 frames, noise seed 3: GT 9 "
+                   "failures, AE 2 (seed 4: 9 vs 1; seed 5: 4 vs 2); see bench/results/guards.md")
+def test_claim_gt_fails_no_more_than_ae_on_corridor_held_out_seed():
+    runs = {c: run_controller("corridor", c, frames=CORRIDOR_FRAMES, width=W, height=H, seed=3)
+            for c in ("GT", "AE")}
+    assert runs["GT"].stats.failures <= runs["AE"].stats.failures
+
+
+@pytest.fixture(scope="module")
+def sunset_gain():
+    return run_controller("sunset", "GT", frames=100, width=W, height=H, score=False).gain_db
+
+
+def test_gt_keeps_gain_low_in_bright_light(sunset_gain):
+    # sunset, early (bright, slowly dimming). Measured (seeds 0-2): 0 dB on every one of the
+    # first 60 frames; then, as it dims, 2 dB from frame 68 (seed 0), 0 dB (seed 1), 9 dB
+    # from frame 72 (seed 2); NEWG's own exhaustive optimum at t = 2 s is 8 ms / 2 dB
+    # (bench/results/controllers_behaviour.md).
+    assert np.all(sunset_gain[:60] <= 1.0)
+    assert np.median(sunset_gain) <= 1.0
+    # office at 1000 lux: measured 2 dB at 2 ms (seeds 0-1), 0 dB at 3.5 ms (seed 2); NEWG's
+    # exhaustive optimum there is 1 ms at 5 dB (bench/results/controllers_behaviour.md), so
+    # GT lands at lower gain than the metric it optimizes
     office = run_controller("office", "GT", frames=100, width=W, height=H, lux=1000,
                             score=False)
     assert np.median(office.gain_db[-50:]) <= 3.0
+
+
+@pytest.mark.xfail(strict=True, reason="false since white_guard 0.4 / hysteresis 0.2: over the "
+                   "first 100 sunset frames GT is at <= 1 dB on 68 % of them (seed 0; 2 dB "
+                   "from frame 68), where the test asserted 80 % before it was loosened")
+def test_gt_gain_at_most_1_db_on_80_percent_of_early_sunset(sunset_gain):
+    assert np.mean(sunset_gain <= 1.0) >= 0.8
 
 
 @pytest.fixture(scope="module")

@@ -86,7 +86,8 @@ class GTController(ControllerBase):
     warm_start : bool
         Seed the optimizer with the previous decision.
     refit_tol : float
-        Prediction residual that fails a check, fraction of full scale in (0, 1]
+        Prediction residual that fails a check: the response curve's exponent error the
+        real frame implies, dimensionless in (0, 1]
         (:class:`~gcac.control.monitor.PredictionMonitor`).
     refit_after : int
         Consecutive failed checks (>= 1) that trigger recalibration.
@@ -130,7 +131,7 @@ class GTController(ControllerBase):
                  snr_level: float = 0.18, kappa: float = 5.0, snr_ref: float = 20.0,
                  synth_max_side: int = 160, hyper=None, n_max: int = 15, var_tol: float = 0.05,
                  acquisition="gp_mi", log_exposure: bool = False,
-                 warm_start: bool = True, refit_tol: float = 0.08, refit_after: int = 3,
+                 warm_start: bool = True, refit_tol: float = 0.2, refit_after: int = 3,
                  clipped_fraction: float = 0.9, clipped_factor: float = 4.0,
                  white_guard: float = 0.4, hysteresis: float = 0.2,
                  anchors=CORNERS[:3], calibration: str = "adaptive",

@@ -1,11 +1,17 @@
 """``PredictionMonitor``: does the response curve still predict the next real frame?
 
 After a decision the next real frame is compared with its prediction from the previous
-seed: the quantiles of the two, not the pixels, so small motion does not count. No free
-brightness scale is fitted: for a power-law response a wrong gamma is exactly a
-brightness scale, so a scale would hide it. A light change therefore also fails a check,
-but a step fails one check, not several: a residual above ``refit_tol`` (fraction of full
-scale) on ``refit_after`` consecutive checks asks for a new calibration. A held setting
+seed: the quantiles of the two, not the pixels, so small motion does not count. The check
+measures what the online fit estimates: the fit reads ``1/gamma = ln rho / ln k`` off the
+intensity ratio ``rho`` of two frames ``k`` apart in exposure amount, so a curve with the
+wrong exponent mispredicts every level by the same *ratio* ``k^(1/gamma_true -
+1/gamma_fit)``. The residual is the median ``|ln(real / predicted)| / |ln k|`` over the
+quantile pairs the fit itself would use (:func:`quantile_residual`): the error of the
+curve's exponent, whatever the step size and the brightness. No free brightness scale is
+fitted: for a power-law response a wrong gamma is exactly a brightness scale, so a scale
+would hide it. A light change therefore also fails a check, but a step fails one check,
+not several: a residual above ``refit_tol`` on ``refit_after`` consecutive checks asks for
+a new calibration. A held setting
 predicts itself, so the check only runs when the settings changed by at least
 ``min_change_stops`` (exposure stops plus gain in stops of 6.02 dB).
 """
@@ -26,7 +32,8 @@ class PredictionMonitor:
     Parameters
     ----------
     refit_tol : float
-        Residual (fraction of full scale, in (0, 1]) that fails a check.
+        Residual (the curve's exponent error, dimensionless, in (0, 1]) that fails a check;
+        0.2 is a render one stop away off by 15 %.
     refit_after : int
         Consecutive failed checks (>= 1) that ask for a recalibration.
     min_change_stops : float
@@ -38,7 +45,7 @@ class PredictionMonitor:
         ``refit_tol``, ``refit_after`` or ``min_change_stops`` outside its range.
     """
 
-    def __init__(self, *, refit_tol: float = 0.08, refit_after: int = 3,
+    def __init__(self, *, refit_tol: float = 0.2, refit_after: int = 3,
                  min_change_stops: float = 0.25):
         self.refit_tol = check_number("refit_tol", refit_tol, lo=0, hi=1, lo_open=True)
         self.refit_after = check_int("refit_after", refit_after, lo=1)
@@ -71,8 +78,10 @@ class PredictionMonitor:
             return False
         pred, unknown = seed.render(float(frame.exposure_us), float(frame.gain_db),
                                     seed_exposure_us=t_prev, seed_gain_db=g_prev)
-        top = 0.95 if unknown is None else min(0.95, 1.0 - float(unknown.mean()) - 0.02)
-        residual = quantile_residual(pred, small, top=top)
+        top = 1.0 if unknown is None else 1.0 - float(unknown.mean()) - 0.02
+        log_k = (math.log(frame.exposure_us / t_prev)
+                 + (frame.gain_db - g_prev) / 20.0 * math.log(10.0))
+        residual = quantile_residual(pred, small, log_k=log_k, top=top)
         record.extra["prediction_residual"] = residual
         if residual is None:
             return False
@@ -83,32 +92,51 @@ class PredictionMonitor:
         return True
 
 
-def quantile_residual(pred: np.ndarray, real: np.ndarray, *, n: int = 32, top: float = 0.95):
-    """Median |quantile difference| between a real frame and its prediction, over the
-    quantiles 0.05..``top`` unclipped in both (comparing distributions, not pixels, makes
-    it insensitive to small motion); None when fewer than 4 quantiles are usable.
-    ``top`` leaves out the brightest quantiles when the prediction there is only a lower
-    bound (pixels saturated in the seed, rendered darker).
+def quantile_residual(pred: np.ndarray, real: np.ndarray, *, log_k: float, top: float = 1.0,
+                      n: int = 256, low: float = 0.02, high: float = 1.0 - 2.0 / 255.0):
+    """The response curve's exponent error implied by a real frame and its prediction.
 
     Parameters
     ----------
-    pred, real : ndarray of shape (h, w)
-        Predicted and real frame, [0, 1].
-    n : int
-        Quantiles compared.
+    pred, real : ndarray of shape (h, w), float in [0, 1]
+        The prediction (the previous seed rendered at the real frame's settings) and the
+        real frame, one size.
+    log_k : float
+        ``ln`` of the exposure-amount ratio between the real frame and the seed.
     top : float
-        Highest quantile compared.
+        Leave out the quantiles above ``top``: where the prediction is only a lower bound
+        (pixels saturated in the seed, rendered darker).
+    n, low, high :
+        Quantile levels and the black / saturation thresholds, as the online fit pairs
+        intensities (:func:`gcac.response.online.pixel_pairs`).
 
     Returns
     -------
     float or None
+        Median ``|ln(real / pred)| / |ln k|`` over the quantile levels unclipped in both
+        (for power-law curves exactly ``|1/gamma_true - 1/gamma_curve|``; comparing
+        distributions, not pixels, makes it insensitive to small motion); None when fewer
+        than 8 levels are usable (the online fit's own minimum) or ``|ln k| < 1e-3``.
+
+    Examples
+    --------
+    A linear camera predicted with a gamma-2.2 curve, one stop apart:
+
+    >>> import numpy as np
+    >>> seed = np.linspace(0.05, 0.4, 1000).reshape(20, 50)
+    >>> real = 2.0 * seed                      # the camera is linear
+    >>> pred = seed * 2.0 ** (1 / 2.2)         # what a gamma-2.2 curve predicts
+    >>> round(quantile_residual(pred, real, log_k=np.log(2.0)), 3)   # 1 - 1/2.2
+    0.545
     """
-    lo, hi = 0.02, 0.98
-    if top <= 0.1:
+    if abs(log_k) < 1e-3:
         return None
-    qs = np.linspace(0.05, top, n)
-    qp, qr = np.quantile(pred, qs), np.quantile(real, qs)
-    ok = (qp > lo) & (qp < hi) & (qr > lo) & (qr < hi)
-    if ok.sum() < 4:
+    levels = np.linspace(0.0, 1.0, n + 2)[1:-1]
+    levels = levels[levels <= top]
+    if levels.size < 8:
         return None
-    return float(np.median(np.abs(qp[ok] - qr[ok])))
+    qp, qr = np.quantile(pred, levels), np.quantile(real, levels)
+    ok = (qp > low) & (qp < high) & (qr > low) & (qr < high)
+    if ok.sum() < 8:
+        return None
+    return float(np.median(np.abs(np.log(qr[ok]) - np.log(qp[ok])))) / abs(log_k)
