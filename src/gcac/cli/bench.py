@@ -10,6 +10,15 @@ Writes ``DIR/controllers.md`` (BENCHMARKS.md-ready tables), ``DIR/controllers.js
 plots (``controllers_<scene>.png``: inliers per frame with the light; and
 ``controllers_failures.png``).
 
+``--seeds N`` (seeds 0..N-1) or ``--seeds 0 3 7`` runs every scene and controller once per
+noise seed and reports mean +- Student-t 95 % interval over seeds, and paired differences
+against AE (same seed = same noise) marked where the interval excludes 0. ``--size W H``
+may be repeated. The work is split into independent tasks (scene x size x controller x
+seed, plus the optimizer); ``--workers N`` runs them on a local Ray with N CPUs,
+``--address`` on a running Ray cluster (``pip install 'gcac[ray]'``); the numbers are those
+of the serial run. A failed task is listed with its parameters (exit status 1); the others
+are kept.
+
 ``--quick`` (CI): corridor and office, 200 frames at 320x240 (45 s measured on the 2-core machine);
 the full run: 450 frames at 640x480 (well under 30 minutes on a 2-core machine).
 """
@@ -18,6 +27,8 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+
+from ._engine import add_engine_args, engine_options, parse_seeds, parse_size
 
 __all__ = ["add_parser", "run"]
 
@@ -34,37 +45,33 @@ def add_parser(sub) -> None:
                    help="controllers (default: GT T AE shim2014 zhang2017 fixed)")
     p.add_argument("--frames", type=int, default=None, help="frames per run")
     p.add_argument("--size", type=int, nargs=2, default=None, metavar=("W", "H"),
-                   help="simulated image size in pixels")
+                   action="append", help="simulated image size in pixels (repeat for several)")
     p.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
+    p.add_argument("--seeds", nargs="+", default=None, metavar="SEED",
+                   help="N: seeds 0..N-1; or a list of seeds (overrides --seed)")
     p.add_argument("--no-optimizer", action="store_true",
                    help="skip the optimizer quality on the metric grids")
     p.add_argument("--no-plots", action="store_true", help="skip the plots")
     p.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
+    add_engine_args(p)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     from ..evaluate.bench import bench, to_markdown, write_report
+    from ..evaluate.tasks import RayMissing
 
     if args.frames is not None and args.frames < 2:
         raise ValueError(f"--frames must be >= 2, got {args.frames}")
-    width, height = args.size if args.size else (None, None)
-    if args.size and min(args.size) < 16:
-        raise ValueError(f"--size must be at least 16 16 pixels, got {args.size}")
-    result = bench(quick=args.quick, scenes=args.scenes, controllers=args.controllers,
-                   frames=args.frames, width=width, height=height, seed=args.seed,
-                   optimizer=not args.no_optimizer)
-    command = "gcac bench" + (" --quick" if args.quick else "")
-    if args.scenes:
-        command += " --scenes " + " ".join(args.scenes)
-    if args.controllers:
-        command += " --controllers " + " ".join(args.controllers)
-    if args.frames:
-        command += f" --frames {args.frames}"
-    if args.size:
-        command += f" --size {args.size[0]} {args.size[1]}"
-    if args.seed:
-        command += f" --seed {args.seed}"
+    sizes = [parse_size(s) for s in args.size] if args.size else None
+    seeds = parse_seeds(args.seeds)
+    try:
+        result = bench(quick=args.quick, scenes=args.scenes, controllers=args.controllers,
+                       frames=args.frames, sizes=sizes, seed=args.seed, seeds=seeds,
+                       optimizer=not args.no_optimizer, **engine_options(args))
+    except RayMissing as exc:
+        raise ValueError(str(exc)) from None
+    command = _command(args)
     files = write_report(result, args.out, command=command, plots=not args.no_plots)
     if args.json:
         json.dump(result.to_dict(), sys.stdout, indent=2, default=float)
@@ -72,4 +79,26 @@ def run(args) -> int:
     else:
         sys.stdout.write(to_markdown(result, command=command))
         print("wrote " + ", ".join(str(f) for f in files))
-    return 0
+    for f in result.failed:
+        print("failed: " + " ".join(f"{k}={v}" for k, v in f.items() if k != "error")
+              + ": " + f["error"].splitlines()[0], file=sys.stderr)
+    return 1 if result.failed else 0
+
+
+def _command(args) -> str:
+    """The command line that reproduces the numbers (``--workers`` / ``--address`` do not
+    change them)."""
+    command = "gcac bench" + (" --quick" if args.quick else "")
+    if args.scenes:
+        command += " --scenes " + " ".join(args.scenes)
+    if args.controllers:
+        command += " --controllers " + " ".join(args.controllers)
+    if args.frames:
+        command += f" --frames {args.frames}"
+    for w, h in args.size or ():
+        command += f" --size {w} {h}"
+    if args.seeds:
+        command += " --seeds " + " ".join(args.seeds)
+    elif args.seed:
+        command += f" --seed {args.seed}"
+    return command

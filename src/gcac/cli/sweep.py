@@ -11,6 +11,10 @@ Writes into ``--out``:
 
 ``--camera bracketed:borealhdr`` (or ``bracketed:memorial`` / ``bracketed:FOLDER``)
 sweeps the real brackets of one time step (exposure only, 0 dB; ``--step``).
+
+Each ``--lux`` level is an independent task: ``--workers N`` sweeps them on a local Ray with
+N CPUs, ``--address`` on a running Ray cluster (``pip install 'gcac[ray]'``); the landscapes
+are those of the serial run.
 """
 from __future__ import annotations
 
@@ -18,8 +22,8 @@ import json
 from pathlib import Path
 
 from .. import metrics as _metrics
-from .._progress import Progress
 from ..types import Bounds
+from ._engine import add_engine_args, engine_options
 
 __all__ = ["add_parser", "run", "parse_grid"]
 
@@ -55,6 +59,7 @@ def add_parser(subparsers) -> None:
     p.add_argument("--out", default="runs/sweep", help="output folder (default runs/sweep)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    add_engine_args(p)
     p.set_defaults(func=run)
 
 
@@ -75,7 +80,8 @@ def _lux_tag(lux) -> str:
 
 
 def _landscapes(args, names):
-    from ..evaluate.sweep import sweep
+    from ..evaluate.sweep import sweep, sweep_levels
+    from ..evaluate.tasks import RayMissing
     n_exp, n_gain = parse_grid(args.grid)
     width, height = parse_grid(args.size, name="--size")
     if args.camera.startswith("bracketed:"):
@@ -86,17 +92,14 @@ def _landscapes(args, names):
     if args.camera != "sim":
         raise ValueError(f"--camera must be sim or bracketed:NAME, got {args.camera!r}")
     bounds = Bounds(args.exposure_ms[0] * 1e3, args.exposure_ms[1] * 1e3, *args.gain_db)
-    out = []
-    levels = args.lux or [None]
-    bar = Progress(len(levels), f"sweep {args.scene}")
-    for lux in levels:
-        out.append(sweep(args.scene, metrics=names, lux=lux, t_s=args.t_s, bounds=bounds,
-                         n_exposure=n_exp, n_gain=n_gain, width=width, height=height,
-                         motion_blur=not args.no_motion_blur, snr=args.snr,
-                         snr_level=args.snr_level, kappa=args.kappa, seed=args.seed))
-        bar.update(status=f"{out[-1].lux:g} lux")
-    bar.close()
-    return out
+    try:
+        return sweep_levels(args.scene, args.lux or [None], metrics=names, t_s=args.t_s,
+                            bounds=bounds, n_exposure=n_exp, n_gain=n_gain, width=width,
+                            height=height, motion_blur=not args.no_motion_blur, snr=args.snr,
+                            snr_level=args.snr_level, kappa=args.kappa, seed=args.seed,
+                            **engine_options(args))
+    except RayMissing as exc:
+        raise ValueError(str(exc)) from None
 
 
 def run(args) -> int:

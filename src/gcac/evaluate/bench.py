@@ -33,7 +33,8 @@ import numpy as np
 from ..types import Bounds
 
 __all__ = ["SCENES", "QUICK_SCENES", "CONTROLLERS", "ControllerRun", "BenchResult", "bench",
-           "run_controller", "optimizer_quality", "write_report", "to_markdown"]
+           "bench_tasks", "run_controller", "variant_label", "optimizer_quality",
+           "write_report", "to_markdown"]
 
 #: Built-in moving scenes of the full run (plus ``bracketed:borealhdr``).
 SCENES = ("corridor", "office", "sunset", "tunnel", "bracketed:borealhdr")
@@ -72,6 +73,12 @@ class ControllerRun:
         Wall time of the run (camera + control), s.
     error : str
         The loop's error note, if any.
+    seed : int
+        Noise seed of the simulated camera.
+    width, height : int
+        Simulated image size, pixels (a bracketed data set: its own size).
+    options : dict
+        Controller options given beyond the defaults (JSON-ready; ``bounds`` not included).
     """
 
     scene: str
@@ -86,6 +93,22 @@ class ControllerRun:
     timing: dict
     seconds: float
     error: str = ""
+    seed: int = 0
+    width: int = 0
+    height: int = 0
+    options: dict = field(default_factory=dict)
+
+    @property
+    def variant(self) -> str:
+        """The option set as text (``"hysteresis=0.1 white_guard=0.4"``; ``""``: defaults)."""
+        return variant_label(self.options)
+
+    @property
+    def photometric_step(self) -> float:
+        """Median over frames of |change of mean intensity| from the previous frame, [0, 1]."""
+        d = np.abs(np.diff(self.mean_intensity))
+        d = d[np.isfinite(d)]
+        return float(np.median(d)) if d.size else float("nan")
 
     def summary(self) -> dict:
         """JSON-ready numbers (no per-frame arrays)."""
@@ -93,7 +116,9 @@ class ControllerRun:
                 "mean_track_length", "mean_motion_error_px")
         s = (self.stats.to_dict(per_frame=False) if self.stats is not None
              else dict.fromkeys(keys, float("nan")))
-        return {"scene": self.scene, "controller": self.controller, "frames": self.frames,
+        return {"scene": self.scene, "controller": self.controller, "variant": self.variant,
+                "options": self.options, "seed": self.seed, "width": self.width,
+                "height": self.height, "frames": self.frames,
                 "failures": s["failures"], "failure_rate": s["failure_rate"],
                 "mean_inliers": s["mean_inliers"], "median_inliers": s["median_inliers"],
                 "mean_track_length": s["mean_track_length"],
@@ -101,6 +126,7 @@ class ControllerRun:
                 "usable_fraction": float(np.mean((self.mean_intensity >= 0.25)
                                                  & (self.mean_intensity <= 0.75))),
                 "mean_saturated": float(np.mean(self.saturated)),
+                "photometric_step": self.photometric_step,
                 "median_gain_db": float(np.median(self.gain_db)),
                 "timing": self.timing, "seconds": self.seconds, "error": self.error}
 
@@ -113,16 +139,33 @@ class BenchResult:
     options: dict
     optimizer: list = field(default_factory=list)
     seconds: float = 0.0
+    failed: list = field(default_factory=list)
 
-    def run(self, scene: str, controller: str) -> ControllerRun:
+    def run(self, scene: str, controller: str, *, seed: int | None = None,
+            variant: str | None = None) -> ControllerRun:
+        """The first run of ``controller`` on ``scene`` (of that seed / option set)."""
         for r in self.runs:
-            if r.scene == scene and r.controller == controller:
+            if (r.scene == scene and r.controller == controller
+                    and (seed is None or r.seed == seed)
+                    and (variant is None or r.variant == variant)):
                 return r
-        raise KeyError(f"no run of {controller} on {scene}")
+        raise KeyError(f"no run of {controller} on {scene}"
+                       + ("" if seed is None else f" with seed {seed}"))
+
+    @property
+    def seeds(self) -> list:
+        """Noise seeds of the runs, in order."""
+        return list(dict.fromkeys(r.seed for r in self.runs))
 
     def to_dict(self) -> dict:
-        return {"options": self.options, "seconds": self.seconds,
-                "runs": [r.summary() for r in self.runs], "optimizer": self.optimizer}
+        rows = [r.summary() for r in self.runs]
+        out = {"options": self.options, "seconds": self.seconds, "runs": rows,
+               "optimizer": self.optimizer, "failed": self.failed}
+        if len(self.seeds) > 1:
+            from .seeds import compare_to, summarise_seeds
+            out["over_seeds"] = summarise_seeds(rows)
+            out["paired_vs_AE"] = compare_to(rows, ("AE", ""))
+        return out
 
 
 class _Recorder:
@@ -248,8 +291,15 @@ def run_controller(scene: str, controller: str, *, frames: int, width: int = 640
         light=trace.column("light"), exposure_us=trace.column("exposure_us"),
         gain_db=trace.column("gain_db"), mean_intensity=trace.column("mean_intensity"),
         saturated=np.array([_saturated(f) for f in shot]), timing=_timing(trace),
-        seconds=seconds, error=trace.error)
+        seconds=seconds, error=trace.error, seed=int(seed),
+        width=int(shot[0].image.shape[1]), height=int(shot[0].image.shape[0]),
+        options=dict(options or {}))
     return (run, shot) if keep_frames else run
+
+
+def variant_label(options: dict | None) -> str:
+    """Controller options as a short stable label: ``"a=1 b=x"`` (sorted); ``""`` for none."""
+    return " ".join(f"{k}={options[k]}" for k in sorted(options or {}))
 
 
 def optimizer_quality(*, data=None, n_max: int = 15, step: int = 1, acquisition: str = "gp_mi"):
@@ -319,10 +369,76 @@ def _data_dir() -> Path:
     return Path("../shared/data")
 
 
+def _sizes(sizes, width, height, quick) -> tuple:
+    if sizes is None:
+        sizes = [(width or (320 if quick else 640), height or (240 if quick else 480))]
+    out = []
+    for size in sizes:
+        try:
+            w, h = (int(v) for v in size)
+        except (TypeError, ValueError):
+            raise ValueError(f"sizes must be (width, height) pairs of integers, got "
+                             f"{size!r}") from None
+        if min(w, h) < 16:
+            raise ValueError(f"image size must be at least 16 x 16 pixels, got {w} x {h}")
+        out.append((w, h))
+    return tuple(dict.fromkeys(out))
+
+
+def _seeds(seeds) -> tuple:
+    out = []
+    for s in seeds:
+        if isinstance(s, bool) or not isinstance(s, (int, np.integer)) or s < 0:
+            raise ValueError(f"seeds must be integers >= 0, got {s!r}")
+        out.append(int(s))
+    if not out:
+        raise ValueError("give at least one seed")
+    return tuple(dict.fromkeys(out))
+
+
+def bench_tasks(*, scenes, variants, seeds, sizes, frames: int) -> list:
+    """The benchmark as independent tasks: scene x size x (controller, options) x seed.
+
+    A bracketed data set is one real sequence at its own size: it gets one task per
+    controller (the first seed and size; seeds and sizes do not apply).
+
+    Parameters
+    ----------
+    scenes : sequence of str
+    variants : sequence of (str, dict)
+        Controller name and its options (``{}``: defaults).
+    seeds : sequence of int
+    sizes : sequence of (int, int)
+        Simulated image sizes ``(width, height)``, pixels.
+    frames : int
+
+    Returns
+    -------
+    list of Task
+        Each calls :func:`run_controller`.
+    """
+    from .tasks import Task
+    tasks = []
+    for scene in scenes:
+        real = scene.startswith("bracketed:")
+        for w, h in sizes[:1] if real else sizes:
+            for name, opts in variants:
+                for seed in seeds[:1] if real else seeds:
+                    params = {"scene": scene, "controller": name, "seed": seed,
+                              "size": f"{w}x{h}"}
+                    if opts:
+                        params["options"] = variant_label(opts)
+                    tasks.append(Task(run_controller, {
+                        "scene": scene, "controller": name, "frames": frames, "width": w,
+                        "height": h, "seed": seed, "options": dict(opts)}, params))
+    return tasks
+
+
 def bench(*, quick: bool = False, scenes=None, controllers=None, frames: int | None = None,
-          width: int | None = None, height: int | None = None, seed: int = 0,
-          optimizer: bool = True, progress: bool = True) -> BenchResult:
-    """Run the controller benchmark (module docstring).
+          width: int | None = None, height: int | None = None, seed: int = 0, seeds=None,
+          sizes=None, variants=None, optimizer: bool = True, progress: bool = True,
+          workers: int | None = 1, address: str | None = None) -> BenchResult:
+    """Run the controller benchmark (module docstring) as independent tasks.
 
     Parameters
     ----------
@@ -337,48 +453,57 @@ def bench(*, quick: bool = False, scenes=None, controllers=None, frames: int | N
     width, height : int, optional
         Simulated image size, pixels.
     seed : int
-        Noise seed (the same for every controller).
+        Noise seed (the same for every controller) when ``seeds`` is not given.
+    seeds : sequence of int, optional
+        Noise seeds; every (scene, controller) runs once per seed.
+    sizes : sequence of (int, int), optional
+        Several simulated image sizes ``(width, height)`` (instead of ``width, height``).
+    variants : sequence of (str, dict), optional
+        Controllers with options, instead of ``controllers`` at their defaults.
     optimizer : bool
-        Also score the optimizer on the real metric grids.
+        Also score the optimizer on the real metric grids (one more task).
     progress : bool
-        Show a progress bar on stderr (when it is a tty).
+        Show a progress bar on stderr (when it is a tty), one step per task.
+    workers : int or None
+        Tasks at once: 1 runs them in-process; more (or None: every CPU) on Ray
+        (:func:`gcac.evaluate.tasks.run_tasks`).
+    address : str, optional
+        A running Ray cluster to use.
 
     Returns
     -------
     BenchResult
+        Runs in task order (scene, size, controller, seed); failed tasks in ``failed``.
     """
-    from .._progress import Progress
+    from .tasks import Task, run_tasks
 
     scenes = tuple(scenes or (QUICK_SCENES if quick else SCENES))
-    controllers = tuple(controllers or CONTROLLERS)
+    if variants is None:
+        variants = [(c, {}) for c in (controllers or CONTROLLERS)]
+    variants = [(str(c), dict(o or {})) for c, o in variants]
     frames = int(frames or (200 if quick else 450))
-    width = int(width or (320 if quick else 640))
-    height = int(height or (240 if quick else 480))
     if frames < 2:
         raise ValueError(f"frames must be >= 2, got {frames}")
+    sizes = _sizes(sizes, width, height, quick)
+    seeds = _seeds([seed] if seeds is None else seeds)
+    tasks = bench_tasks(scenes=scenes, variants=variants, seeds=seeds, sizes=sizes,
+                        frames=frames)
+    if optimizer:
+        tasks.insert(0, Task(optimizer_quality, {"step": 7 if quick else 1},
+                             {"task": "optimizer quality"}))
     t0 = time.perf_counter()
-    bar = Progress(len(scenes) * len(controllers) * frames, "bench") if progress else None
-    runs = []
-    try:
-        for scene in scenes:
-            for name in controllers:
-                def on_frame(row, scene=scene):
-                    if bar is not None:
-                        bar.update(1, status=f"{scene} {row.controller} {row.exposure_us / 1e3:5.2f}"
-                                             f" ms {row.gain_db:4.1f} dB")
-                run = run_controller(scene, name, frames=frames, width=width, height=height,
-                                     seed=seed, on_frame=on_frame)
-                if bar is not None and run.frames < frames:
-                    bar.update(frames - run.frames, status=f"{scene} {name}")
-                runs.append(run)
-    finally:
-        if bar is not None:
-            bar.close()
-    opt = optimizer_quality(step=7 if quick else 1) if optimizer else []
-    options = {"quick": quick, "scenes": list(scenes), "controllers": list(controllers),
-               "frames": frames, "width": width, "height": height, "seed": seed}
-    return BenchResult(runs=runs, options=options, optimizer=opt,
-                       seconds=time.perf_counter() - t0)
+    results = run_tasks(tasks, workers=workers, address=address, progress=progress,
+                        label="bench")
+    opt = [r.value for r in results if r.ok and r.task.fn is optimizer_quality]
+    runs = [r.value for r in results if r.ok and r.task.fn is run_controller]
+    options = {"quick": quick, "scenes": list(scenes),
+               "controllers": list(dict.fromkeys(c for c, _ in variants)),
+               "frames": frames, "width": sizes[0][0], "height": sizes[0][1],
+               "sizes": [list(s) for s in sizes], "seed": seeds[0], "seeds": list(seeds),
+               "workers": workers, "address": address}
+    return BenchResult(runs=runs, options=options, optimizer=opt[0] if opt else [],
+                       seconds=time.perf_counter() - t0,
+                       failed=[r.failure() for r in results if not r.ok])
 
 
 # ----------------------------------------------------------------------------- report
@@ -407,29 +532,20 @@ def _machine() -> str:
     return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, OpenCV {cvv}"
 
 
-def to_markdown(result: BenchResult, *, command: str = "gcac bench") -> str:
-    """The benchmark's tables as markdown (BENCHMARKS.md-ready)."""
-    o = result.options
-    lines = [f"Machine: {_machine()}. Whole run {result.seconds:.0f} s.",
-             f"Command: `{command}` ({o['frames']} frames per run at {o['width']}x{o['height']}, "
-             f"noise seed {o['seed']}; each controller on its own camera, same scene and seed).",
-             "", "## Downstream tracking per scene and controller", "",
-             "ORB (1000 features, FAST 5) + ratio test 0.8 + RANSAC homography 3 px between "
-             "consecutive frames; a pair fails with < 30 inliers or a motion error > 5 px against "
-             "the simulated camera's true motion (BorealHDR: no truth, inliers only). KLT: "
-             "`goodFeaturesToTrack` + pyramidal LK with a forward-backward check.", "",
-             "| scene | controller | failures | failure % | inliers mean | inliers median | "
+def _run_table(result: BenchResult, *, several_sizes: bool) -> list:
+    lines = ["| scene | controller | failures | failure % | inliers mean | inliers median | "
              "KLT track length (frames) | motion error px | usable frames % | saturated px % | "
-             "median gain dB |",
-             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "median gain dB | photometric step (8-bit levels) |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in result.runs:
         s = r.summary()
-        lines.append(f"| {r.scene} | {r.controller} | {s['failures']} | "
+        scene = f"{r.scene} {r.width}x{r.height}" if several_sizes else r.scene
+        lines.append(f"| {scene} | {r.controller} | {s['failures']} | "
                      f"{_f(100 * s['failure_rate'])} | {_f(s['mean_inliers'], 0)} | "
                      f"{_f(s['median_inliers'], 0)} | {_f(s['mean_track_length'])} | "
                      f"{_f(s['mean_motion_error_px'], 2)} | {_f(100 * s['usable_fraction'], 0)} | "
-                     f"{_f(100 * s['mean_saturated'], 2)} | {_f(s['median_gain_db'])} |")
-    # failures matrix
+                     f"{_f(100 * s['mean_saturated'], 2)} | {_f(s['median_gain_db'])} | "
+                     f"{_f(255 * s['photometric_step'], 2)} |")
     scenes = list(dict.fromkeys(r.scene for r in result.runs))
     ctls = list(dict.fromkeys(r.controller for r in result.runs))
     lines += ["", "## Tracking failures (pairs), scene x controller", "",
@@ -442,6 +558,47 @@ def to_markdown(result: BenchResult, *, command: str = "gcac bench") -> str:
             except KeyError:
                 cells.append("-")
         lines.append(f"| {sc} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def _seed_text(seeds) -> str:
+    if len(seeds) == 1:
+        return f"noise seed {seeds[0]}"
+    return f"noise seeds {', '.join(map(str, seeds))} ({len(seeds)} seeds)"
+
+
+def to_markdown(result: BenchResult, *, command: str = "gcac bench") -> str:
+    """The benchmark's tables as markdown (BENCHMARKS.md-ready).
+
+    One seed: a row per run. Several: mean +- Student-t 95 % interval over seeds per scene
+    and controller, and the paired differences against AE (:mod:`gcac.evaluate.seeds`).
+    """
+    o = result.options
+    seeds = result.seeds or o.get("seeds", [o["seed"]])
+    sizes = list(dict.fromkeys(f"{r.width}x{r.height}" for r in result.runs
+                               if not r.scene.startswith("bracketed:")))
+    size_text = ", ".join(sizes) or f"{o['width']}x{o['height']}"
+    workers = o.get("workers", 1)
+    lines = [f"Machine: {_machine()}. Whole run {result.seconds:.0f} s"
+             + (f" on {workers} workers (Ray)." if workers != 1 or o.get("address") else "."),
+             f"Command: `{command}` ({o['frames']} frames per run at {size_text}, "
+             f"{_seed_text(seeds)}; each controller on its own camera, same scene and seed).",
+             "", "## Downstream tracking per scene and controller", "",
+             "ORB (1000 features, FAST 5) + ratio test 0.8 + RANSAC homography 3 px between "
+             "consecutive frames; a pair fails with < 30 inliers or a motion error > 5 px against "
+             "the simulated camera's true motion (BorealHDR: no truth, inliers only). KLT: "
+             "`goodFeaturesToTrack` + pyramidal LK with a forward-backward check.", ""]
+    if len(seeds) > 1:
+        from .seeds import seed_tables
+        lines += seed_tables([r.summary() for r in result.runs])
+    else:
+        lines += _run_table(result, several_sizes=len(sizes) > 1)
+    if result.failed:
+        lines += ["", "## Failed tasks", "", "| task | error |", "|---|---|"]
+        for f in result.failed:
+            params = " ".join(f"{k}={v}" for k, v in f.items() if k != "error")
+            lines.append(f"| {params} | {f['error'].splitlines()[0]} |")
+    ctls = list(dict.fromkeys(r.controller for r in result.runs))
     # timing
     lines += ["", "## Decision time per module (paper's table format)", "",
               "Medians over the frames where the controller decided, from its StepRecord, "
@@ -494,22 +651,41 @@ def write_report(result: BenchResult, out, *, command: str = "gcac bench",
     return written
 
 
+def _first_seed_runs(runs) -> list:
+    """The runs of the first seed at the first simulated size (and every bracketed run)."""
+    if not runs:
+        return []
+    sim = [r for r in runs if not r.scene.startswith("bracketed:")]
+    size = (sim[0].width, sim[0].height) if sim else None
+    return [r for r in runs if r.seed == runs[0].seed
+            and (r.scene.startswith("bracketed:") or (r.width, r.height) == size)]
+
+
 def _plots(result: BenchResult, out: Path) -> list:
+    """Per scene: inliers per frame per controller (first seed and size, defaults); a bar
+    chart of failures (mean over seeds, with the Student-t 95 % interval)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from .seeds import summarise_seeds
+
     files = []
+    shown = _first_seed_runs(result.runs)
     scenes = list(dict.fromkeys(r.scene for r in result.runs))
     for sc in scenes:
-        rs = [r for r in result.runs if r.scene == sc]
+        rs = [r for r in shown if r.scene == sc]
+        if not rs:
+            continue
         fig, ax = plt.subplots(figsize=(9, 4))
         for r in rs:
-            ax.plot(np.arange(1, r.frames), r.stats.inliers, lw=1, label=r.controller)
+            ax.plot(np.arange(1, r.frames), r.stats.inliers, lw=1,
+                    label=r.controller + (f" ({r.variant})" if r.variant else ""))
         ax.axhline(30, color="k", ls=":", lw=1)
         ax.set_xlabel("frame")
         ax.set_ylabel("RANSAC inliers to previous frame")
-        ax.set_title(f"{sc}: inliers per frame (dotted: failure threshold 30)")
+        ax.set_title(f"{sc}: inliers per frame, noise seed {rs[0].seed} "
+                     "(dotted: failure threshold 30)")
         light = rs[0].light
         if np.isfinite(light).any():
             ax2 = ax.twinx()
@@ -521,20 +697,27 @@ def _plots(result: BenchResult, out: Path) -> list:
         fig.savefig(name, dpi=90)
         plt.close(fig)
         files.append(name)
-    ctls = list(dict.fromkeys(r.controller for r in result.runs))
+    groups = summarise_seeds([r.summary() for r in result.runs])
+    labels = list(dict.fromkeys((g["scene"], g["size"]) for g in groups))
+    ctls = list(dict.fromkeys((g["controller"], g["variant"]) for g in groups))
     fig, ax = plt.subplots(figsize=(9, 4))
     width = 0.8 / max(1, len(ctls))
-    for k, c in enumerate(ctls):
-        vals = []
-        for sc in scenes:
-            try:
-                vals.append(result.run(sc, c).stats.failures)
-            except KeyError:
-                vals.append(0)
-        ax.bar(np.arange(len(scenes)) + k * width, vals, width, label=c)
-    ax.set_xticks(np.arange(len(scenes)) + 0.4 - width / 2, scenes)
+    for k, (c, v) in enumerate(ctls):
+        cell = {(g["scene"], g["size"]): g["failures"] for g in groups
+                if (g["controller"], g["variant"]) == (c, v)}
+        vals = [cell[x]["mean"] if x in cell else 0.0 for x in labels]
+        err = [cell[x]["half_width"] if x in cell else 0.0 for x in labels]
+        err = np.nan_to_num(np.array(err, float))
+        ax.bar(np.arange(len(labels)) + k * width, vals, width,
+               yerr=err if err.any() else None, capsize=2,
+               label=c + (f" ({v})" if v else ""))
+    several = len({size for _, size in labels}) > 1
+    ax.set_xticks(np.arange(len(labels)) + 0.4 - width / 2,
+                  [f"{sc}\n{size}" if several else sc for sc, size in labels])
     ax.set_ylabel("tracking failures (pairs)")
-    ax.set_title("Tracking failures per scene and controller")
+    n_seeds = len(result.seeds)
+    ax.set_title("Tracking failures per scene and controller" + (
+        f" (mean over {n_seeds} seeds, 95 % t-interval)" if n_seeds > 1 else ""))
     ax.legend(fontsize=8)
     fig.tight_layout()
     name = out / "controllers_failures.png"

@@ -33,7 +33,8 @@ from ..metrics.ewg import ewg_terms
 from ..noise import IMX174, SensorModel, predict_snr_db
 from ..types import Bounds, Frame
 
-__all__ = ["Landscape", "Optimum", "GPEstimate", "sweep", "score_frame", "gp_estimate",
+__all__ = ["Landscape", "Optimum", "GPEstimate", "sweep", "sweep_levels", "score_frame",
+           "gp_estimate",
            "grid_axes", "DEFAULT_METRICS"]
 
 #: Metrics of the paper's figure 5 (top row EWG, bottom row NEWG).
@@ -344,6 +345,55 @@ def _sweep_bracketed(cam, names, *, step, sensor, snr, snr_level, kappa, max_sid
                      source=f"bracketed:{cam.name}", lux=None, t_s=float(step),
                      extra={"mean": grids["_mean"], "level": grids["_level"],
                             "snr_db": grids["_snr_db"]})
+
+
+def sweep_levels(source="office", lux_levels=(None,), *, workers: int | None = 1,
+                 address: str | None = None, progress: bool | None = None,
+                 **options) -> list[Landscape]:
+    """One :func:`sweep` per illuminance, as independent tasks (in-process or on Ray).
+
+    Each level gets its own camera (same ``seed``), as a loop of :func:`sweep` calls does,
+    so the landscapes are those of the serial loop whatever ``workers`` is.
+
+    Parameters
+    ----------
+    source : str or Scene
+        Scene to sweep (a camera object cannot be shipped to workers; sweep it directly).
+    lux_levels : sequence of float or None
+        Illuminances, lux (None: the scene's own).
+    workers, address :
+        As :func:`gcac.evaluate.tasks.run_tasks` (1: in-process).
+    progress : bool, optional
+        Progress bar (default: when stderr is a terminal): per grid point in-process, per
+        level on Ray.
+    **options :
+        The other :func:`sweep` options (metrics, bounds, grid, size, seed, ...).
+
+    Returns
+    -------
+    list of Landscape
+        One per level, in order.
+
+    Raises
+    ------
+    RuntimeError
+        A level failed (its lux and the error).
+    """
+    from .tasks import Task, run_tasks
+    levels = list(lux_levels) or [None]
+    name = source if isinstance(source, str) else getattr(source, "name", "scene")
+    serial = workers == 1 and address is None      # then a bar per grid point, as sweep's
+    tasks = [Task(sweep, {**options, "source": source, "lux": lux,
+                          "progress": progress if serial else False},
+                  {"scene": name, "lux": "scene's" if lux is None else lux})
+             for lux in levels]
+    results = run_tasks(tasks, workers=workers, address=address,
+                        progress=not serial and progress is not False, label=f"sweep {name}")
+    bad = [r for r in results if not r.ok]
+    if bad:
+        raise RuntimeError("; ".join(f"{r.task.describe()}: {r.error.splitlines()[0]}"
+                                     for r in bad))
+    return [r.value for r in results]
 
 
 @dataclass(frozen=True)
