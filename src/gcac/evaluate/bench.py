@@ -436,7 +436,7 @@ def bench_tasks(*, scenes, variants, seeds, sizes, frames: int) -> list:
 
 def bench(*, quick: bool = False, scenes=None, controllers=None, frames: int | None = None,
           width: int | None = None, height: int | None = None, seed: int = 0, seeds=None,
-          sizes=None, variants=None, optimizer: bool = True, progress: bool = True,
+          sizes=None, variants=None, optimizer: bool = True, progress: bool | None = None,
           workers: int | None = 1, address: str | None = None) -> BenchResult:
     """Run the controller benchmark (module docstring) as independent tasks.
 
@@ -462,8 +462,9 @@ def bench(*, quick: bool = False, scenes=None, controllers=None, frames: int | N
         Controllers with options, instead of ``controllers`` at their defaults.
     optimizer : bool
         Also score the optimizer on the real metric grids (one more task).
-    progress : bool
-        Show a progress bar on stderr (when it is a tty), one step per task.
+    progress : bool or None
+        Progress bar on stderr, one step per task: None when stderr is a terminal, True
+        always, False never.
     workers : int or None
         Tasks at once: 1 runs them in-process; more (or None: every CPU) on Ray
         (:func:`gcac.evaluate.tasks.run_tasks`).

@@ -208,7 +208,7 @@ class StudyResult:
 
 
 def study(grid: StudyGrid, *, workers: int | None = 1, address: str | None = None,
-          progress: bool = True) -> StudyResult:
+          progress: bool | None = None) -> StudyResult:
     """Run every (scene, size, option set, seed) of ``grid`` (see :func:`bench`)."""
     result = bench(scenes=grid.scenes, variants=grid.variants(), seeds=grid.seeds,
                    sizes=grid.sizes, frames=grid.frames, optimizer=False, progress=progress,

@@ -388,7 +388,7 @@ def sweep_levels(source="office", lux_levels=(None,), *, workers: int | None = 1
                   {"scene": name, "lux": "scene's" if lux is None else lux})
              for lux in levels]
     results = run_tasks(tasks, workers=workers, address=address,
-                        progress=not serial and progress is not False, label=f"sweep {name}")
+                        progress=False if serial else progress, label=f"sweep {name}")
     bad = [r for r in results if not r.ok]
     if bad:
         raise RuntimeError("; ".join(f"{r.task.describe()}: {r.error.splitlines()[0]}"

@@ -121,7 +121,8 @@ def _check(tasks, workers, address):
     return tasks
 
 
-def run_tasks(tasks, *, workers: int | None = 1, address: str | None = None, progress: bool = True,
+def run_tasks(tasks, *, workers: int | None = 1, address: str | None = None,
+              progress: bool | None = None,
               label: str = "tasks", on_result=None) -> list[TaskResult]:
     """Run independent tasks, in-process (``workers=1``) or on Ray; results in task order.
 
@@ -134,8 +135,9 @@ def run_tasks(tasks, *, workers: int | None = 1, address: str | None = None, pro
         an existing Ray / cluster; None: every CPU (this machine's, or the cluster's).
     address : str, optional
         Address of a running Ray cluster (``"auto"``, ``"ray://head:10001"``).
-    progress : bool
-        Progress bar on stderr (when it is a terminal), one step per finished task.
+    progress : bool or None
+        Progress bar on stderr, one step per finished task: None when stderr is a
+        terminal, True always (logs), False never.
     label : str
         Progress bar label.
     on_result : callable(TaskResult), optional
@@ -155,7 +157,7 @@ def run_tasks(tasks, *, workers: int | None = 1, address: str | None = None, pro
     """
     from .._progress import Progress
     tasks = _check(tasks, workers, address)
-    bar = Progress(len(tasks), label, enabled=None if progress else False)
+    bar = Progress(len(tasks), label, enabled=progress)
     failed = 0
 
     def done(res: TaskResult) -> None:
