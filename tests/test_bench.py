@@ -112,3 +112,58 @@ def test_cli_bench_json(tmp_path, capsys):
 def test_cli_bench_bad_input(tmp_path, capsys):
     assert main(["bench", "--frames", "1", "--out", str(tmp_path)]) == 2
     assert "--frames must be >= 2" in capsys.readouterr().err
+
+
+def test_tasks_expand_scene_size_controller_seed():
+    tasks = B.bench_tasks(scenes=["corridor", "bracketed:borealhdr"],
+                          variants=[("GT", {}), ("AE", {"target": 0.4})], seeds=(0, 1, 2),
+                          sizes=((64, 48), (128, 96)), frames=5)
+    sim = [t for t in tasks if t.kwargs["scene"] == "corridor"]
+    assert len(sim) == 2 * 2 * 3
+    assert {(t.kwargs["width"], t.kwargs["seed"]) for t in sim} == {
+        (w, s) for w in (64, 128) for s in (0, 1, 2)}
+    real = [t for t in tasks if t.kwargs["scene"] != "corridor"]
+    assert len(real) == 2 and all(t.kwargs["seed"] == 0 for t in real)  # one real sequence
+    assert sim[-1].params == {"scene": "corridor", "controller": "AE", "seed": 2,
+                              "size": "128x96", "options": "target=0.4"}
+
+
+def test_photometric_step_is_the_median_absolute_change_of_mean_intensity(small):
+    run = small.run("static", "fixed")
+    run_copy = B.ControllerRun(**{**run.__dict__,
+                                  "mean_intensity": np.array([0.1, 0.2, 0.2, 0.5])})
+    assert run_copy.photometric_step == pytest.approx(0.1)        # |d| = 0.1, 0, 0.3
+    assert run.summary()["photometric_step"] < 1e-3                # fixed on a static scene
+
+
+def test_a_failed_task_is_reported_and_the_others_kept(tmp_path, capsys):
+    res = B.bench(scenes=["static"], controllers=["fixed", "nope"], seeds=[0, 1], frames=3,
+                  width=48, height=32, optimizer=False, progress=False)
+    assert [(r.controller, r.seed) for r in res.runs] == [("fixed", 0), ("fixed", 1)]
+    assert [(f["controller"], f["seed"]) for f in res.failed] == [("nope", 0), ("nope", 1)]
+    assert "unknown controller" in res.failed[0]["error"]
+    assert "## Failed tasks" in B.to_markdown(res)
+    rc = main(["bench", "--scenes", "static", "--controllers", "fixed", "nope", "--frames", "3",
+               "--size", "48", "32", "--no-optimizer", "--no-plots", "--out", str(tmp_path)])
+    assert rc == 1
+    assert "failed: scene=static controller=nope seed=0" in capsys.readouterr().err
+
+
+def test_cli_bench_seeds_and_sizes(tmp_path, capsys):
+    rc = main(["bench", "--scenes", "static", "--controllers", "fixed", "AE", "--frames", "4",
+               "--size", "64", "48", "--size", "96", "72", "--seeds", "3", "--no-optimizer",
+               "--out", str(tmp_path), "--json"])
+    assert rc == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["options"]["seeds"] == [0, 1, 2] and len(d["runs"]) == 2 * 2 * 3
+    groups = {(g["size"], g["controller"]): g for g in d["over_seeds"]}
+    assert groups[("96x72", "AE")]["seeds"] == [0, 1, 2]
+    assert {(c["size"], c["controller"]) for c in d["paired_vs_AE"]} == {("64x48", "fixed"),
+                                                                       ("96x72", "fixed")}
+    md = (tmp_path / "controllers.md").read_text()
+    assert "noise seeds 0, 1, 2 (3 seeds)" in md and "Student-t 95 %" in md
+    assert "| static | 96x72 | AE | 3 |" in md
+    assert (tmp_path / "controllers_failures.png").exists()
+    assert main(["bench", "--seeds", "0", "--out", str(tmp_path)]) == 2
+    assert main(["bench", "--seeds", "a", "--out", str(tmp_path)]) == 2
+    assert "--seeds takes a count N" in capsys.readouterr().err

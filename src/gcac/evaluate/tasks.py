@@ -193,7 +193,9 @@ def _run_ray(tasks, workers, address, done) -> list[TaskResult]:
     ray = _import_ray()
     started = not ray.is_initialized()
     if started:
-        kw = {"num_cpus": workers or os.cpu_count()} if address is None else {"address": address}
+        # address="local": a new local Ray even when RAY_ADDRESS or a `ray start` is around
+        kw = ({"address": "local", "num_cpus": workers or os.cpu_count()} if address is None
+              else {"address": address})
         ray.init(include_dashboard=False, log_to_driver=False, configure_logging=False, **kw)
     try:
         if workers is None:
