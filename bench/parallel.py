@@ -133,7 +133,8 @@ def main(argv=None) -> int:
         f"{1e3 * round_trip:.1f} ms (in-process: {1e3 * in_process:.3f} ms) |",
         f"| overhead per task in the bench, (wall - work / 2) / tasks, median | "
         f"{1e3 * statistics.median(per_task):.0f} ms (work = sum of task times, "
-        f"median {statistics.median(work):.1f} s; mean task {statistics.median(work) / n_tasks:.2f} s) |",
+        f"median {statistics.median(work):.1f} s; mean task "
+        f"{statistics.median(work) / n_tasks:.2f} s) |",
     ]
     mean, half, n = interval(sp)
     if n > 1:

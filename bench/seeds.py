@@ -48,7 +48,8 @@ def main(argv=None) -> int:
         shutil.copy(Path(tmp) / "controllers_failures.png", res / f"{a.out_name}_failures.png")
     head = [f"# Controllers over {a.seeds} noise seeds ({a.size[0]}x{a.size[1]}, "
             f"{a.frames} frames)", "",
-            f"Reproduce: `nice -n 5 python bench/seeds.py {' '.join(argv or sys.argv[1:])}` (the same numbers as "
+            f"Reproduce: `nice -n 5 python bench/seeds.py {' '.join(argv or sys.argv[1:])}` "
+            f"(the same numbers as "
             f"`{command}`, which runs in-process). Load (`uptime`) at start: `{load0}`; at end: "
             f"`{load1}` (shared machine: the wall time depends on it, the numbers do not).", "",
             f"![failures](bench/results/{a.out_name}_failures.png)", "", ""]

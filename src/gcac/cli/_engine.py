@@ -1,7 +1,9 @@
 """Options shared by the commands that run independent tasks (bench, sweep, study)."""
 from __future__ import annotations
 
-__all__ = ["add_engine_args", "engine_options", "parse_seeds", "parse_size"]
+import sys
+
+__all__ = ["add_engine_args", "engine_options", "parse_seeds", "parse_size", "report_failures"]
 
 
 def add_engine_args(p) -> None:
@@ -48,3 +50,11 @@ def parse_size(size, *, name: str = "--size") -> tuple[int, int]:
     if min(w, h) < 16:
         raise ValueError(f"{name} must be at least 16 16 pixels, got {w} {h}")
     return w, h
+
+
+def report_failures(failed) -> int:
+    """One ``failed: <parameters>: <error>`` line per failed task on stderr; exit status."""
+    for f in failed:
+        print("failed: " + " ".join(f"{k}={v}" for k, v in f.items() if k != "error")
+              + ": " + f["error"].splitlines()[0], file=sys.stderr)
+    return 1 if failed else 0

@@ -28,7 +28,7 @@ import argparse
 import json
 import sys
 
-from ._engine import add_engine_args, engine_options, parse_seeds, parse_size
+from ._engine import add_engine_args, engine_options, parse_seeds, parse_size, report_failures
 
 __all__ = ["add_parser", "run"]
 
@@ -79,10 +79,7 @@ def run(args) -> int:
     else:
         sys.stdout.write(to_markdown(result, command=command))
         print("wrote " + ", ".join(str(f) for f in files))
-    for f in result.failed:
-        print("failed: " + " ".join(f"{k}={v}" for k, v in f.items() if k != "error")
-              + ": " + f["error"].splitlines()[0], file=sys.stderr)
-    return 1 if result.failed else 0
+    return report_failures(result.failed)
 
 
 def _command(args) -> str:

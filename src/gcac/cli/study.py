@@ -20,7 +20,7 @@ import json
 import sys
 from pathlib import Path
 
-from ._engine import add_engine_args, engine_options, parse_seeds
+from ._engine import add_engine_args, engine_options, parse_seeds, report_failures
 
 __all__ = ["add_parser", "run"]
 
@@ -63,7 +63,4 @@ def run(args) -> int:
     else:
         sys.stdout.write(md)
         print("wrote " + ", ".join(str(f) for f in files))
-    for f in result.bench.failed:
-        print("failed: " + " ".join(f"{k}={v}" for k, v in f.items() if k != "error")
-              + ": " + f["error"].splitlines()[0], file=sys.stderr)
-    return 1 if result.bench.failed else 0
+    return report_failures(result.bench.failed)

@@ -174,11 +174,13 @@ def seed_tables(rows, *, reference=("AE", ""), confidence: float = 0.95) -> list
     lines = [f"Mean over noise seeds ± half-width of the Student-t {pct} interval of the "
              "mean (no interval with one seed: a bracketed data set is one real sequence, "
              "seeds do not apply). Failures: pairs per run; saturated: pixels >= 250/255; "
-             "photometric step: median over frames of the absolute change of mean intensity from the "
-             "previous frame (photometric stability; lower is steadier).", ""] + lines
+             "photometric step: median over frames of the absolute change of mean "
+             "intensity from the previous frame (photometric stability; lower is "
+             "steadier).", ""] + lines
     cmp = compare_to(rows, reference, confidence=confidence)
     if cmp:
-        lines += ["", f"### Paired differences against {_name({'controller': reference[0], 'variant': reference[1]})}",
+        ref_name = _name({"controller": reference[0], "variant": reference[1]})
+        lines += ["", f"### Paired differences against {ref_name}",
                   "", f"Per seed, controller minus reference on the same scene, size and "
                   f"noise seed; mean ± Student-t {pct} half-width of the difference. "
                   f"**Bold**: the interval excludes 0 (a difference the seeds support; "
