@@ -157,6 +157,8 @@ def run_tasks(tasks, *, workers: int | None = 1, address: str | None = None,
     """
     from .._progress import Progress
     tasks = _check(tasks, workers, address)
+    if not tasks:
+        return []
     bar = Progress(len(tasks), label, enabled=progress)
     failed = 0
 
