@@ -127,3 +127,13 @@ def test_ray_sweep_matches_serial(local_ray):
     for a, b in zip(serial, on_ray):
         assert a.lux == b.lux
         assert (a.values["newg"] == b.values["newg"]).all()
+
+
+def test_ray_study_matches_serial(local_ray):
+    from gcac.evaluate.study import effects, load_grid, study
+    grid = load_grid({"controller": "AE", "options": {"target": [0.3, 0.6]},
+                      "scenes": ["office"], "seeds": 2, "frames": 5, "sizes": [[64, 48]]})
+    serial, on_ray = study(grid, progress=False), study(grid, workers=2, progress=False)
+    assert len(on_ray.bench.runs) == 3 * 2 and not on_ray.bench.failed
+    assert _numbers(on_ray.bench) == _numbers(serial.bench)
+    assert effects(on_ray) == effects(serial)
