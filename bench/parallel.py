@@ -26,19 +26,28 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import ROOT, machine  # noqa: E402
 
-from gcac.evaluate.bench import bench, variant_label  # noqa: E402
+from gcac.evaluate.bench import bench_tasks, variant_label  # noqa: E402
 from gcac.evaluate.seeds import interval  # noqa: E402
 from gcac.evaluate.tasks import Task, run_tasks  # noqa: E402
 
 
-def _numbers(result):
+def _numbers(results):
+    """Every summary field of every run but the wall times."""
     out = []
-    for r in result.runs:
-        s = r.summary()
+    for r in results:
+        if not r.ok:
+            raise SystemExit(f"task failed: {r.task.describe()}: {r.error}")
+        s = r.value.summary()
         s.pop("seconds")
         s.pop("timing")
         out.append(s)
     return out
+
+
+def _timed(tasks, **kw):
+    t0 = time.perf_counter()
+    res = run_tasks(tasks, progress=True, **kw)
+    return time.perf_counter() - t0, sum(r.seconds for r in res), _numbers(res)
 
 
 def _uptime() -> str:
@@ -49,41 +58,47 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenes", nargs="+", default=["corridor", "office"])
     ap.add_argument("--controllers", nargs="+", default=["GT", "AE", "shim2014", "T"])
-    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--seeds", type=int, default=2)
     ap.add_argument("--frames", type=int, default=120)
     ap.add_argument("--size", type=int, nargs=2, default=(320, 240), metavar=("W", "H"))
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--noop", type=int, default=200, help="no-op tasks for the round trip")
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "parallel.md"))
     a = ap.parse_args(argv)
+    import cv2
     import ray
 
-    kw = dict(scenes=a.scenes, controllers=a.controllers, seeds=list(range(a.seeds)),
-              frames=a.frames, sizes=[tuple(a.size)], optimizer=False, progress=True)
-    n_tasks = len(a.scenes) * len(a.controllers) * a.seeds
+    tasks = bench_tasks(scenes=a.scenes, variants=[(c, {}) for c in a.controllers],
+                        seeds=tuple(range(a.seeds)), sizes=(tuple(a.size),), frames=a.frames)
+    n_tasks = len(tasks)
     load0 = _uptime()
-    t1, t2, t2_cold, work, init = [], [], [], [], []
+    t1, t1_one, t2, t2_cold, work, init = [], [], [], [], [], []
     reference = None
+    default_threads = cv2.getNumThreads()
     for k in range(a.repeat):
         print(f"repeat {k + 1}/{a.repeat}: serial", file=sys.stderr)
-        t0 = time.perf_counter()
-        serial = bench(**kw, workers=1)
-        t1.append(time.perf_counter() - t0)
+        wall, _, serial = _timed(tasks, workers=1)
+        t1.append(wall)
+        print(f"repeat {k + 1}/{a.repeat}: serial, OpenCV on one thread", file=sys.stderr)
+        cv2.setNumThreads(1)
+        try:
+            wall, _, serial_one = _timed(tasks, workers=1)
+        finally:
+            cv2.setNumThreads(default_threads)
+        t1_one.append(wall)
         print(f"repeat {k + 1}/{a.repeat}: Ray, 2 workers (start-up included)", file=sys.stderr)
+        wall, _, cold = _timed(tasks, workers=2)
+        t2_cold.append(wall)
         t0 = time.perf_counter()
-        cold = bench(**kw, workers=2)
-        t2_cold.append(time.perf_counter() - t0)
-        t0 = time.perf_counter()
-        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False,
+        ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False,
                  configure_logging=False)
         init.append(time.perf_counter() - t0)
         try:
             print(f"repeat {k + 1}/{a.repeat}: Ray, 2 workers (running)", file=sys.stderr)
-            run_tasks([Task(variant_label, {"options": {}})] * 4, workers=2, progress=False)
-            t0 = time.perf_counter()
-            warm = bench(**kw, workers=2)
-            t2.append(time.perf_counter() - t0)
-            work.append(sum(r.seconds for r in warm.runs))
+            run_tasks(tasks[:2], workers=2, progress=False)      # workers up, modules loaded
+            wall, busy, warm = _timed(tasks, workers=2)
+            t2.append(wall)
+            work.append(busy)
             if k == 0:
                 noop = [Task(variant_label, {"options": {}})] * a.noop
                 t0 = time.perf_counter()
@@ -94,46 +109,52 @@ def main(argv=None) -> int:
                 in_process = (time.perf_counter() - t0) / a.noop
         finally:
             ray.shutdown()
-        same = _numbers(serial) == _numbers(cold) == _numbers(warm)
-        if not same:
+        if not serial == serial_one == cold == warm:
             raise SystemExit("Ray and serial runs differ: the engine is broken")
-        reference = reference or _numbers(serial)
-        if _numbers(serial) != reference:
+        reference = reference or serial
+        if serial != reference:
             raise SystemExit("two serial runs differ: the bench is not deterministic")
     load1 = _uptime()
-    m1, m2, m2c = (statistics.median(t) for t in (t1, t2, t2_cold))
+    m1, m1o, m2, m2c = (statistics.median(t) for t in (t1, t1_one, t2, t2_cold))
     per_task = [(w2 - w / 2) / n_tasks for w2, w in zip(t2, work)]
     sp = [a_ / b_ for a_, b_ in zip(t1, t2)]
+    spo = [a_ / b_ for a_, b_ in zip(t1_one, t2)]
     spc = [a_ / b_ for a_, b_ in zip(t1, t2_cold)]
+    busy = _load(load0) > 2.5 or _load(load1) > 2.5
     lines = [
         "# Parallel bench on Ray: `--workers 2` against `--workers 1`", "",
         f"Machine: {machine()}. Reproduce: `nice -n 5 python bench/parallel.py`.", "",
         f"Task list: {n_tasks} `gcac bench` tasks ({', '.join(a.scenes)} x "
         f"{', '.join(a.controllers)} x seeds 0-{a.seeds - 1}, {a.frames} frames at "
         f"{a.size[0]}x{a.size[1]}), run {a.repeat} times each way, alternately, in one process. "
-        "Serial: in-process (Ray not imported), OpenCV at its default threads; Ray: one CPU "
-        "per task, OpenCV at one thread. Every run returned the same numbers (checked: "
-        "every summary field but the wall times).", "",
+        f"Serial: in-process (Ray not imported), OpenCV at its default {default_threads} "
+        "threads (what `--workers 1` does), and again with OpenCV on one thread (the work of "
+        "one Ray task); Ray: one CPU per task, OpenCV at one thread. Every run returned the "
+        "same numbers (checked: every summary field but the wall times).", "",
         f"Load (`uptime`) before: `{load0}`; after: `{load1}`."
-        + (" **The machine was busy** (load above its 2 cores): the absolute times and the "
-           "speed-up are lower than on a quiet machine." if _load(load0) > 2.5 or _load(load1) > 2.5
-           else ""), "",
-        "| run | median wall s | runs (s) |", "|---|---:|---|",
+        + (" **The machine was busy** (load above its 2 cores, other jobs running): every "
+           "process got a share of the cores, so a run with more threads or processes got "
+           "more of them; the speed-up here is not what a quiet machine gives." if busy else ""),
+        "", "| run | median wall s | runs (s) |", "|---|---:|---|",
         f"| `--workers 1` (in-process) | {m1:.1f} | {', '.join(f'{x:.1f}' for x in t1)} |",
+        f"| `--workers 1`, OpenCV on one thread | {m1o:.1f} | "
+        f"{', '.join(f'{x:.1f}' for x in t1_one)} |",
         f"| `--workers 2`, Ray started by the run (what the command costs) | {m2c:.1f} | "
         f"{', '.join(f'{x:.1f}' for x in t2_cold)} |",
         f"| `--workers 2`, Ray already running | {m2:.1f} | {', '.join(f'{x:.1f}' for x in t2)} |",
         "", "| figure | value |", "|---|---:|",
-        f"| speed-up, Ray already running (median of per-repeat ratios) | "
+        f"| speed-up over `--workers 1`, Ray already running (median of per-repeat ratios) | "
         f"**{statistics.median(sp):.2f}x** (runs {', '.join(f'{x:.2f}' for x in sp)}) |",
-        f"| speed-up, Ray start-up included | {statistics.median(spc):.2f}x "
+        f"| speed-up over `--workers 1` with OpenCV on one thread, Ray running | "
+        f"{statistics.median(spo):.2f}x (runs {', '.join(f'{x:.2f}' for x in spo)}) |",
+        f"| speed-up over `--workers 1`, Ray start-up included | {statistics.median(spc):.2f}x "
         f"(runs {', '.join(f'{x:.2f}' for x in spc)}) |",
         f"| Ray start-up (`ray.init`, local, 2 CPUs), median s | {statistics.median(init):.1f} |",
         f"| overhead per task, round trip of a no-op task on Ray ({a.noop} tasks) | "
         f"{1e3 * round_trip:.1f} ms (in-process: {1e3 * in_process:.3f} ms) |",
         f"| overhead per task in the bench, (wall - work / 2) / tasks, median | "
-        f"{1e3 * statistics.median(per_task):.0f} ms (work = sum of task times, "
-        f"median {statistics.median(work):.1f} s; mean task "
+        f"{1e3 * statistics.median(per_task):.0f} ms (work = sum of the tasks' times inside "
+        f"their workers, median {statistics.median(work):.1f} s; mean task "
         f"{statistics.median(work) / n_tasks:.2f} s) |",
     ]
     mean, half, n = interval(sp)
