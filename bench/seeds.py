@@ -51,7 +51,8 @@ def main(argv=None) -> int:
             f"Reproduce: `nice -n 5 python bench/seeds.py {' '.join(argv or sys.argv[1:])}` "
             f"(the same numbers as "
             f"`{command}`, which runs in-process). Load (`uptime`) at start: `{load0}`; at end: "
-            f"`{load1}` (shared machine: the wall time depends on it, the numbers do not).", "",
+            f"`{load1}` (shared machine: the wall time and the decision times below depend on "
+            f"it, the tracking numbers do not; the speed benchmark is bench/control.py).", "",
             f"![failures](bench/results/{a.out_name}_failures.png)", "", ""]
     (res / f"{a.out_name}.md").write_text("\n".join(head) + md)
     (res / f"{a.out_name}.json").write_text(json.dumps(result.to_dict(), indent=1, default=float))
