@@ -13,7 +13,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "bench" / "results"
 ORDER = ("summary", "metrics", "synthesis", "optimizer", "optimizer_design", "camera", "control", "controllers",
-         "seeds", "parallel", "parallel_busy",
+         "seeds", "parallel", "parallel_load2", "parallel_busy",
          "lux_table", "fidelity", "tracking", "soak")
 
 

@@ -156,6 +156,9 @@ def main(argv=None) -> int:
         f"{1e3 * statistics.median(per_task):.0f} ms (work = sum of the tasks' times inside "
         f"their workers, median {statistics.median(work):.1f} s; mean task "
         f"{statistics.median(work) / n_tasks:.2f} s) |",
+        f"| bound on the speed-up over `--workers 1` on 2 cores: 2 x (default serial / "
+        f"one-thread serial), medians | {2 * m1 / m1o:.2f}x (below 2 when OpenCV's own "
+        f"threads give the in-process run part of the second core) |",
     ]
     mean, half, n = interval(sp)
     if n > 1:
