@@ -13,8 +13,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "bench" / "results"
 ORDER = ("summary", "metrics", "synthesis", "optimizer", "optimizer_design", "camera", "control", "install",
-         "controllers", "real_scenes", "guards", "restructure", "lux_table", "fidelity", "tracking", "soak",
-         "soak_rates")
+         "controllers", "seeds", "real_scenes", "guards", "restructure", "parallel", "parallel_load2",
+         "parallel_busy", "lux_table", "fidelity", "tracking", "soak", "soak_rates")
 
 
 def main() -> None:
