@@ -36,7 +36,7 @@ def test_grid_expands_to_every_combination_plus_defaults_and_baselines():
     ({"options": {"target": [0.3]}}, "needs 'controller'"),
     ({**GRID, "colour": 1}, "unknown grid keys"),
     ({**GRID, "options": {"target": []}}, "non-empty list"),
-    ({**GRID, "options": {"target": [1.5]}}, r"target=1.5 for AE: target must be in \(0, 1\)"),
+    ({**GRID, "options": {"target": [1.5]}}, r"target=1.5 for AE: target must be a finite number > 0 and < 1"),
     ({**GRID, "options": {"no_such_option": [1]}}, "no_such_option=1 for AE"),
     ({**GRID, "seeds": 0}, "'seeds' as a count must be >= 1"),
     ({**GRID, "sizes": [[8, 8]]}, "at least 16 pixels"),
