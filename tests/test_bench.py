@@ -175,3 +175,9 @@ def test_cli_bench_seeds_and_sizes(tmp_path, capsys):
     assert main(["bench", "--seeds", "0", "--out", str(tmp_path)]) == 2
     assert main(["bench", "--seeds", "a", "--out", str(tmp_path)]) == 2
     assert "--seeds takes a count N" in capsys.readouterr().err
+
+
+def test_bench_frames_must_be_an_integer_of_at_least_two():
+    for bad in (0, 1, 2.5, True):
+        with pytest.raises(ValueError, match="frames must be an integer >= 2"):
+            B.bench(scenes=["static"], controllers=["fixed"], frames=bad, progress=False)

@@ -187,7 +187,7 @@ def test_box_spends_a_larger_amount_on_gain_the_line_only_on_exposure():
     f = Frame(np.zeros((4, 4), np.uint8), 10000.0, 0.0)
     up = ExposureGainBox(b).scale_amount(f, 4.0)
     assert up.exposure_us == 20000.0 and up.gain_db == pytest.approx(20 * math.log10(2), abs=0.01)
-    assert GainLine(b).scale_amount(f, 4.0) == Command(40000.0, 0.0)   # the base clips it
+    assert GainLine(b).scale_amount(f, 4.0) == Command(20000.0, 0.0)   # clipped to the box
 
 
 # -- RenderedMetric ---------------------------------------------------------------------
@@ -204,3 +204,17 @@ def test_rendered_metric_is_the_registered_prepared_metric_of_the_render():
     assert ewg == ewg_prepared(img, saturated=mask)
     with pytest.raises(ValueError, match="metric"):
         RenderedMetric("mean_intensity")      # registered, but no prepared fast path
+
+
+def test_t_clipped_frame_step_at_the_box_edge_is_not_a_decision_outside_it():
+    """T's black-frame fallback at the longest exposure stays in the box, as GT's does."""
+    from gcac import Bounds, control
+    from gcac.types import Frame
+    import numpy as np
+    b = Bounds(1_000, 20_000, 0, 12)
+    for name in ("T", "GT"):
+        ctl = control.get(name, bounds=b, curve=__import__("gcac").response.ResponseCurve.linear())
+        black = np.zeros((48, 64), np.uint8)
+        ctl.step(Frame(black, 20_000.0, 0.0, 0))
+        rec = ctl.last_record
+        assert "fallback" in rec.note and not rec.clipped, (name, rec.note)

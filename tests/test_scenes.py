@@ -143,3 +143,13 @@ def test_memorial_hdr_loads_and_renders():
     cam.set(Command(10_000.0, 0.0))
     img = cam.grab().image
     assert img.shape == (240, 320) and 5 < img.mean() < 250 and img.std() > 10
+
+
+def test_data_dir_follows_gcac_data_for_installed_copies(monkeypatch, tmp_path):
+    """An installed package (site-packages, a cluster node) finds the data via $GCAC_DATA."""
+    from gcac._files import data_dir
+    from conftest import DATA
+    monkeypatch.delenv("GCAC_DATA", raising=False)
+    assert data_dir().resolve() == DATA.resolve()     # the checkout's ../shared/data
+    monkeypatch.setenv("GCAC_DATA", str(tmp_path))
+    assert data_dir() == tmp_path

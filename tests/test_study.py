@@ -42,10 +42,19 @@ def test_grid_expands_to_every_combination_plus_defaults_and_baselines():
     ({**GRID, "sizes": [[8, 8]]}, "at least 16 pixels"),
     ({**GRID, "frames": 1}, "'frames' must be an integer >= 2"),
     ({**GRID, "baselines": ["nope"]}, "unknown controller"),
+    ({**GRID, "fixed": [1]}, "'fixed' must map option names"),
+    ({**GRID, "baselines": 5}, "'baselines' must be a list"),
+    ({**GRID, "defaults": "false"}, "'defaults' must be true or false"),
 ])
 def test_bad_grids_are_rejected_before_running(bad, match):
     with pytest.raises(ValueError, match=match):
         load_grid(bad)
+
+
+def test_controller_names_any_case_are_the_runs_names():
+    """Runs are recorded as "AE" / "fixed": a grid saying "ae" must still find them."""
+    g = load_grid({**GRID, "controller": "ae", "baselines": ["FIXED"]})
+    assert g.controller == "AE" and g.baselines == ("fixed",)
 
 
 def test_every_run_and_the_main_effect(result):

@@ -137,3 +137,12 @@ def test_ray_study_matches_serial(local_ray):
     assert len(on_ray.bench.runs) == 3 * 2 and not on_ray.bench.failed
     assert _numbers(on_ray.bench) == _numbers(serial.bench)
     assert effects(on_ray) == effects(serial)
+
+
+def test_a_sweep_with_bad_input_is_a_clear_error_not_a_traceback(tmp_path, capsys):
+    """A failed level reaches the CLI as ValueError: exit 2 with the message, no traceback."""
+    from gcac.cli import main
+    for bad in (["--scene", "nosuch"], ["--lux", "-5"]):
+        assert main(["sweep", *bad, "--grid", "3x2", "--size", "64x48", "--no-plots",
+                     "--out", str(tmp_path)]) == 2
+    assert "nosuch" in capsys.readouterr().err

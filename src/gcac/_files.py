@@ -1,9 +1,23 @@
 """Reading small text files with errors that name the file (shared by the loaders)."""
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
-__all__ = ["read_text"]
+__all__ = ["read_text", "data_dir"]
+
+
+def data_dir() -> Path:
+    """The shared real-data folder (radiance maps, bracketed stacks, the authors' grids).
+
+    ``$GCAC_DATA`` when set (an installed package, a cluster node); otherwise
+    ``../shared/data`` beside the source checkout this module was imported from. The folder
+    may not exist: the loaders that read from it say which file is missing.
+    """
+    env = os.environ.get("GCAC_DATA")
+    if env:
+        return Path(env)
+    return Path(__file__).resolve().parents[2].parent / "shared" / "data"
 
 
 def read_text(path, *, what: str = "file") -> str:

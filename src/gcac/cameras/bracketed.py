@@ -34,6 +34,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from .._files import data_dir
 from .._image import check_image, to_gray
 from ..response.curve import ResponseCurve
 from ..synthesis import SATURATION, prepare_seed
@@ -126,9 +127,9 @@ class BracketedCamera(CameraBase):
     @classmethod
     def open(cls, name, **kwargs):
         """``"borealhdr"`` / ``"memorial"`` from the shared data folder beside the project
-        (``../shared/data``), or a folder path (a BorealHDR-style folder with frames.csv,
+        (``$GCAC_DATA`` or ``../shared/data``), or a folder path (a BorealHDR-style folder with frames.csv,
         or a memorial-style folder with memorial.hdr_image_list.txt)."""
-        data = Path(__file__).resolve().parents[3].parent / "shared" / "data"
+        data = data_dir()
         folder = data / name if str(name) in ("borealhdr", "memorial") else Path(name)
         if (folder / "memorial.hdr_image_list.txt").is_file():
             return cls.from_memorial(folder, **kwargs)

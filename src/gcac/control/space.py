@@ -101,4 +101,6 @@ class GainLine(ExposureGainBox):
         return self.gain_db
 
     def scale_amount(self, frame: Frame, factor: float) -> Command:
-        return Command(frame.exposure_us * factor, self.gain_db)
+        # clipped here, as the box's split_exposure_amount clips: a fallback step at the
+        # box's edge is not a decision outside the box (StepRecord.clipped)
+        return self.bounds.clip(Command(frame.exposure_us * factor, self.gain_db))

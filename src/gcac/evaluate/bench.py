@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._files import data_dir
 from ..types import Bounds
 
 __all__ = ["SCENES", "QUICK_SCENES", "REAL_SCENES", "CONTROLLERS", "ControllerRun", "BenchResult",
@@ -362,15 +363,7 @@ def optimizer_quality(*, data=None, n_max: int = 15, step: int = 1, acquisition:
 
 
 def _data_dir() -> Path:
-    env = os.environ.get("GCAC_DATA")
-    if env:
-        return Path(env)
-    here = Path(__file__).resolve()
-    for parent in here.parents:
-        cand = parent.parent / "shared" / "data"
-        if (parent / "pyproject.toml").exists() and cand.exists():
-            return cand
-    return Path("../shared/data")
+    return data_dir()
 
 
 def _sizes(sizes, width, height, quick) -> tuple:
@@ -487,7 +480,9 @@ def bench(*, quick: bool = False, scenes=None, controllers=None, frames: int | N
     if variants is None:
         variants = [(c, {}) for c in (controllers or CONTROLLERS)]
     variants = [(str(c), dict(o or {})) for c, o in variants]
-    frames = int(frames or (200 if quick else 450))
+    if frames is not None and (isinstance(frames, bool) or int(frames) != frames or frames < 2):
+        raise ValueError(f"frames must be an integer >= 2, got {frames!r}")
+    frames = int(frames if frames is not None else (200 if quick else 450))
     if frames < 2:
         raise ValueError(f"frames must be >= 2, got {frames}")
     sizes = _sizes(sizes, width, height, quick)

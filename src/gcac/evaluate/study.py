@@ -175,12 +175,25 @@ def load_grid(source, *, seeds=None) -> StudyGrid:
     scenes = data.get("scenes", ["corridor", "office"])
     if not isinstance(scenes, list) or not scenes or not all(isinstance(s, str) for s in scenes):
         raise ValueError(f"grid 'scenes' must be a non-empty list of scene names, got {scenes!r}")
+    fixed = data.get("fixed", {})
+    if not isinstance(fixed, dict):
+        raise ValueError(f"grid 'fixed' must map option names to values, got {fixed!r}")
+    baselines = data.get("baselines", [])
+    if not isinstance(baselines, list) or not all(isinstance(b, str) for b in baselines):
+        raise ValueError(f"grid 'baselines' must be a list of controller names, got {baselines!r}")
+    defaults = data.get("defaults", True)
+    if not isinstance(defaults, bool):
+        raise ValueError(f"grid 'defaults' must be true or false, got {defaults!r}")
+    from ..control import controller_class
+    # runs are recorded under the controller's own name ("GT"), whatever case the grid used
+    name = controller_class(str(data["controller"])).name
+    baselines = [controller_class(b).name for b in baselines]
     grid = StudyGrid(
-        controller=str(data["controller"]), options=options, fixed=dict(data.get("fixed", {})),
+        controller=name, options=options, fixed=dict(fixed),
         scenes=tuple(scenes), frames=frames,
         seeds=_seeds(list(seeds) if seeds is not None else data.get("seeds", 5)),
         sizes=_sizes(data.get("sizes", [[320, 240]])),
-        baselines=tuple(data.get("baselines", ())), defaults=bool(data.get("defaults", True)))
+        baselines=tuple(baselines), defaults=defaults)
     _check_options(grid.controller, grid.fixed, grid.option_sets())
     for b in grid.baselines:
         _check_options(b, {}, [])

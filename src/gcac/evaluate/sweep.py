@@ -376,8 +376,8 @@ def sweep_levels(source="office", lux_levels=(None,), *, workers: int | None = 1
 
     Raises
     ------
-    RuntimeError
-        A level failed (its lux and the error).
+    ValueError
+        A level failed (its lux and the error): bad input reaches the CLI as a clear message.
     """
     from .tasks import Task, run_tasks
     levels = list(lux_levels) or [None]
@@ -391,7 +391,7 @@ def sweep_levels(source="office", lux_levels=(None,), *, workers: int | None = 1
                         progress=False if serial else progress, label=f"sweep {name}")
     bad = [r for r in results if not r.ok]
     if bad:
-        raise RuntimeError("; ".join(f"{r.task.describe()}: {r.error.splitlines()[0]}"
+        raise ValueError("; ".join(f"{r.task.describe()}: {r.error.splitlines()[0]}"
                                      for r in bad))
     return [r.value for r in results]
 

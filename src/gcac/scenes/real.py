@@ -43,13 +43,14 @@ import numpy as np
 from ._scene import Scene
 from .light import Constant, Product, Ramp, Steps
 from .paths import Sweep
+from .._files import data_dir
 from .radiance import from_file
 
 __all__ = ["DATA", "HDRI", "REAL_SCENES", "transition", "hall", "sunrise", "cloud", "lights",
            "entrance", "dusk", "night"]
 
 #: The real data beside the project (``../shared/data``).
-DATA = Path(__file__).resolve().parents[3].parent / "shared" / "data"
+DATA = data_dir()
 #: The panoramas' folder.
 HDRI = DATA / "hdri"
 
