@@ -43,6 +43,7 @@ BAD = [
         ("clipped_factor", (1, 0.5, INF)),
         ("white_guard", (0, 1.5, -0.4)),
         ("hysteresis", (-0.1, 1, 2)),
+        ("saturation_cap", (0, -0.3, 1.5, NAN, "0.3", True)),
         ("anchors", (((2.0, 0.0),), ((0.5,),), 5)),
         ("calibration", ("nope", None)),
         ("online_model", ("nope", "emor", None)),

@@ -19,7 +19,10 @@ One decision, :meth:`GTController._decide`, reads top-down as its named pieces:
    seed points are the frame's own settings (its value known), the previous decision
    (warm start) and the anchors;
 6. **hold** (:class:`~gcac.control.hold.HoldRule`): a decision that does not beat the
-   current settings by a margin keeps them.
+   current settings by a margin keeps them;
+7. **saturation cap** (:class:`~gcac.control.saturation.SaturationCap`, off by default):
+   a decision that brightens the frame past the predicted saturated area the clip guard
+   would reject is lowered to it (no guard / optimizer limit cycle).
 
 Every option is checked when the controller is built (ValueError naming it). Why each
 default is what it is: BENCHMARKS.md (bench/results/controllers.md, optimizer.md).
@@ -42,6 +45,7 @@ from .base import ControllerBase, StepRecord
 from .calibration import OnlineCalibration
 from .guards import ClipGuard
 from .hold import HoldRule
+from .saturation import SaturationCap
 from .monitor import PredictionMonitor, quantile_residual
 from .objective import RenderedMetric
 from .space import ExposureGainBox
@@ -103,6 +107,10 @@ class GTController(ControllerBase):
         Keep the current settings unless the decision's predicted metric beats the
         current frame's by this fraction of the decision's value spread, in [0, 1)
         (:class:`~gcac.control.hold.HoldRule`).
+    saturation_cap : float or None
+        Largest predicted fraction (0, 1] of saturated pixels a brightening decision may
+        reach (:class:`~gcac.control.saturation.SaturationCap`); None (default): off, the
+        paper's GT. Measured: bench/results/saturation_cap.md.
     anchors : sequence of (u, v)
         Extra seed points of every decision, in the unit square (default: three of
         :data:`gcac.optimize.CORNERS` -- the least and the largest exposure amount and
@@ -134,7 +142,7 @@ class GTController(ControllerBase):
                  warm_start: bool = True, refit_tol: float = 0.2, refit_after: int = 3,
                  clipped_fraction: float = 0.9, clipped_factor: float = 4.0,
                  white_guard: float = 0.4, hysteresis: float = 0.2,
-                 anchors=CORNERS[:3], calibration: str = "adaptive",
+                 saturation_cap: float | None = None, anchors=CORNERS[:3], calibration: str = "adaptive",
                  online_model: str = "gamma", **kwargs):
         from .. import acquisition as acquisitions
         from ..gp import HyperParams, load_hyperparams
@@ -157,6 +165,7 @@ class GTController(ControllerBase):
                                white_guard=white_guard)
         self.monitor = PredictionMonitor(refit_tol=refit_tol, refit_after=refit_after)
         self.hold = HoldRule(hysteresis=hysteresis)
+        self.cap = SaturationCap(saturation_cap=saturation_cap)
         super().__init__(**kwargs)
         self.space = self._make_space()
 
@@ -174,6 +183,7 @@ class GTController(ControllerBase):
     calibration, online_model = (_option("calibrator", n)
                                  for n in ("calibration", "online_model"))
     hysteresis = _option("hold", "hysteresis")
+    saturation_cap = _option("cap", "saturation_cap")
 
     # -- state ---------------------------------------------------------------------------
     def reset(self) -> None:
@@ -181,7 +191,8 @@ class GTController(ControllerBase):
         self.curve = self.initial_curve
         self._prev_x = None             # previous decision, unit square (warm start)
         self.last_result = None
-        for piece in (self.calibrator, self.guard, self.monitor, self.hold, self.objective):
+        for piece in (self.calibrator, self.guard, self.monitor, self.hold, self.cap,
+                      self.objective):
             piece.reset()
 
     # -- one decision --------------------------------------------------------------------
@@ -257,7 +268,12 @@ class GTController(ControllerBase):
         record.gp_ms = max(total - timers["synthesis"] - timers["metric"], 0.0) * 1e3
         record.metric = current_value
         record.extra["stop_reason"] = result.stop_reason
-        return Command(*space.settings(*x))
+        command = Command(*space.settings(*x))
+        capped, note = self.cap.limit(seed, t0 * 10.0 ** (g0 / 20.0),
+                                      command.exposure_us * 10.0 ** (command.gain_db / 20.0))
+        if capped is not None:
+            command, record.note = space.lower_amount(command, capped), note
+        return command
 
     def _seeds(self, here, current_value: float) -> list:
         """The optimizer's seeds: the current settings (value known when finite), the

@@ -9,6 +9,8 @@ calibration frame is taken at and how a clipped frame's exposure amount is chang
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..optimize import grid_candidates
@@ -61,6 +63,15 @@ class ExposureGainBox:
         amount = frame.exposure_us * 10.0 ** (frame.gain_db / 20.0) * factor
         return split_exposure_amount(amount, self.bounds)
 
+    def lower_amount(self, command: Command, amount: float) -> Command:
+        """``command`` lowered to exposure ``amount`` (us x 10^(dB / 20), at most the
+        command's own): gain first (it adds noise, no signal), then exposure."""
+        gain_db = 20.0 * math.log10(amount / command.exposure_us)
+        if gain_db >= self.bounds.gain_db_min:
+            return self.bounds.clip(Command(command.exposure_us, gain_db))
+        return self.bounds.clip(Command(amount / 10.0 ** (self.bounds.gain_db_min / 20.0),
+                                        self.bounds.gain_db_min))
+
 
 class GainLine(ExposureGainBox):
     """Exposure only: 39 candidates on the line of the box at a fixed gain.
@@ -102,3 +113,6 @@ class GainLine(ExposureGainBox):
 
     def scale_amount(self, frame: Frame, factor: float) -> Command:
         return Command(frame.exposure_us * factor, self.gain_db)
+
+    def lower_amount(self, command: Command, amount: float) -> Command:
+        return self.bounds.clip(Command(amount / 10.0 ** (self.gain_db / 20.0), self.gain_db))
