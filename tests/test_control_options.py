@@ -44,6 +44,7 @@ BAD = [
         ("white_guard", (0, 1.5, -0.4)),
         ("hysteresis", (-0.1, 1, 2)),
         ("saturation_cap", (0, -0.3, 1.5, NAN, "0.3", True)),
+        ("black_cap", (0, -0.3, 1.5, INF, "0.3", False)),
         ("anchors", (((2.0, 0.0),), ((0.5,),), 5)),
         ("calibration", ("nope", None)),
         ("online_model", ("nope", "emor", None)),

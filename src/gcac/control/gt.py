@@ -20,9 +20,10 @@ One decision, :meth:`GTController._decide`, reads top-down as its named pieces:
    (warm start) and the anchors;
 6. **hold** (:class:`~gcac.control.hold.HoldRule`): a decision that does not beat the
    current settings by a margin keeps them;
-7. **saturation cap** (:class:`~gcac.control.saturation.SaturationCap`, off by default):
-   a decision that brightens the frame past the predicted saturated area the clip guard
-   would reject is lowered to it (no guard / optimizer limit cycle).
+7. **clip cap** (:class:`~gcac.control.clip_cap.ClipCap`, off by default): a decision
+   predicted to saturate more than ``saturation_cap`` or blacken more than ``black_cap``
+   of the pixels is moved back to that amount (no guard / optimizer limit cycle, no dive
+   into a black frame that NEWG scores 0).
 
 Every option is checked when the controller is built (ValueError naming it). Why each
 default is what it is: BENCHMARKS.md (bench/results/controllers.md, optimizer.md).
@@ -45,7 +46,7 @@ from .base import ControllerBase, StepRecord
 from .calibration import OnlineCalibration
 from .guards import ClipGuard
 from .hold import HoldRule
-from .saturation import SaturationCap
+from .clip_cap import ClipCap
 from .monitor import PredictionMonitor, quantile_residual
 from .objective import RenderedMetric
 from .space import ExposureGainBox
@@ -107,10 +108,10 @@ class GTController(ControllerBase):
         Keep the current settings unless the decision's predicted metric beats the
         current frame's by this fraction of the decision's value spread, in [0, 1)
         (:class:`~gcac.control.hold.HoldRule`).
-    saturation_cap : float or None
-        Largest predicted fraction (0, 1] of saturated pixels a brightening decision may
-        reach (:class:`~gcac.control.saturation.SaturationCap`); None (default): off, the
-        paper's GT. Measured: bench/results/saturation_cap.md.
+    saturation_cap, black_cap : float or None
+        Largest predicted fraction (0, 1] of saturated (black) pixels a brightening
+        (darkening) decision may reach (:class:`~gcac.control.clip_cap.ClipCap`); None
+        (default): off, the paper's GT. Measured: bench/results/clip_cap.md.
     anchors : sequence of (u, v)
         Extra seed points of every decision, in the unit square (default: three of
         :data:`gcac.optimize.CORNERS` -- the least and the largest exposure amount and
@@ -142,8 +143,9 @@ class GTController(ControllerBase):
                  warm_start: bool = True, refit_tol: float = 0.2, refit_after: int = 3,
                  clipped_fraction: float = 0.9, clipped_factor: float = 4.0,
                  white_guard: float = 0.4, hysteresis: float = 0.2,
-                 saturation_cap: float | None = None, anchors=CORNERS[:3], calibration: str = "adaptive",
-                 online_model: str = "gamma", **kwargs):
+                 saturation_cap: float | None = None,
+                 black_cap: float | None = None, anchors=CORNERS[:3],
+                 calibration: str = "adaptive", online_model: str = "gamma", **kwargs):
         from .. import acquisition as acquisitions
         from ..gp import HyperParams, load_hyperparams
         from ..response import ResponseCurve
@@ -165,7 +167,7 @@ class GTController(ControllerBase):
                                white_guard=white_guard)
         self.monitor = PredictionMonitor(refit_tol=refit_tol, refit_after=refit_after)
         self.hold = HoldRule(hysteresis=hysteresis)
-        self.cap = SaturationCap(saturation_cap=saturation_cap)
+        self.cap = ClipCap(saturation_cap=saturation_cap, black_cap=black_cap)
         super().__init__(**kwargs)
         self.space = self._make_space()
 
@@ -183,7 +185,7 @@ class GTController(ControllerBase):
     calibration, online_model = (_option("calibrator", n)
                                  for n in ("calibration", "online_model"))
     hysteresis = _option("hold", "hysteresis")
-    saturation_cap = _option("cap", "saturation_cap")
+    saturation_cap, black_cap = (_option("cap", n) for n in ("saturation_cap", "black_cap"))
 
     # -- state ---------------------------------------------------------------------------
     def reset(self) -> None:
@@ -272,7 +274,7 @@ class GTController(ControllerBase):
         capped, note = self.cap.limit(seed, t0 * 10.0 ** (g0 / 20.0),
                                       command.exposure_us * 10.0 ** (command.gain_db / 20.0))
         if capped is not None:
-            command, record.note = space.lower_amount(command, capped), note
+            command, record.note = space.with_amount(command, capped), note
         return command
 
     def _seeds(self, here, current_value: float) -> list:

@@ -63,14 +63,24 @@ class ExposureGainBox:
         amount = frame.exposure_us * 10.0 ** (frame.gain_db / 20.0) * factor
         return split_exposure_amount(amount, self.bounds)
 
-    def lower_amount(self, command: Command, amount: float) -> Command:
-        """``command`` lowered to exposure ``amount`` (us x 10^(dB / 20), at most the
-        command's own): gain first (it adds noise, no signal), then exposure."""
-        gain_db = 20.0 * math.log10(amount / command.exposure_us)
-        if gain_db >= self.bounds.gain_db_min:
-            return self.bounds.clip(Command(command.exposure_us, gain_db))
-        return self.bounds.clip(Command(amount / 10.0 ** (self.bounds.gain_db_min / 20.0),
-                                        self.bounds.gain_db_min))
+    def with_amount(self, command: Command, amount: float) -> Command:
+        """``command`` moved to exposure ``amount`` (us x 10^(dB / 20)), inside the box.
+
+        Lowering gives up gain first (it adds noise, no signal), then exposure; raising
+        adds exposure first (signal), then gain.
+        """
+        b = self.bounds
+        own = command.exposure_us * 10.0 ** (command.gain_db / 20.0)
+        if amount <= own:
+            gain_db = 20.0 * math.log10(amount / command.exposure_us)
+            if gain_db >= b.gain_db_min:
+                return b.clip(Command(command.exposure_us, gain_db))
+            return b.clip(Command(amount / 10.0 ** (b.gain_db_min / 20.0), b.gain_db_min))
+        exposure_us = amount / 10.0 ** (command.gain_db / 20.0)
+        if exposure_us <= b.exposure_us_max:
+            return b.clip(Command(exposure_us, command.gain_db))
+        return b.clip(Command(b.exposure_us_max,
+                              20.0 * math.log10(amount / b.exposure_us_max)))
 
 
 class GainLine(ExposureGainBox):
@@ -114,5 +124,5 @@ class GainLine(ExposureGainBox):
     def scale_amount(self, frame: Frame, factor: float) -> Command:
         return Command(frame.exposure_us * factor, self.gain_db)
 
-    def lower_amount(self, command: Command, amount: float) -> Command:
+    def with_amount(self, command: Command, amount: float) -> Command:
         return self.bounds.clip(Command(amount / 10.0 ** (self.gain_db / 20.0), self.gain_db))

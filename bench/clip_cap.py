@@ -1,16 +1,19 @@
-"""GT's saturation cap (gcac.control.saturation) against GT as shipped and AE, many seeds.
+"""GT's clip cap (gcac.control.clip_cap) against GT as shipped and AE, many seeds.
 
-    # choose the cap on seeds 0 1 ...
-    nice -n 5 python bench/saturation_cap.py --phase choice --seeds 0 1 \
-        --variants GT GT:cap=0.4 GT:cap=0.3 GT:cap=0.2 AE
-    # ... report the chosen one on seeds it was not chosen on
-    nice -n 5 python bench/saturation_cap.py --phase report --seeds 2 3 4 \
-        --variants GT GT:cap=0.3 AE
+    # choose the caps on seeds 0 1 ...
+    nice -n 5 python bench/clip_cap.py --phase choice --seeds 0 1 \
+        --variants GT GT:sat=0.4 GT:sat=0.3 GT:sat=0.2 AE
+    nice -n 5 python bench/clip_cap.py --phase choice --seeds 0 1 \
+        --variants GT:sat=0.3,black=0.3 GT:sat=0.3,black=0.2 GT:sat=0.3,black=0.1
+    # ... report the chosen ones on seeds they were not chosen on
+    nice -n 5 python bench/clip_cap.py --phase report --seeds 2 3 4 \
+        --variants GT GT:sat=0.3 GT:sat=0.3,black=0.2 AE
 
-A variant is a controller name, optionally ``:cap=<fraction>`` (GT's ``saturation_cap``).
-Every run is gcac.evaluate.bench.run_controller (320x240, 200 frames by default) on the
-real-map and the procedural scenes; each run adds to bench/results/saturation_cap.json
-and bench/results/saturation_cap.md is rewritten from all of them: per scene and seed the
+A variant is a controller name, optionally ``:sat=<fraction>`` (GT's ``saturation_cap``)
+and / or ``black=<fraction>`` (``black_cap``), comma-separated. Every run is
+gcac.evaluate.bench.run_controller (320x240, 200 frames by default) on the real-map and
+the procedural scenes; each run adds to bench/results/clip_cap.json and
+bench/results/clip_cap.md is rewritten from all of them: per scene and seed the
 tracking failures, mean ORB inliers, KLT track length, the exposure amount's moves of
 >= 1 stop, photometric stability (median |change of mean intensity| per frame), and the
 verdicts (fewer failures in every seed, more in every seed, mixed).
@@ -36,19 +39,20 @@ from gcac.evaluate.bench import REAL_SCENES, run_controller  # noqa: E402
 from gt_diagnosis import diagnose  # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results"
-DATA = RESULTS / "saturation_cap.json"
+DATA = RESULTS / "clip_cap.json"
+OPTION = {"sat": "saturation_cap", "black": "black_cap"}
 PROCEDURAL = ("corridor", "office", "sunset", "tunnel")
 
 
 def parse_variant(text: str) -> tuple[str, dict]:
-    """``"GT:cap=0.3"`` -> ``("GT", {"saturation_cap": 0.3})``."""
+    """``"GT:sat=0.3,black=0.2"`` -> ``("GT", {"saturation_cap": 0.3, "black_cap": 0.2})``."""
     name, _, rest = text.partition(":")
     options = {}
-    if rest:
-        key, _, value = rest.partition("=")
-        if key != "cap":
-            raise ValueError(f"variant {text!r}: only ':cap=<fraction>' is understood")
-        options["saturation_cap"] = float(value)
+    for item in filter(None, rest.split(",")):
+        key, _, value = item.partition("=")
+        if key not in OPTION:
+            raise ValueError(f"variant {text!r}: options are sat=<fraction>, black=<fraction>")
+        options[OPTION[key]] = float(value)
     return name, options
 
 
@@ -59,7 +63,7 @@ def run(args) -> None:
                                            and r["variant"] in args.variants
                                            and r["scene"] in args.scenes)]
     bar = Progress(len(args.seeds) * len(args.scenes) * len(args.variants) * args.frames,
-                   "saturation cap")
+                   "clip cap")
     t0 = time.perf_counter()
     try:
         for seed in args.seeds:
@@ -90,7 +94,7 @@ def run(args) -> None:
         bar.close()
     load = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
     old["meta"].append({"phase": args.phase,
-                        "command": "python bench/saturation_cap.py " + " ".join(sys.argv[1:]),
+                        "command": "python bench/clip_cap.py " + " ".join(sys.argv[1:]),
                         "seconds": round(time.perf_counter() - t0), "uptime": load})
     DATA.write_text(json.dumps({"runs": keep, "meta": old["meta"]}, indent=1, default=float))
 
@@ -112,13 +116,16 @@ def _verdicts(rs, a, b, scenes, seeds):
 
 def report() -> str:
     data = json.loads(DATA.read_text())
-    lines = ["# GT's saturation cap (`bench/saturation_cap.py`)", "",
+    lines = ["# GT's clip cap (`bench/clip_cap.py`)", "",
              "Diagnosis (bench/results/gt_diagnosis.md): on sunrise, lights and dusk GT "
              "limit-cycles between the clip guard (halves the amount of a frame > 40 % "
-             "saturated) and the optimizer (brightens 1-2 stops again); the cap lowers a "
-             "brightening decision to the ratio at which the seed predicts `saturation_cap` "
-             "of the pixels saturated (gcac.control.saturation). `GT:cap=x` is "
-             "`control.get(\"GT\", saturation_cap=x)`; `GT` is GT as shipped (cap off).",
+             "saturated) and the optimizer (brightens 1-2 stops again); at night NEWG scores "
+             "a black frame 0 and the real one below 0, so GT dives to the 1 ms floor. The "
+             "clip cap (gcac.control.clip_cap) moves a decision back to the ratio at which "
+             "the seed predicts `saturation_cap` of the pixels saturated (brightening) or "
+             "`black_cap` black (darkening). `GT:sat=x,black=y` is "
+             "`control.get(\"GT\", saturation_cap=x, black_cap=y)`; `GT` is GT as shipped "
+             "(caps off).",
              "", f"Machine: {machine()}.", ""]
     for phase, title in (("choice", "Choice seeds (the cap is chosen here)"),
                          ("report", "Report seeds (not used for the choice)")):
@@ -189,7 +196,7 @@ def main() -> None:
     p.add_argument("--frames", type=int, default=200)
     p.add_argument("--seeds", type=int, nargs="+", required=True)
     p.add_argument("--scenes", nargs="+", default=[*REAL_SCENES, *PROCEDURAL])
-    p.add_argument("--variants", nargs="+", default=["GT", "GT:cap=0.3", "AE"])
+    p.add_argument("--variants", nargs="+", default=["GT", "GT:sat=0.3", "AE"])
     p.add_argument("--report-only", action="store_true")
     args = p.parse_args()
     for v in args.variants:
@@ -197,7 +204,7 @@ def main() -> None:
     if not args.report_only:
         run(args)
     text = report()
-    (RESULTS / "saturation_cap.md").write_text(text)
+    (RESULTS / "clip_cap.md").write_text(text)
     print(text)
 
 

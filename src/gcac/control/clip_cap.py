@@ -1,0 +1,152 @@
+"""``ClipCap``: a decision may not push the image into the clip guard's territory.
+
+Diagnosed on the real-map scenes (bench/results/gt_diagnosis.md):
+
+- **white side** (sunrise, lights, dusk): GT limit-cycles. The clip guard halves the
+  exposure amount of a frame with more than ``white_guard`` of its pixels saturated; from
+  the darker frame the optimizer, which sees the saturated area only through NEWG, chooses
+  1-2 stops brighter again and the next frame trips the guard. Every swing is a brightness
+  jump the tracker must survive (20-27 moves of >= 1 stop in 200 frames, AE none).
+- **black side** (night): NEWG of an all-black image is 0 (no gradient, no penalty), while
+  a night frame with weak gradients, flat sky and saturated lamps scores below 0, so GT
+  darkens 4 stops to the 1 ms floor and stays there (mean intensity 0.02, 98 % of the
+  frames; from a black seed every render is black and nothing brings it back).
+
+Both sides are predicted from the seed pixel by pixel with the synthesis' own model: a
+pixel of linear exposure ``L`` saturates at ratio ``r`` when ``r L`` reaches the saturated
+code's ``L``, and turns black when ``r L`` falls to the black level's (``BLACK_LEVEL`` of
+the clip guard). A decision that brightens past the ratio at which ``saturation_cap`` of
+the pixels are predicted saturated, or darkens past the ratio at which ``black_cap`` are
+predicted black, is moved back to that ratio (the search space splits the amount). It never
+moves a decision further than the current frame: pushing a frame that is already too
+clipped back into range is the guard's job.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._options import check_number
+from .guards import BLACK_LEVEL
+
+__all__ = ["ClipCap", "max_brightening", "max_darkening"]
+
+
+def _nth(values: np.ndarray, k: int) -> float:
+    """The ``k``-th smallest (0-based) of ``values``."""
+    return float(np.partition(values, k)[k])
+
+
+def _between(seed, code: int) -> float:
+    """Linear exposure half-way between ``code`` and ``code + 1``: where a render rounds
+    from one code to the next."""
+    table = seed.inverse_table
+    return 0.5 * float(table[code] + table[min(code + 1, len(table) - 1)])
+
+
+def max_brightening(seed, cap: float) -> float:
+    """Largest exposure-amount ratio ``r >= 1`` at which the render of ``seed`` is predicted
+    to have at most ``cap`` of its pixels saturated (1 when the seed already has more;
+    ``inf`` when no ratio saturates that many).
+
+    Parameters
+    ----------
+    seed : Seed
+        A prepared frame (:func:`gcac.synthesis.prepare_seed`): ``linear`` (h, w) exposure,
+        ``saturated`` (h, w) bool, ``inverse_table`` and ``sat_code``.
+    cap : float
+        Fraction of pixels in (0, 1].
+    """
+    linear = np.asarray(seed.linear, dtype=np.float64).ravel()
+    n = linear.size
+    allowed = int(math.floor(cap * n))        # pixels that may be saturated
+    if allowed <= int(np.count_nonzero(seed.saturated)):
+        return 1.0
+    if allowed >= n:
+        return math.inf
+    # The (allowed + 1)-th brightest pixel must stay below saturation.
+    v = _nth(linear, n - allowed - 1)
+    return math.inf if v <= 0 else max(1.0, _between(seed, seed.sat_code - 1) / v)
+
+
+def max_darkening(seed, cap: float) -> float:
+    """Smallest exposure-amount ratio ``r <= 1`` at which the render of ``seed`` is
+    predicted to have at most ``cap`` of its pixels black (at or below the clip guard's
+    ``BLACK_LEVEL``; 1 when the seed already has more, 0 when no ratio blackens that many).
+
+    Parameters
+    ----------
+    seed : Seed
+        As :func:`max_brightening` (``bits`` too).
+    cap : float
+        Fraction of pixels in (0, 1].
+    """
+    linear = np.asarray(seed.linear, dtype=np.float64).ravel()
+    n = linear.size
+    allowed = int(math.floor(cap * n))        # pixels that may be black
+    l_black = _between(seed, int(math.floor(BLACK_LEVEL * (2 ** seed.bits - 1))))
+    if allowed <= int(np.count_nonzero(linear < l_black)):
+        return 1.0
+    if allowed >= n:
+        return 0.0
+    # The (allowed + 1)-th darkest pixel must stay above the black level.
+    return min(1.0, l_black / _nth(linear, allowed))
+
+
+class ClipCap:
+    """Caps how far a decision may move the exposure amount into clipping.
+
+    Parameters
+    ----------
+    saturation_cap : float or None
+        Largest predicted fraction of saturated pixels, in (0, 1], a decision that
+        brightens the image may reach; None: no cap (the paper's GT).
+    black_cap : float or None
+        Largest predicted fraction of black pixels, in (0, 1], a decision that darkens the
+        image may reach; None: no cap.
+
+    Raises
+    ------
+    ValueError
+        An option outside (0, 1] and not None.
+    """
+
+    def __init__(self, *, saturation_cap: float | None = None,
+                 black_cap: float | None = None):
+        self.saturation_cap = check_number("saturation_cap", saturation_cap, lo=0, hi=1,
+                                           lo_open=True, none_ok=True)
+        self.black_cap = check_number("black_cap", black_cap, lo=0, hi=1, lo_open=True,
+                                      none_ok=True)
+
+    def reset(self) -> None:
+        """Stateless: nothing to forget."""
+
+    def limit(self, seed, here: float, amount: float) -> tuple[float | None, str]:
+        """``(capped amount, note)`` when the decided exposure ``amount`` moves the seed
+        (captured at exposure amount ``here``) past a cap, else ``(None, "")``.
+
+        Parameters
+        ----------
+        seed : Seed
+            The frame the decision was made from.
+        here, amount : float
+            Exposure amounts (exposure_us x 10^(gain_db / 20)) of the seed and of the
+            decision, us.
+        """
+        if not here > 0:
+            return None, ""
+        if self.saturation_cap is not None and amount > here:
+            ratio, cap, what = max_brightening(seed, self.saturation_cap), \
+                self.saturation_cap, "saturated"
+            if not amount > here * ratio * (1 + 1e-9):
+                return None, ""
+        elif self.black_cap is not None and amount < here:
+            ratio, cap, what = max_darkening(seed, self.black_cap), self.black_cap, "black"
+            if not amount < here * ratio * (1 - 1e-9):
+                return None, ""
+        else:
+            return None, ""
+        note = (f"clip cap: amount x{amount / here:.2f} -> x{ratio:.2f} "
+                f"(predicted {what} <= {100 * cap:.0f} %)")
+        return here * ratio, note

@@ -1,0 +1,154 @@
+"""GT's clip cap (gcac.control.clip_cap): the predicted saturated / black area of a
+decision, the caps on it, how the space moves a command's amount, and GT with it on."""
+import math
+
+import numpy as np
+import pytest
+
+from gcac import control
+from gcac.control.clip_cap import ClipCap, max_brightening, max_darkening
+from gcac.control.guards import BLACK_LEVEL
+from gcac.control.space import ExposureGainBox, GainLine
+from gcac.response import ResponseCurve
+from gcac.synthesis import prepare_seed
+from gcac.types import Bounds, Command, Frame
+
+BOUNDS = Bounds(1000.0, 20000.0, 0.0, 12.0)
+
+
+def seed_of(image, gamma=2.2):
+    return prepare_seed(image, ResponseCurve.gamma(gamma), max_side=None)
+
+
+def rendered_black(seed, ratio):
+    """Fraction of the render at ``ratio`` at or below the clip guard's black level."""
+    img, _ = seed.render(4000.0 * ratio, 0.0, seed_exposure_us=4000.0, seed_gain_db=0.0)
+    return float(np.mean(np.rint(img * 255.0) <= np.floor(BLACK_LEVEL * 255)))
+
+
+def rendered_saturated(seed, ratio):
+    """Fraction of the render at ``ratio`` x the seed's amount at or above the seed's
+    saturated code (the synthesis itself, not the cap's arithmetic)."""
+    img, _ = seed.render(4000.0 * ratio, 0.0, seed_exposure_us=4000.0, seed_gain_db=0.0)
+    return float(np.mean(np.rint(img * 255.0) >= seed.sat_code))
+
+
+@pytest.mark.parametrize("cap", [0.1, 0.3, 0.5])
+@pytest.mark.parametrize("gamma", [1.0, 2.2])
+def test_max_brightening_is_where_the_render_reaches_the_cap(cap, gamma):
+    rng = np.random.default_rng(3)
+    image = rng.integers(0, 200, size=(60, 80)).astype(np.uint8)
+    seed = seed_of(image, gamma)
+    r = max_brightening(seed, cap)
+    assert r > 1
+    assert rendered_saturated(seed, r * 0.98) <= cap
+    assert rendered_saturated(seed, r * 1.05) > cap
+
+
+@pytest.mark.parametrize("cap", [0.1, 0.3, 0.5])
+@pytest.mark.parametrize("gamma", [1.0, 2.2])
+def test_max_darkening_is_where_the_render_reaches_the_cap(cap, gamma):
+    rng = np.random.default_rng(7)
+    image = rng.integers(3, 256, size=(60, 80)).astype(np.uint8)
+    seed = seed_of(image, gamma)
+    r = max_darkening(seed, cap)
+    assert 0 < r < 1
+    assert rendered_black(seed, r * 1.02) <= cap
+    assert rendered_black(seed, r * 0.95) > cap
+
+
+def test_max_darkening_edges():
+    rng = np.random.default_rng(8)
+    image = rng.integers(3, 256, size=(40, 40)).astype(np.uint8)
+    image[:, :20] = 0                        # half the frame black already
+    assert max_darkening(seed_of(image), 0.3) == 1.0
+    assert max_darkening(seed_of(image), 1.0) == 0.0
+
+
+def test_max_brightening_edges():
+    rng = np.random.default_rng(4)
+    image = rng.integers(0, 200, size=(40, 40)).astype(np.uint8)
+    image[:, :20] = 255                      # half the frame saturated already
+    assert max_brightening(seed_of(image), 0.3) == 1.0
+    assert max_brightening(seed_of(np.zeros((20, 20), np.uint8)), 0.3) == math.inf
+    assert max_brightening(seed_of(image), 1.0) == math.inf
+
+
+def test_cap_lowers_only_decisions_that_brighten_past_it():
+    rng = np.random.default_rng(5)
+    seed = seed_of(rng.integers(0, 200, size=(60, 80)).astype(np.uint8))
+    r = max_brightening(seed, 0.3)
+    cap = ClipCap(saturation_cap=0.3)
+    amount, note = cap.limit(seed, 4000.0, 4000.0 * r * 2)
+    assert amount == pytest.approx(4000.0 * r) and note.startswith("clip cap")
+    assert cap.limit(seed, 4000.0, 4000.0 * r * 0.9) == (None, "")
+    assert cap.limit(seed, 4000.0, 200.0) == (None, "")       # no black cap: darkening free
+    assert ClipCap().limit(seed, 4000.0, 4000.0 * r * 2) == (None, "")   # off
+    d = max_darkening(seed, 0.2)
+    both = ClipCap(saturation_cap=0.3, black_cap=0.2)
+    amount, note = both.limit(seed, 4000.0, 4000.0 * d / 2)
+    assert amount == pytest.approx(4000.0 * d) and "black" in note
+    assert both.limit(seed, 4000.0, 4000.0 * d * 1.1) == (None, "")
+    assert both.limit(seed, 4000.0, 4000.0 * r * 2)[0] == pytest.approx(4000.0 * r)
+
+
+def test_box_lowers_gain_first_raises_exposure_first_line_keeps_its_gain():
+    box = ExposureGainBox(BOUNDS)
+    out = box.with_amount(Command(10000.0, 6.0), 10000.0 * 10 ** (3 / 20))
+    assert out.exposure_us == pytest.approx(10000.0) and out.gain_db == pytest.approx(3.0)
+    out = box.with_amount(Command(10000.0, 6.0), 5000.0)       # below the gain floor
+    assert out.gain_db == 0.0 and out.exposure_us == pytest.approx(5000.0)
+    out = box.with_amount(Command(2000.0, 3.0), 8000.0 * 10 ** (3 / 20))
+    assert out.exposure_us == pytest.approx(8000.0) and out.gain_db == pytest.approx(3.0)
+    out = box.with_amount(Command(10000.0, 0.0), 40000.0)      # past the exposure ceiling
+    assert out.exposure_us == 20000.0 and out.gain_db == pytest.approx(20 * math.log10(2))
+    line = GainLine(BOUNDS, gain_db=6.0)
+    out = line.with_amount(Command(10000.0, 6.0), 10000.0)
+    assert out.gain_db == 6.0 and out.exposure_us == pytest.approx(10000.0 / 10 ** (6 / 20))
+    assert BOUNDS.contains(box.with_amount(Command(1000.0, 0.0), 10.0))
+    assert BOUNDS.contains(box.with_amount(Command(20000.0, 12.0), 1e7))
+
+
+def _window_frame():
+    """A dim frame whose bright half sits just below saturation: brightening by more than
+    ~1.2x saturates half of it."""
+    rng = np.random.default_rng(6)
+    img = np.clip(40 + 25 * rng.standard_normal((120, 160)), 0, 255)
+    img[:, 80:] = np.clip(230 + 5 * rng.standard_normal((120, 80)), 0, 254)
+    return Frame(img.astype(np.uint8), 2000.0, 0.0)
+
+
+def test_gt_with_the_cap_never_commands_past_the_predicted_saturation():
+    curve = ResponseCurve.gamma(2.2)
+    frame = _window_frame()
+    free = control.get("GT", curve=curve, bounds=BOUNDS, settle_frames=0, hysteresis=0.0)
+    capped = control.get("GT", curve=curve, bounds=BOUNDS, settle_frames=0, hysteresis=0.0,
+                         saturation_cap=0.3)
+    assert capped.saturation_cap == 0.3 and free.saturation_cap is None
+    c_free = free.step(frame)
+    c_cap = capped.step(frame)
+    seed = prepare_seed(frame.image, curve, max_side=capped.synth_max_side)
+    limit = max_brightening(seed, 0.3)
+
+    def ratio(c):
+        return c.exposure_us * 10 ** (c.gain_db / 20) / frame.exposure_us
+    assert ratio(c_free) > limit * 1.05            # the paper's GT brightens past it ...
+    assert ratio(c_cap) <= limit * 1.01            # ... the cap stops there
+    assert "clip cap" in capped.last_record.note
+    capped.reset()
+    assert capped.step(frame) == c_cap             # reset: the same decision again
+
+
+def test_gt_with_the_black_cap_does_not_dive_into_a_black_frame():
+    """The real night map (dark field, flat sky, saturated lamps: NEWG < 0 where a black
+    frame scores 0): GT as published darkens to the 1 ms floor, the black cap keeps it."""
+    from conftest import data_path
+    from gcac.evaluate.bench import run_controller
+    data_path("hdri", "moonless_golf_1k.hdr")
+    runs = {cap: run_controller("night", "GT", frames=12, width=160, height=120, seed=0,
+                                score=False, options={"black_cap": cap})
+            for cap in (None, 0.3)}
+    free, capped = runs[None], runs[0.3]
+    assert np.median(free.mean_intensity[6:]) < 0.05          # the dive (black frames) ...
+    assert np.median(capped.mean_intensity[6:]) > 0.08        # ... and not with the cap
+    assert np.median(capped.exposure_us[6:]) > 2 * np.median(free.exposure_us[6:])
