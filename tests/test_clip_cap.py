@@ -152,3 +152,24 @@ def test_gt_with_the_black_cap_does_not_dive_into_a_black_frame():
     assert np.median(free.mean_intensity[6:]) < 0.05          # the dive (black frames) ...
     assert np.median(capped.mean_intensity[6:]) > 0.08        # ... and not with the cap
     assert np.median(capped.exposure_us[6:]) > 2 * np.median(free.exposure_us[6:])
+
+
+def test_black_cap_holds_the_largest_amount_in_a_scene_too_dark_for_the_box():
+    """test_faults' strict xfail (GT's ~3-stop limit cycle at light x0.001): with the black
+    cap a decision never darkens a frame that is already more black than the cap, so GT
+    stays near the top of the box instead of cycling."""
+    from gcac.cameras.faults import Fault, FaultyCamera
+    from gcac.cameras.simulated import SimulatedCamera
+    from gcac.evaluate.loop import run_loop
+
+    def last_amounts(**options):
+        ctl = control.get("GT", curve=ResponseCurve.linear(), **options)
+        cam = FaultyCamera(SimulatedCamera("static", width=128, height=96, seed=1),
+                           [Fault("light", 10, 40, 0.001)])
+        trace = run_loop(cam, ctl, 40)
+        b = ctl.bounds
+        top = b.exposure_us_max * 10 ** (b.gain_db_max / 20)
+        return (trace.column("exposure_us") * 10 ** (trace.column("gain_db") / 20))[-10:] / top
+    assert np.min(last_amounts()) < 0.1                   # the limit cycle, caps off
+    held = last_amounts(black_cap=0.3)
+    assert np.all(held >= 0.5)
