@@ -12,8 +12,9 @@
 A variant is a controller name, optionally ``:sat=<fraction>`` (GT's ``saturation_cap``)
 and / or ``black=<fraction>`` (``black_cap``), comma-separated. Every run is
 gcac.evaluate.bench.run_controller (320x240, 200 frames by default) on the real-map and
-the procedural scenes; each run adds to bench/results/clip_cap.json and
-bench/results/clip_cap.md is rewritten from all of them: per scene and seed the
+the procedural scenes; each run adds to bench/results/clip_cap.json (clip_cap_<part>.json
+with ``--part``, for runs split over processes) and bench/results/clip_cap.md is rewritten
+from all of them: per scene and seed the
 tracking failures, mean ORB inliers, KLT track length, the exposure amount's moves of
 >= 1 stop, photometric stability (median |change of mean intensity| per frame), and the
 verdicts (fewer failures in every seed, more in every seed, mixed).
@@ -39,7 +40,6 @@ from gcac.evaluate.bench import REAL_SCENES, run_controller  # noqa: E402
 from gt_diagnosis import diagnose  # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results"
-DATA = RESULTS / "clip_cap.json"
 OPTION = {"sat": "saturation_cap", "black": "black_cap"}
 PROCEDURAL = ("corridor", "office", "sunset", "tunnel")
 
@@ -56,9 +56,20 @@ def parse_variant(text: str) -> tuple[str, dict]:
     return name, options
 
 
+def _load_all() -> dict:
+    """Every clip_cap*.json (runs split over processes write one each)."""
+    out = {"runs": [], "meta": []}
+    for p in sorted(RESULTS.glob("clip_cap*.json")):
+        d = json.loads(p.read_text())
+        out["runs"] += d["runs"]
+        out["meta"] += d["meta"]
+    return out
+
+
 def run(args) -> None:
     width, height = args.size
-    old = json.loads(DATA.read_text()) if DATA.exists() else {"runs": [], "meta": []}
+    data = RESULTS / (f"clip_cap_{args.part}.json" if args.part else "clip_cap.json")
+    old = json.loads(data.read_text()) if data.exists() else {"runs": [], "meta": []}
     keep = [r for r in old["runs"] if not (r["phase"] == args.phase and r["seed"] in args.seeds
                                            and r["variant"] in args.variants
                                            and r["scene"] in args.scenes)]
@@ -88,7 +99,7 @@ def run(args) -> None:
                                  "usable": s["usable_fraction"],
                                  "saturated": float(np.mean(res.saturated)),
                                  "big_moves": d["big_moves"], "median_dmean": d["median_dmean"]})
-                    DATA.write_text(json.dumps({"runs": keep, "meta": old["meta"]}, indent=1,
+                    data.write_text(json.dumps({"runs": keep, "meta": old["meta"]}, indent=1,
                                                default=float))
     finally:
         bar.close()
@@ -96,7 +107,7 @@ def run(args) -> None:
     old["meta"].append({"phase": args.phase,
                         "command": "python bench/clip_cap.py " + " ".join(sys.argv[1:]),
                         "seconds": round(time.perf_counter() - t0), "uptime": load})
-    DATA.write_text(json.dumps({"runs": keep, "meta": old["meta"]}, indent=1, default=float))
+    data.write_text(json.dumps({"runs": keep, "meta": old["meta"]}, indent=1, default=float))
 
 
 def _verdicts(rs, a, b, scenes, seeds):
@@ -115,7 +126,7 @@ def _verdicts(rs, a, b, scenes, seeds):
 
 
 def report() -> str:
-    data = json.loads(DATA.read_text())
+    data = _load_all()
     lines = ["# GT's clip cap (`bench/clip_cap.py`)", "",
              "Diagnosis (bench/results/gt_diagnosis.md): on sunrise, lights and dusk GT "
              "limit-cycles between the clip guard (halves the amount of a frame > 40 % "
@@ -197,6 +208,7 @@ def main() -> None:
     p.add_argument("--seeds", type=int, nargs="+", required=True)
     p.add_argument("--scenes", nargs="+", default=[*REAL_SCENES, *PROCEDURAL])
     p.add_argument("--variants", nargs="+", default=["GT", "GT:sat=0.3", "AE"])
+    p.add_argument("--part", default="", help="write clip_cap_<part>.json (parallel runs)")
     p.add_argument("--report-only", action="store_true")
     args = p.parse_args()
     for v in args.variants:

@@ -117,12 +117,87 @@ def run(args) -> list:
     return out
 
 
-def report(recs, args, seconds, load) -> str:
+def night_newg(width: int, height: int) -> dict:
+    """NEWG (SNR term at 0 dB, the ISO definition) of AE's and GT's last night frame."""
+    from gcac.metrics.newg import newg_details
+    from gcac.noise import predict_snr_db
+    out = {}
+    for ctl in ("AE", "GT"):
+        res, shot = run_controller("night", ctl, frames=30, width=width, height=height,
+                                   seed=0, score=False, keep_frames=True)
+        f = shot[-1]
+        d = newg_details(f.image, predict_snr_db(0.0, level=0.18), bits=f.bits)
+        out[ctl] = {"exposure_ms": f.exposure_us / 1e3, "gain_db": f.gain_db,
+                    "mean": float(np.mean(f.image) / 255.0), "newg": d["value"],
+                    "gradient_term": d["gradient_term"],
+                    "saturation_term": d["saturation_term"]}
+    return out
+
+
+def findings(recs, newg) -> list:
+    """The diagnosis in sentences, every number from ``recs`` / ``newg``."""
+    def agg(scene, ctl, key):
+        return float(np.mean([r[key] for r in recs if r["scene"] == scene
+                              and r["controller"] == ctl]))
+
+    def cls(scene, ctl, key):
+        return sum(r["classes"][key] for r in recs if r["scene"] == scene
+                   and r["controller"] == ctl)
+
+    def fails(scene, ctl):
+        return sum(r["failures"] for r in recs if r["scene"] == scene and r["controller"] == ctl)
+    def guard(scene):
+        return sum(r["notes"].get("fallback", 0) for r in recs if r["scene"] == scene
+                   and r["controller"] == "GT")
+    scenes = list(dict.fromkeys(r["scene"] for r in recs))
+    out = ["## Diagnosis", ""]
+    cyc = [s for s in scenes if agg(s, "GT", "big_moves") >= 5 * max(agg(s, "AE", "big_moves"), 1)]
+    if cyc:
+        out.append("- **Clip guard / optimizer limit cycle** on " + ", ".join(cyc) + ": " + "; ".join(
+            f"{s}: {agg(s, 'GT', 'big_moves'):.0f} moves of >= 1 stop per run (AE "
+            f"{agg(s, 'AE', 'big_moves'):.0f}), {agg(s, 'GT', 'travel_stops'):.0f} stops of "
+            f"travel (AE {agg(s, 'AE', 'travel_stops'):.0f}), "
+            f"{guard(s)} clip-guard steps, "
+            f"{cls(s, 'GT', 'jump') + cls(s, 'GT', 'clip guard')} of its {fails(s, 'GT')} "
+            "failures right after a jump or a guard step" for s in cyc) + ". In the traces "
+            "(`python bench/gt_diagnosis.py` keeps the notes) the guard halves a frame > 40 % "
+            "saturated and the next decision brightens 1-2 stops again: GT sees the "
+            "saturated area only through NEWG.")
+    dark = [s for s in scenes if agg(s, "GT", "median_mean") < 0.1]
+    for s in dark:
+        out.append(f"- **Dive into black** on {s}: GT's median frame is at "
+                   f"{agg(s, 'GT', 'median_exposure_ms'):.1f} ms / "
+                   f"{agg(s, 'GT', 'median_gain_db'):.0f} dB, mean intensity "
+                   f"{agg(s, 'GT', 'median_mean'):.3f} ({100 * agg(s, 'GT', 'at_floor'):.0f} % "
+                   f"of frames at the 1 ms floor), AE's at "
+                   f"{agg(s, 'AE', 'median_exposure_ms'):.1f} ms, mean "
+                   f"{agg(s, 'AE', 'median_mean'):.3f}; {cls(s, 'GT', 'dark')} of GT's "
+                   f"{fails(s, 'GT')} failures are dark frames.")
+    if newg:
+        a, g = newg["AE"], newg["GT"]
+        out.append(f"- Why: NEWG of AE's night frame ({a['exposure_ms']:.0f} ms, "
+                   f"{a['gain_db']:.0f} dB, mean {a['mean']:.2f}) is {a['newg']:.5f} (gradient "
+                   f"term {a['gradient_term']:.5f}, flat/saturated-patch term "
+                   f"{a['saturation_term']:.5f}); of GT's black frame ({g['exposure_ms']:.0f} ms, "
+                   f"mean {g['mean']:.3f}) {g['newg']:.5f}. The metric scores a frame with "
+                   "no information 0 and a dim frame with weak gradients, flat sky and "
+                   "saturated lamps below it, so the optimum is black; from a black seed every "
+                   "render is black and nothing brings GT back (less than 90 % of the pixels "
+                   "are black, so the clip guard does not fire).")
+    calib = sum(cls(s, "GT", "calibration") for s in scenes)
+    out.append(f"- The online calibration probe is behind {calib} of GT's "
+               f"{sum(fails(s, 'GT') for s in scenes)} failures here.")
+    return out + [""]
+
+
+def report(recs, args, seconds, load, newg=None) -> str:
     ctls = list(dict.fromkeys(r["controller"] for r in recs))
     lines = ["# Why GT fails on the real-map scenes (`bench/gt_diagnosis.py`)", "",
              f"Command: `python bench/gt_diagnosis.py {' '.join(sys.argv[1:])}` "
              f"({seconds:.0f} s; load at the end `{load}`). Machine: {machine()}. "
              f"{args.size[0]}x{args.size[1]}, {args.frames} frames, seeds {args.seeds}.", "",
+             *findings(recs, newg),
+             "## The numbers", "",
              "Failed pairs (i, i+1) by cause (first class that fits, by the decisions of "
              "frames i-2 .. i: calibration probe, clip-guard fallback, "
              "exposure-amount jump >= 1 stop, dark frame (mean < 0.1), bright frame "
@@ -177,7 +252,8 @@ def main() -> None:
     recs = run(args)
     load = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
     (RESULTS / f"{args.name}.json").write_text(json.dumps(recs, indent=1))
-    text = report(recs, args, time.perf_counter() - t0, load)
+    newg = night_newg(*args.size) if "night" in args.scenes else None
+    text = report(recs, args, time.perf_counter() - t0, load, newg)
     (RESULTS / f"{args.name}.md").write_text(text)
     print(text)
 
