@@ -121,9 +121,10 @@ def _window_frame():
 def test_gt_with_the_cap_never_commands_past_the_predicted_saturation():
     curve = ResponseCurve.gamma(2.2)
     frame = _window_frame()
-    free = control.get("GT", curve=curve, bounds=BOUNDS, settle_frames=0, hysteresis=0.0)
+    free = control.get("GT", curve=curve, bounds=BOUNDS, settle_frames=0, hysteresis=0.0,
+                       saturation_cap=None, black_cap=None)
     capped = control.get("GT", curve=curve, bounds=BOUNDS, settle_frames=0, hysteresis=0.0,
-                         saturation_cap=0.3)
+                         saturation_cap=0.3, black_cap=None)
     assert capped.saturation_cap == 0.3 and free.saturation_cap is None
     c_free = free.step(frame)
     c_cap = capped.step(frame)
@@ -146,7 +147,8 @@ def test_gt_with_the_black_cap_does_not_dive_into_a_black_frame():
     from gcac.evaluate.bench import run_controller
     data_path("hdri", "moonless_golf_1k.hdr")
     runs = {cap: run_controller("night", "GT", frames=12, width=160, height=120, seed=0,
-                                score=False, options={"black_cap": cap})
+                                score=False, options={"black_cap": cap,
+                                                      "saturation_cap": None})
             for cap in (None, 0.3)}
     free, capped = runs[None], runs[0.3]
     assert np.median(free.mean_intensity[6:]) < 0.05          # the dive (black frames) ...
@@ -170,6 +172,15 @@ def test_black_cap_holds_the_largest_amount_in_a_scene_too_dark_for_the_box():
         b = ctl.bounds
         top = b.exposure_us_max * 10 ** (b.gain_db_max / 20)
         return (trace.column("exposure_us") * 10 ** (trace.column("gain_db") / 20))[-10:] / top
-    assert np.min(last_amounts()) < 0.1                   # the limit cycle, caps off
-    held = last_amounts(black_cap=0.3)
-    assert np.all(held >= 0.5)
+    off = dict(saturation_cap=None, black_cap=None)
+    assert np.min(last_amounts(**off)) < 0.1              # the limit cycle, caps off
+    assert np.all(last_amounts(**{**off, "black_cap": 0.3}) >= 0.5)
+
+
+def test_gt_has_the_caps_by_default_t_and_the_paper_switch_do_not():
+    gt = control.get("GT")
+    assert (gt.saturation_cap, gt.black_cap) == (0.3, 0.1)
+    t = control.get("T")
+    assert (t.saturation_cap, t.black_cap) == (None, None)
+    paper = control.get("GT", saturation_cap=None, black_cap=None)
+    assert (paper.saturation_cap, paper.black_cap) == (None, None)

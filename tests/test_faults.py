@@ -125,12 +125,13 @@ def test_light_x0001_gt_climbs_to_the_top_of_its_box():
     assert_in_bounds(trace, b)
 
 
-@pytest.mark.xfail(strict=True, reason="GT limitation (reported): in a scene too dark for its "
-                   "box, at the largest amount the amplified noise leaves the frame under 90 % "
-                   "black, so GT optimizes from it and decides a ~10x smaller amount, then the "
-                   "black-frame fallback steps x4 back up: a ~3-stop limit cycle instead of "
-                   "holding the top (docs/failure_behaviour.md)")
 def test_light_x0001_gt_holds_the_largest_exposure_amount():
+    """In a scene too dark for the box GT stays near the top. Before issue 13 this was a
+    strict xfail: at the largest amount the amplified noise left the frame under 90 %
+    black, GT optimized from it and decided a ~10x smaller amount, then the black-frame
+    fallback stepped x4 back up (a ~3-stop limit cycle). The black cap (``black_cap``,
+    gcac.control.clip_cap) forbids a decision that darkens a frame already more than 10 %
+    black; with the caps off the cycle is still there (tests/test_clip_cap.py)."""
     ctl = controller("GT")
     trace = run_loop(FaultyCamera(camera(), [Fault("light", 10, 40, 0.001)]), ctl, 40)
     b = ctl.bounds

@@ -91,8 +91,8 @@ def test_gt_recovers_after_lights_off_where_t_cannot(corridor):
 
 
 def test_ci_tracking_corridor(corridor):
-    """What is true today (seed 0 -- the seed GT's guards were tuned on --, 200 frames): GT 2
-    failures, AE 2 (before the guards' retuning GT 5; on held-out seeds GT 9 / 9 / 4 against
+    """What is true today (seed 0 -- the seed GT's guards were tuned on --, 200 frames): GT 3
+    failures with the clip caps of issue 13 (2 with them off), AE 2 (before the guards' retuning GT 5; on held-out seeds GT 9 / 9 / 4 against
     AE 2 / 1 / 2, test below). Written when GT had 5, AE 2, T 41: GT's extra three
     are its own moves: the online-calibration probe (5 -> 20 ms on frame 2) and a jump from
     13 ms / 0 dB to 14 ms / 6 dB at full light (59 % white, then two halvings)."""
@@ -103,13 +103,24 @@ def test_ci_tracking_corridor(corridor):
     assert gt.stats.median_inliers > 100
 
 
-def test_gt_fails_no_more_than_ae_on_corridor_tuning_seed(corridor):
-    # in-sample: white_guard 0.4 / hysteresis 0.2 were chosen on this seed (0): GT 2, AE 2
+def test_gt_without_the_caps_fails_no_more_than_ae_on_corridor_tuning_seed(corridor):
+    # in-sample: white_guard 0.4 / hysteresis 0.2 were chosen on this seed (0), before the
+    # clip caps (issue 13): GT with the caps off 2, AE 2
+    off = run_controller("corridor", "GT", frames=CORRIDOR_FRAMES, width=W, height=H,
+                         options={"saturation_cap": None, "black_cap": None})
+    assert off.stats.failures <= corridor["AE"][0].stats.failures
+
+
+@pytest.mark.xfail(strict=True, reason="false with the clip caps (issue 13's default): corridor "
+                   "seed 0, 200 frames: GT 3 failures, AE 2 (caps off: 2 / 2); seeds 2-4: GT "
+                   "3 / 4 / 3 against AE 3 / 2 / 1, caps off 6 / 9 / 9 (bench/results/clip_cap.md)")
+def test_claim_gt_fails_no_more_than_ae_on_corridor_tuning_seed(corridor):
     assert corridor["GT"][0].stats.failures <= corridor["AE"][0].stats.failures
 
 
-@pytest.mark.xfail(strict=True, reason="false out of sample: 200 frames, noise seed 3: GT 9 "
-                   "failures, AE 2 (seed 4: 9 vs 1; seed 5: 4 vs 2); see bench/results/guards.md")
+@pytest.mark.xfail(strict=True, reason="false out of sample: 200 frames, noise seed 3: GT 4 "
+                   "failures with the clip caps (9 without), AE 2 (seed 4: 3 (9) vs 1); see "
+                   "bench/results/clip_cap.md and guards.md")
 def test_claim_gt_fails_no_more_than_ae_on_corridor_held_out_seed():
     runs = {c: run_controller("corridor", c, frames=CORRIDOR_FRAMES, width=W, height=H, seed=3)
             for c in ("GT", "AE")}

@@ -20,7 +20,8 @@ One decision, :meth:`GTController._decide`, reads top-down as its named pieces:
    (warm start) and the anchors;
 6. **hold** (:class:`~gcac.control.hold.HoldRule`): a decision that does not beat the
    current settings by a margin keeps them;
-7. **clip cap** (:class:`~gcac.control.clip_cap.ClipCap`, off by default): a decision
+7. **clip cap** (:class:`~gcac.control.clip_cap.ClipCap`; ``saturation_cap=None,
+   black_cap=None`` turns it off, the paper's GT): a decision
    predicted to saturate more than ``saturation_cap`` or blacken more than ``black_cap``
    of the pixels is moved back to that amount (no guard / optimizer limit cycle, no dive
    into a black frame that NEWG scores 0).
@@ -110,8 +111,10 @@ class GTController(ControllerBase):
         (:class:`~gcac.control.hold.HoldRule`).
     saturation_cap, black_cap : float or None
         Largest predicted fraction (0, 1] of saturated (black) pixels a brightening
-        (darkening) decision may reach (:class:`~gcac.control.clip_cap.ClipCap`); None
-        (default): off, the paper's GT. Measured: bench/results/clip_cap.md.
+        (darkening) decision may reach (:class:`~gcac.control.clip_cap.ClipCap`). Default
+        0.3 / 0.1, chosen on noise seeds 0-1 and measured on 2-4
+        (bench/results/clip_cap.md); ``saturation_cap=None, black_cap=None`` is the
+        paper's GT (and this package's before issue 13).
     anchors : sequence of (u, v)
         Extra seed points of every decision, in the unit square (default: three of
         :data:`gcac.optimize.CORNERS` -- the least and the largest exposure amount and
@@ -143,8 +146,8 @@ class GTController(ControllerBase):
                  warm_start: bool = True, refit_tol: float = 0.2, refit_after: int = 3,
                  clipped_fraction: float = 0.9, clipped_factor: float = 4.0,
                  white_guard: float = 0.4, hysteresis: float = 0.2,
-                 saturation_cap: float | None = None,
-                 black_cap: float | None = None, anchors=CORNERS[:3],
+                 saturation_cap: float | None = 0.3,
+                 black_cap: float | None = 0.1, anchors=CORNERS[:3],
                  calibration: str = "adaptive", online_model: str = "gamma", **kwargs):
         from .. import acquisition as acquisitions
         from ..gp import HyperParams, load_hyperparams

@@ -23,15 +23,20 @@ class TController(GTController):
         The fixed gain, inside the bounds' gain range (default: the bounds' minimum).
     metric : str
         As GT's, default ``"ewg"``.
+    saturation_cap, black_cap : float or None
+        As GT's, default None (off): T stays the published controller.
     **kwargs
         As :class:`~gcac.control.gt.GTController`.
     """
 
     name = "T"
 
-    def __init__(self, *, gain_db: float | None = None, metric: str = "ewg", **kwargs):
+    def __init__(self, *, gain_db: float | None = None, metric: str = "ewg",
+                 saturation_cap: float | None = None, black_cap: float | None = None,
+                 **kwargs):
         self.gain_db = gain_db
-        super().__init__(metric=metric, **kwargs)
+        super().__init__(metric=metric, saturation_cap=saturation_cap, black_cap=black_cap,
+                         **kwargs)
 
     def _make_space(self) -> GainLine:
         return GainLine(self.bounds, gain_db=self.gain_db, log_exposure=self.log_exposure)
