@@ -125,6 +125,30 @@ def _verdicts(rs, a, b, scenes, seeds):
     return out
 
 
+def _decision(data) -> list:
+    """The choice and its out-of-sample check in sentences, numbers from ``data``."""
+    def total(phase, variant, seed, group):
+        return sum(r["failures"] for r in data["runs"] if r["phase"] == phase
+                   and r["variant"] == variant and r["seed"] == seed and r["scene"] in group)
+    out = ["## Decision", ""]
+    for phase in ("choice", "report"):
+        rs = [r for r in data["runs"] if r["phase"] == phase]
+        seeds = sorted({r["seed"] for r in rs})
+        variants = list(dict.fromkeys(r["variant"] for r in rs))
+        for label, group in (("real-map", REAL_SCENES), ("procedural", PROCEDURAL)):
+            cells = [f"{v} " + " / ".join(str(total(phase, v, s, group)) for s in seeds)
+                     for v in variants]
+            out.append(f"- {phase} seeds {seeds}, {label} failures per seed: "
+                       + "; ".join(cells) + ".")
+    out += ["", "Chosen on the choice seeds: `saturation_cap=0.3` (fewest failures over all "
+            "scenes and both seeds; 0.2 one more and sunset's inliers fall, 0.4 one more) and `black_cap=0.1` (the "
+            "black cap acts on night alone there; 0.1 keeps the most inliers). Both are GT's "
+            "defaults since this measurement; `saturation_cap=None, black_cap=None` is the "
+            "paper's GT. Left: office is mixed and tunnel's KLT tracks are shorter with the "
+            "caps (see the tables); AE still has fewer failures in total."]
+    return out
+
+
 def report() -> str:
     data = _load_all()
     lines = ["# GT's clip cap (`bench/clip_cap.py`)", "",
@@ -137,7 +161,7 @@ def report() -> str:
              "`black_cap` black (darkening). `GT:sat=x,black=y` is "
              "`control.get(\"GT\", saturation_cap=x, black_cap=y)`; `GT` is GT as shipped "
              "(caps off).",
-             "", f"Machine: {machine()}.", ""]
+             "", f"Machine: {machine()}.", "", *_decision(data), ""]
     for phase, title in (("choice", "Choice seeds (the cap is chosen here)"),
                          ("report", "Report seeds (not used for the choice)")):
         rs = [r for r in data["runs"] if r["phase"] == phase]

@@ -13,8 +13,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "bench" / "results"
 ORDER = ("summary", "metrics", "synthesis", "optimizer", "optimizer_design", "camera", "control", "install",
-         "controllers", "real_scenes", "guards", "restructure", "lux_table", "fidelity", "tracking", "soak",
-         "soak_rates")
+         "controllers", "real_scenes", "gt_diagnosis", "clip_cap", "guards", "restructure",
+         "lux_table", "fidelity", "tracking", "soak", "soak_rates")
 
 
 def main() -> None:

@@ -40,6 +40,8 @@ from gcac._progress import Progress  # noqa: E402
 from gcac.evaluate.bench import REAL_SCENES, run_controller  # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results"
+#: GT as diagnosed: the clip caps off, i.e. GT before issue 13 (the caps are the fix).
+OPTIONS = {"GT": {"saturation_cap": None, "black_cap": None}}
 CLASSES = ("calibration", "clip guard", "jump", "dark", "bright", "other")
 
 
@@ -109,7 +111,8 @@ def run(args) -> list:
                         rows.append(row)
                         bar.update(1, status=f"s{seed} {scene} {ctl}")
                     res = run_controller(scene, ctl, frames=args.frames, width=width,
-                                         height=height, seed=seed, on_frame=on_frame)
+                                         height=height, seed=seed, on_frame=on_frame,
+                                         options=OPTIONS.get(ctl))
                     out.append({"scene": scene, "controller": ctl, "seed": seed,
                                 **diagnose(rows, res.stats, res.saturated)})
     finally:
@@ -124,7 +127,8 @@ def night_newg(width: int, height: int) -> dict:
     out = {}
     for ctl in ("AE", "GT"):
         res, shot = run_controller("night", ctl, frames=30, width=width, height=height,
-                                   seed=0, score=False, keep_frames=True)
+                                   seed=0, score=False, keep_frames=True,
+                                   options=OPTIONS.get(ctl))
         f = shot[-1]
         d = newg_details(f.image, predict_snr_db(0.0, level=0.18), bits=f.bits)
         out[ctl] = {"exposure_ms": f.exposure_us / 1e3, "gain_db": f.gain_db,
@@ -195,7 +199,9 @@ def report(recs, args, seconds, load, newg=None) -> str:
     lines = ["# Why GT fails on the real-map scenes (`bench/gt_diagnosis.py`)", "",
              f"Command: `python bench/gt_diagnosis.py {' '.join(sys.argv[1:])}` "
              f"({seconds:.0f} s; load at the end `{load}`). Machine: {machine()}. "
-             f"{args.size[0]}x{args.size[1]}, {args.frames} frames, seeds {args.seeds}.", "",
+             f"{args.size[0]}x{args.size[1]}, {args.frames} frames, seeds {args.seeds}. "
+             "GT here is GT before issue 13: `saturation_cap=None, black_cap=None` (the clip "
+             "caps of bench/results/clip_cap.md are the fix this diagnosis led to).", "",
              *findings(recs, newg),
              "## The numbers", "",
              "Failed pairs (i, i+1) by cause (first class that fits, by the decisions of "
