@@ -35,26 +35,21 @@ def rendered_saturated(seed, ratio):
 
 @pytest.mark.parametrize("cap", [0.1, 0.3, 0.5])
 @pytest.mark.parametrize("gamma", [1.0, 2.2])
-def test_max_brightening_is_where_the_render_reaches_the_cap(cap, gamma):
-    rng = np.random.default_rng(3)
-    image = rng.integers(0, 200, size=(60, 80)).astype(np.uint8)
+@pytest.mark.parametrize("side", ["white", "black"])
+def test_the_predicted_ratio_is_where_the_render_reaches_the_cap(side, cap, gamma):
+    """Just inside the predicted ratio the render (the synthesis, not the cap's
+    arithmetic) has at most ``cap`` clipped pixels, just beyond it more."""
+    white = side == "white"
+    rng = np.random.default_rng(3 if white else 7)
+    image = rng.integers(0 if white else 3, 200 if white else 256,
+                         size=(60, 80)).astype(np.uint8)
     seed = seed_of(image, gamma)
-    r = max_brightening(seed, cap)
-    assert r > 1
-    assert rendered_saturated(seed, r * 0.98) <= cap
-    assert rendered_saturated(seed, r * 1.05) > cap
-
-
-@pytest.mark.parametrize("cap", [0.1, 0.3, 0.5])
-@pytest.mark.parametrize("gamma", [1.0, 2.2])
-def test_max_darkening_is_where_the_render_reaches_the_cap(cap, gamma):
-    rng = np.random.default_rng(7)
-    image = rng.integers(3, 256, size=(60, 80)).astype(np.uint8)
-    seed = seed_of(image, gamma)
-    r = max_darkening(seed, cap)
-    assert 0 < r < 1
-    assert rendered_black(seed, r * 1.02) <= cap
-    assert rendered_black(seed, r * 0.95) > cap
+    r = (max_brightening if white else max_darkening)(seed, cap)
+    clipped = rendered_saturated if white else rendered_black
+    inside, beyond = (r * 0.98, r * 1.05) if white else (r * 1.02, r * 0.95)
+    assert (r > 1) if white else (0 < r < 1)
+    assert clipped(seed, inside) <= cap
+    assert clipped(seed, beyond) > cap
 
 
 def test_max_darkening_edges():
