@@ -9,6 +9,8 @@ calibration frame is taken at and how a clipped frame's exposure amount is chang
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..optimize import grid_candidates
@@ -61,6 +63,25 @@ class ExposureGainBox:
         amount = frame.exposure_us * 10.0 ** (frame.gain_db / 20.0) * factor
         return split_exposure_amount(amount, self.bounds)
 
+    def with_amount(self, command: Command, amount: float) -> Command:
+        """``command`` moved to exposure ``amount`` (us x 10^(dB / 20)), inside the box.
+
+        Lowering gives up gain first (it adds noise, no signal), then exposure; raising
+        adds exposure first (signal), then gain.
+        """
+        b = self.bounds
+        own = command.exposure_us * 10.0 ** (command.gain_db / 20.0)
+        if amount <= own:
+            gain_db = 20.0 * math.log10(amount / command.exposure_us)
+            if gain_db >= b.gain_db_min:
+                return b.clip(Command(command.exposure_us, gain_db))
+            return b.clip(Command(amount / 10.0 ** (b.gain_db_min / 20.0), b.gain_db_min))
+        exposure_us = amount / 10.0 ** (command.gain_db / 20.0)
+        if exposure_us <= b.exposure_us_max:
+            return b.clip(Command(exposure_us, command.gain_db))
+        return b.clip(Command(b.exposure_us_max,
+                              20.0 * math.log10(amount / b.exposure_us_max)))
+
 
 class GainLine(ExposureGainBox):
     """Exposure only: 39 candidates on the line of the box at a fixed gain.
@@ -104,3 +125,6 @@ class GainLine(ExposureGainBox):
         # clipped here, as the box's split_exposure_amount clips: a fallback step at the
         # box's edge is not a decision outside the box (StepRecord.clipped)
         return self.bounds.clip(Command(frame.exposure_us * factor, self.gain_db))
+
+    def with_amount(self, command: Command, amount: float) -> Command:
+        return self.bounds.clip(Command(amount / 10.0 ** (self.gain_db / 20.0), self.gain_db))
