@@ -36,8 +36,8 @@ one_thread()
 import numpy as np  # noqa: E402
 
 from gcac._progress import Progress  # noqa: E402
-from gcac.evaluate.bench import REAL_SCENES, run_controller  # noqa: E402
-from gt_diagnosis import diagnose  # noqa: E402
+from gcac.evaluate.bench import REAL_SCENES  # noqa: E402
+from gt_diagnosis import diagnose, run_with_rows  # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results"
 OPTION = {"sat": "saturation_cap", "black": "black_cap"}
@@ -81,14 +81,10 @@ def run(args) -> None:
             for scene in args.scenes:
                 for variant in args.variants:
                     name, options = parse_variant(variant)
-                    rows = []
-
-                    def on_frame(row, scene=scene, variant=variant, seed=seed):
-                        rows.append(row)
-                        bar.update(1, status=f"s{seed} {scene} {variant}")
-                    res = run_controller(scene, name, frames=args.frames, width=width,
-                                         height=height, seed=seed, options=options,
-                                         on_frame=on_frame)
+                    rows, res = run_with_rows(scene, name, bar=bar,
+                                              label=f"s{seed} {scene} {variant}",
+                                              frames=args.frames, width=width, height=height,
+                                              seed=seed, options=options)
                     d = diagnose(rows, res.stats, res.saturated)
                     s = res.summary()
                     keep.append({"phase": args.phase, "variant": variant, "scene": scene,

@@ -45,6 +45,16 @@ OPTIONS = {"GT": {"saturation_cap": None, "black_cap": None}}
 CLASSES = ("calibration", "clip guard", "jump", "dark", "bright", "other")
 
 
+
+def run_with_rows(scene, controller, *, bar, label, **kwargs):
+    """``run_controller`` keeping every frame's row (and ticking ``bar``): (rows, result)."""
+    rows = []
+
+    def on_frame(row):
+        rows.append(row)
+        bar.update(1, status=label)
+    return rows, run_controller(scene, controller, on_frame=on_frame, **kwargs)
+
 def _kind(note: str) -> str:
     note = note.lower()
     if "calibrat" in note:
@@ -105,14 +115,9 @@ def run(args) -> list:
         for seed in args.seeds:
             for scene in args.scenes:
                 for ctl in args.controllers:
-                    rows = []
-
-                    def on_frame(row, scene=scene, ctl=ctl, seed=seed):
-                        rows.append(row)
-                        bar.update(1, status=f"s{seed} {scene} {ctl}")
-                    res = run_controller(scene, ctl, frames=args.frames, width=width,
-                                         height=height, seed=seed, on_frame=on_frame,
-                                         options=OPTIONS.get(ctl))
+                    rows, res = run_with_rows(scene, ctl, bar=bar, label=f"s{seed} {scene} {ctl}",
+                                              frames=args.frames, width=width, height=height,
+                                              seed=seed, options=OPTIONS.get(ctl))
                     out.append({"scene": scene, "controller": ctl, "seed": seed,
                                 **diagnose(rows, res.stats, res.saturated)})
     finally:
