@@ -16,6 +16,7 @@ __all__ = [
     "Frame",
     "Command",
     "Bounds",
+    "exposure_amount_us",
     "db_to_linear",
     "linear_to_db",
     "us_to_v4l2",
@@ -175,6 +176,12 @@ class Bounds:
             exposure_us = self.exposure_us_min + u * (self.exposure_us_max - self.exposure_us_min)
         gain_db = self.gain_db_min + np.asarray(v, dtype=float) * (self.gain_db_max - self.gain_db_min)
         return exposure_us, gain_db
+
+
+def exposure_amount_us(exposure_us: float, gain_db: float) -> float:
+    """Exposure amount of a setting: ``exposure_us * 10 ** (gain_db / 20)``, us at 0 dB (the
+    brightness a setting gives, what the controllers trade exposure against gain along)."""
+    return float(exposure_us) * 10.0 ** (float(gain_db) / 20.0)
 
 
 def db_to_linear(gain_db):

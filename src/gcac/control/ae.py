@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 
 from .._image import to_float, to_gray
-from ..types import Command, Frame
+from ..types import Command, Frame, exposure_amount_us
 from ._options import check_number
 from .base import ControllerBase, StepRecord
 
@@ -73,5 +73,5 @@ class AEController(ControllerBase):
         record.metric = abs(mean - self.target)
         factor = 1.0 + self.k * (self.target / max(mean, 1e-3) - 1.0)
         factor = min(max(factor, 1.0 / self.max_factor), self.max_factor)
-        amount = frame.exposure_us * 10.0 ** (frame.gain_db / 20.0) * factor
+        amount = exposure_amount_us(frame.exposure_us, frame.gain_db) * factor
         return split_exposure_amount(amount, self.bounds)

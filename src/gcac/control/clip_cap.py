@@ -58,7 +58,7 @@ def max_brightening(seed, cap: float) -> float:
     cap : float
         Fraction of pixels in (0, 1].
     """
-    linear = np.asarray(seed.linear, dtype=np.float64).ravel()
+    linear = np.asarray(seed.linear).ravel()  # order and values as float32: no copy
     n = linear.size
     allowed = int(math.floor(cap * n))        # pixels that may be saturated
     if allowed <= int(np.count_nonzero(seed.saturated)):
@@ -82,11 +82,11 @@ def max_darkening(seed, cap: float) -> float:
     cap : float
         Fraction of pixels in (0, 1].
     """
-    linear = np.asarray(seed.linear, dtype=np.float64).ravel()
+    linear = np.asarray(seed.linear).ravel()  # order and values as float32: no copy
     n = linear.size
     allowed = int(math.floor(cap * n))        # pixels that may be black
     l_black = _between(seed, int(math.floor(BLACK_LEVEL * (2 ** seed.bits - 1))))
-    if allowed <= int(np.count_nonzero(linear < l_black)):
+    if allowed <= int(np.count_nonzero(linear < np.float64(l_black))):
         return 1.0
     if allowed >= n:
         return 0.0

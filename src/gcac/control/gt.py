@@ -41,7 +41,7 @@ import math
 import time
 
 from ..optimize import CORNERS
-from ..types import Command, Frame
+from ..types import Command, Frame, exposure_amount_us
 from ._options import check_bool, check_instance, check_int, check_number
 from .base import ControllerBase, StepRecord
 from .calibration import OnlineCalibration
@@ -274,8 +274,8 @@ class GTController(ControllerBase):
         record.metric = current_value
         record.extra["stop_reason"] = result.stop_reason
         command = Command(*space.settings(*x))
-        capped, note = self.cap.limit(seed, t0 * 10.0 ** (g0 / 20.0),
-                                      command.exposure_us * 10.0 ** (command.gain_db / 20.0))
+        capped, note = self.cap.limit(seed, exposure_amount_us(t0, g0),
+                                      exposure_amount_us(command.exposure_us, command.gain_db))
         if capped is not None:
             command, record.note = space.with_amount(command, capped), note
         return command

@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from ..optimize import grid_candidates
-from ..types import Bounds, Command, Frame
+from ..types import Bounds, Command, Frame, exposure_amount_us
 from ._options import check_number
 from .ae import split_exposure_amount
 
@@ -60,7 +60,7 @@ class ExposureGainBox:
 
     def scale_amount(self, frame: Frame, factor: float) -> Command:
         """The frame's exposure amount times ``factor``, exposure first, then gain."""
-        amount = frame.exposure_us * 10.0 ** (frame.gain_db / 20.0) * factor
+        amount = exposure_amount_us(frame.exposure_us, frame.gain_db) * factor
         return split_exposure_amount(amount, self.bounds)
 
     def with_amount(self, command: Command, amount: float) -> Command:
@@ -70,7 +70,7 @@ class ExposureGainBox:
         adds exposure first (signal), then gain.
         """
         b = self.bounds
-        own = command.exposure_us * 10.0 ** (command.gain_db / 20.0)
+        own = exposure_amount_us(command.exposure_us, command.gain_db)
         if amount <= own:
             gain_db = 20.0 * math.log10(amount / command.exposure_us)
             if gain_db >= b.gain_db_min:

@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import scenes as _scenes
 from .._files import data_dir
 from ..types import Bounds
 
@@ -39,7 +40,7 @@ __all__ = ["SCENES", "QUICK_SCENES", "REAL_SCENES", "CONTROLLERS", "ControllerRu
            "write_report", "to_markdown"]
 
 #: Real-map scenes (:mod:`gcac.scenes.real`: panoramas seen by a rotating camera).
-REAL_SCENES = ("hall", "sunrise", "cloud", "lights", "entrance", "dusk", "night")
+REAL_SCENES = tuple(_scenes.REAL_SCENES)
 #: Built-in moving scenes of the full run (plus ``bracketed:borealhdr``).
 SCENES = ("corridor", "office", "sunset", "tunnel") + REAL_SCENES + ("bracketed:borealhdr",)
 #: Scenes of ``--quick``.
