@@ -37,6 +37,7 @@ import numpy as np  # noqa: E402
 
 from gcac._progress import Progress  # noqa: E402
 from gcac.evaluate.bench import REAL_SCENES  # noqa: E402
+from gcac.evaluate.bench import parse_variant as _parse  # noqa: E402
 from gt_diagnosis import diagnose, run_with_rows  # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -45,36 +46,32 @@ PROCEDURAL = ("corridor", "office", "sunset", "tunnel")
 
 
 def parse_variant(text: str) -> tuple[str, dict]:
-    """``"GT:sat=0.3,black=0.2"`` -> ``("GT", {"saturation_cap": 0.3, "black_cap": 0.2})``."""
-    name, _, rest = text.partition(":")
-    options = {}
-    for item in filter(None, rest.split(",")):
-        key, _, value = item.partition("=")
-        if key not in OPTION:
-            raise ValueError(f"variant {text!r}: options are sat=<fraction>, black=<fraction>")
-        options[OPTION[key]] = float(value)
-    return name, options
+    """``"GT:sat=0.3,black=0.2"`` -> ``("GT", {"saturation_cap": 0.3, "black_cap": 0.2})``;
+    any other ``key=value`` is the controller option of that name
+    (:func:`gcac.evaluate.bench.parse_variant`: ``preset=paper``, ``black_cap=None``)."""
+    name, options = _parse(text)
+    return name, {OPTION.get(k, k): v for k, v in options.items()}
 
 
-def _load_all() -> dict:
-    """Every clip_cap*.json (runs split over processes write one each)."""
+def _load_all(stem: str = "clip_cap") -> dict:
+    """Every <stem>*.json (runs split over processes write one each)."""
     out = {"runs": [], "meta": []}
-    for p in sorted(RESULTS.glob("clip_cap*.json")):
+    for p in sorted(RESULTS.glob(f"{stem}*.json")):
         d = json.loads(p.read_text())
         out["runs"] += d["runs"]
         out["meta"] += d["meta"]
     return out
 
 
-def run(args) -> None:
+def run(args, stem: str = "clip_cap", script: str = "bench/clip_cap.py") -> None:
     width, height = args.size
-    data = RESULTS / (f"clip_cap_{args.part}.json" if args.part else "clip_cap.json")
+    data = RESULTS / (f"{stem}_{args.part}.json" if args.part else f"{stem}.json")
     old = json.loads(data.read_text()) if data.exists() else {"runs": [], "meta": []}
     keep = [r for r in old["runs"] if not (r["phase"] == args.phase and r["seed"] in args.seeds
                                            and r["variant"] in args.variants
                                            and r["scene"] in args.scenes)]
     bar = Progress(len(args.seeds) * len(args.scenes) * len(args.variants) * args.frames,
-                   "clip cap")
+                   stem.replace("_", " "))
     t0 = time.perf_counter()
     try:
         for seed in args.seeds:
@@ -94,14 +91,15 @@ def run(args) -> None:
                                  "track_length": s["mean_track_length"],
                                  "usable": s["usable_fraction"],
                                  "saturated": float(np.mean(res.saturated)),
-                                 "big_moves": d["big_moves"], "median_dmean": d["median_dmean"]})
+                                 "big_moves": d["big_moves"], "median_dmean": d["median_dmean"],
+                                 "jumpy_frames": d["jumpy_frames"]})
                     data.write_text(json.dumps({"runs": keep, "meta": old["meta"]}, indent=1,
                                                default=float))
     finally:
         bar.close()
     load = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
     old["meta"].append({"phase": args.phase,
-                        "command": "python bench/clip_cap.py " + " ".join(sys.argv[1:]),
+                        "command": f"python {script} " + " ".join(sys.argv[1:]),
                         "seconds": round(time.perf_counter() - t0), "uptime": load})
     data.write_text(json.dumps({"runs": keep, "meta": old["meta"]}, indent=1, default=float))
 
@@ -145,21 +143,12 @@ def _decision(data) -> list:
     return out
 
 
-def report() -> str:
-    data = _load_all()
-    lines = ["# GT's clip cap (`bench/clip_cap.py`)", "",
-             "Diagnosis (bench/results/gt_diagnosis.md): on sunrise, lights and dusk GT "
-             "limit-cycles between the clip guard (halves the amount of a frame > 40 % "
-             "saturated) and the optimizer (brightens 1-2 stops again); at night NEWG scores "
-             "a black frame 0 and the real one below 0, so GT dives to the 1 ms floor. The "
-             "clip cap (gcac.control.clip_cap) moves a decision back to the ratio at which "
-             "the seed predicts `saturation_cap` of the pixels saturated (brightening) or "
-             "`black_cap` black (darkening). `GT:sat=x,black=y` is "
-             "`control.get(\"GT\", saturation_cap=x, black_cap=y)`; `GT` is GT as shipped "
-             "(caps off).",
-             "", f"Machine: {machine()}.", "", *_decision(data), ""]
-    for phase, title in (("choice", "Choice seeds (the cap is chosen here)"),
-                         ("report", "Report seeds (not used for the choice)")):
+def phase_tables(data, titles, *, baselines=("GT", "AE")) -> list:
+    """Markdown lines: per phase (``titles``: (phase, heading) pairs) the commands, the
+    per-seed failures and the mean (min-max) of every other number, per scene and
+    variant, and the per-scene verdicts against ``baselines``."""
+    lines = []
+    for phase, title in titles:
         rs = [r for r in data["runs"] if r["phase"] == phase]
         if not rs:
             continue
@@ -191,6 +180,8 @@ def report() -> str:
                                ("big_moves", "Exposure-amount moves of >= 1 stop", "{:.1f}"),
                                ("median_dmean", "Median |change of mean intensity| per frame",
                                 "{:.4f}"),
+                               ("jumpy_frames", "Frames whose mean intensity changed by > 0.05",
+                                "{:.1f}"),
                                ("saturated", "Saturated pixels (>= 250/255), %", "{:.1f}")):
             scale = 100 if key == "saturated" else 1
             lines += ["", f"{head} (mean over seeds, min-max in brackets):", "",
@@ -200,23 +191,41 @@ def report() -> str:
                 row = []
                 for v in variants:
                     vals = [scale * cell[(sc, v, s)][key] for s in seeds if (sc, v, s) in cell
-                            and cell[(sc, v, s)][key] is not None
+                            and cell[(sc, v, s)].get(key) is not None
                             and np.isfinite(cell[(sc, v, s)][key])]
                     row.append(f"{fmt.format(np.mean(vals))} ({fmt.format(min(vals))}-"
                                f"{fmt.format(max(vals))})" if vals else "-")
                 lines.append(f"| {sc} | " + " | ".join(row) + " |")
-        if len(seeds) > 1 and "GT" in variants:
+        if len(seeds) > 1:
             lines += ["", "Verdicts by failures (every seed agrees, else mixed):", "",
                       "| variant | against | better | worse | mixed |", "|---|---|---|---|---|"]
             for v in variants:
-                for b in ("GT", "AE"):
-                    if v == b or b not in variants or v == "AE":
+                for b in baselines:
+                    if v == b or b not in variants or v in baselines[-1:]:
                         continue
                     vd = _verdicts(rs, v, b, scenes, seeds)
                     lines.append(f"| {v} | {b} | " + " | ".join(", ".join(vd[k]) or "-"
                                                               for k in ("better", "worse",
                                                                         "mixed")) + " |")
         lines.append("")
+    return lines
+
+
+def report() -> str:
+    data = _load_all()
+    lines = ["# GT's clip cap (`bench/clip_cap.py`)", "",
+             "Diagnosis (bench/results/gt_diagnosis.md): on sunrise, lights and dusk GT "
+             "limit-cycles between the clip guard (halves the amount of a frame > 40 % "
+             "saturated) and the optimizer (brightens 1-2 stops again); at night NEWG scores "
+             "a black frame 0 and the real one below 0, so GT dives to the 1 ms floor. The "
+             "clip cap (gcac.control.clip_cap) moves a decision back to the ratio at which "
+             "the seed predicts `saturation_cap` of the pixels saturated (brightening) or "
+             "`black_cap` black (darkening). `GT:sat=x,black=y` is "
+             "`control.get(\"GT\", saturation_cap=x, black_cap=y)`; `GT` is GT as shipped "
+             "(caps off).",
+             "", f"Machine: {machine()}.", "", *_decision(data), ""]
+    lines += phase_tables(data, (("choice", "Choice seeds (the cap is chosen here)"),
+                                 ("report", "Report seeds (not used for the choice)")))
     return "\n".join(lines) + "\n"
 
 

@@ -97,6 +97,7 @@ def diagnose(rows, stats, saturated) -> dict:
             notes[key] = notes.get(key, 0) + 1
     return {"failures": int(failed.sum()), "classes": counts,
             "median_dmean": float(np.median(np.abs(np.diff(mean)))),
+            "jumpy_frames": int((np.abs(np.diff(mean)) > 0.05).sum()),
             "travel_stops": float(np.abs(np.diff(stops)).sum()),
             "big_moves": int((np.abs(np.diff(stops)) >= 1.0).sum()),
             "median_exposure_ms": float(np.median(exp) / 1e3),

@@ -50,6 +50,18 @@ def _timed(tasks, **kw):
     return time.perf_counter() - t0, sum(r.seconds for r in res), _numbers(res)
 
 
+def _timed_threaded(tasks):
+    """The tasks one after the other in this process with OpenCV at its default threads:
+    what ``--workers 1`` did before it meant one core (no command runs this now)."""
+    from gcac.evaluate.tasks import TaskResult
+    t0 = time.perf_counter()
+    res = []
+    for i, t in enumerate(tasks):
+        ts = time.perf_counter()
+        res.append(TaskResult(t, i, t.fn(**t.kwargs), "", time.perf_counter() - ts))
+    return time.perf_counter() - t0, sum(r.seconds for r in res), _numbers(res)
+
+
 def _uptime() -> str:
     return subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
 
@@ -72,20 +84,17 @@ def main(argv=None) -> int:
                         seeds=tuple(range(a.seeds)), sizes=(tuple(a.size),), frames=a.frames)
     n_tasks = len(tasks)
     load0 = _uptime()
-    t1, t1_one, t2, t2_cold, work, init = [], [], [], [], [], []
+    t1, t1_thr, t2, t2_cold, work, init = [], [], [], [], [], []
     reference = None
     default_threads = cv2.getNumThreads()
     for k in range(a.repeat):
-        print(f"repeat {k + 1}/{a.repeat}: serial", file=sys.stderr)
+        print(f"repeat {k + 1}/{a.repeat}: --workers 1 (one core)", file=sys.stderr)
         wall, _, serial = _timed(tasks, workers=1)
         t1.append(wall)
-        print(f"repeat {k + 1}/{a.repeat}: serial, OpenCV on one thread", file=sys.stderr)
-        cv2.setNumThreads(1)
-        try:
-            wall, _, serial_one = _timed(tasks, workers=1)
-        finally:
-            cv2.setNumThreads(default_threads)
-        t1_one.append(wall)
+        print(f"repeat {k + 1}/{a.repeat}: serial, OpenCV at its {default_threads} threads",
+              file=sys.stderr)
+        wall, _, serial_threads = _timed_threaded(tasks)
+        t1_thr.append(wall)
         print(f"repeat {k + 1}/{a.repeat}: Ray, 2 workers (start-up included)", file=sys.stderr)
         wall, _, cold = _timed(tasks, workers=2)
         t2_cold.append(wall)
@@ -109,16 +118,16 @@ def main(argv=None) -> int:
                 in_process = (time.perf_counter() - t0) / a.noop
         finally:
             ray.shutdown()
-        if not serial == serial_one == cold == warm:
+        if not serial == serial_threads == cold == warm:
             raise SystemExit("Ray and serial runs differ: the engine is broken")
         reference = reference or serial
         if serial != reference:
             raise SystemExit("two serial runs differ: the bench is not deterministic")
     load1 = _uptime()
-    m1, m1o, m2, m2c = (statistics.median(t) for t in (t1, t1_one, t2, t2_cold))
+    m1, m1t, m2, m2c = (statistics.median(t) for t in (t1, t1_thr, t2, t2_cold))
     per_task = [(w2 - w / 2) / n_tasks for w2, w in zip(t2, work)]
     sp = [a_ / b_ for a_, b_ in zip(t1, t2)]
-    spo = [a_ / b_ for a_, b_ in zip(t1_one, t2)]
+    spt = [a_ / b_ for a_, b_ in zip(t1_thr, t2)]
     spc = [a_ / b_ for a_, b_ in zip(t1, t2_cold)]
     busy = _load(load0) > 2.5 or _load(load1) > 2.5
     lines = [
@@ -127,26 +136,29 @@ def main(argv=None) -> int:
         f"Task list: {n_tasks} `gcac bench` tasks ({', '.join(a.scenes)} x "
         f"{', '.join(a.controllers)} x seeds 0-{a.seeds - 1}, {a.frames} frames at "
         f"{a.size[0]}x{a.size[1]}), run {a.repeat} times each way, alternately, in one process. "
-        f"Serial: in-process (Ray not imported), OpenCV at its default {default_threads} "
-        "threads (what `--workers 1` does), and again with OpenCV on one thread (the work of "
-        "one Ray task); Ray: one CPU per task, OpenCV at one thread. Every run returned the "
-        "same numbers (checked: every summary field but the wall times).", "",
+        "`--workers N` runs N tasks at once, each on one core: `--workers 1` in-process "
+        "(Ray not imported) with OpenCV on one thread, `--workers 2` on a local Ray, one CPU "
+        "and one OpenCV thread per task. Also timed: the same tasks in-process with OpenCV at "
+        f"its default {default_threads} threads (what `--workers 1` did before it was defined "
+        "as one core; no command runs that now). Every run returned the same numbers "
+        "(checked: every summary field but the wall times).", "",
         f"Load (`uptime`) before: `{load0}`; after: `{load1}`."
         + (" **The machine was busy** (load above its 2 cores, other jobs running): every "
            "process got a share of the cores, so a run with more threads or processes got "
            "more of them; the speed-up here is not what a quiet machine gives." if busy else ""),
         "", "| run | median wall s | runs (s) |", "|---|---:|---|",
-        f"| `--workers 1` (in-process) | {m1:.1f} | {', '.join(f'{x:.1f}' for x in t1)} |",
-        f"| `--workers 1`, OpenCV on one thread | {m1o:.1f} | "
-        f"{', '.join(f'{x:.1f}' for x in t1_one)} |",
+        f"| `--workers 1` (in-process, one core) | {m1:.1f} | "
+        f"{', '.join(f'{x:.1f}' for x in t1)} |",
+        f"| in-process, OpenCV at {default_threads} threads (the old `--workers 1`) | "
+        f"{m1t:.1f} | {', '.join(f'{x:.1f}' for x in t1_thr)} |",
         f"| `--workers 2`, Ray started by the run (what the command costs) | {m2c:.1f} | "
         f"{', '.join(f'{x:.1f}' for x in t2_cold)} |",
         f"| `--workers 2`, Ray already running | {m2:.1f} | {', '.join(f'{x:.1f}' for x in t2)} |",
         "", "| figure | value |", "|---|---:|",
         f"| speed-up over `--workers 1`, Ray already running (median of per-repeat ratios) | "
         f"**{statistics.median(sp):.2f}x** (runs {', '.join(f'{x:.2f}' for x in sp)}) |",
-        f"| speed-up over `--workers 1` with OpenCV on one thread, Ray running | "
-        f"{statistics.median(spo):.2f}x (runs {', '.join(f'{x:.2f}' for x in spo)}) |",
+        f"| speed-up over the threaded in-process run (the old `--workers 1`), Ray running | "
+        f"{statistics.median(spt):.2f}x (runs {', '.join(f'{x:.2f}' for x in spt)}) |",
         f"| speed-up over `--workers 1`, Ray start-up included | {statistics.median(spc):.2f}x "
         f"(runs {', '.join(f'{x:.2f}' for x in spc)}) |",
         f"| Ray start-up (`ray.init`, local, 2 CPUs), median s | {statistics.median(init):.1f} |",
@@ -156,9 +168,8 @@ def main(argv=None) -> int:
         f"{1e3 * statistics.median(per_task):.0f} ms (work = sum of the tasks' times inside "
         f"their workers, median {statistics.median(work):.1f} s; mean task "
         f"{statistics.median(work) / n_tasks:.2f} s) |",
-        f"| bound on the speed-up over `--workers 1` on 2 cores: 2 x (default serial / "
-        f"one-thread serial), medians | {2 * m1 / m1o:.2f}x (below 2 when OpenCV's own "
-        f"threads give the in-process run part of the second core) |",
+        f"| what OpenCV's own threads gave the in-process run: one-core / threaded wall, "
+        f"medians | {m1 / m1t:.2f}x |",
     ]
     mean, half, n = interval(sp)
     if n > 1:

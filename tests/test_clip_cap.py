@@ -116,10 +116,11 @@ def _window_frame():
 def test_gt_with_the_cap_never_commands_past_the_predicted_saturation():
     curve = ResponseCurve.gamma(2.2)
     frame = _window_frame()
+    # the decision itself, applied at once (no rate limit): the cap is what is tested
     free = control.get("GT", curve=curve, bounds=BOUNDS, settle_frames=0, hysteresis=0.0,
-                       saturation_cap=None, black_cap=None)
+                       saturation_cap=None, black_cap=None, max_stops_per_step=None)
     capped = control.get("GT", curve=curve, bounds=BOUNDS, settle_frames=0, hysteresis=0.0,
-                         saturation_cap=0.3, black_cap=None)
+                         saturation_cap=0.3, black_cap=None, max_stops_per_step=None)
     assert capped.saturation_cap == 0.3 and free.saturation_cap is None
     c_free = free.step(frame)
     c_cap = capped.step(frame)
@@ -143,7 +144,11 @@ def test_gt_with_the_black_cap_does_not_dive_into_a_black_frame():
     data_path("hdri", "moonless_golf_1k.hdr")
     runs = {cap: run_controller("night", "GT", frames=12, width=160, height=120, seed=0,
                                 score=False, options={"black_cap": cap,
-                                                      "saturation_cap": None})
+                                                      "saturation_cap": None,
+                                                      # GT as before issue 13 but the cap
+                                                      "reoptimize": "always",
+                                                      "max_stops_per_step": None,
+                                                      "probe_stops": 2.0})
             for cap in (None, 0.3)}
     free, capped = runs[None], runs[0.3]
     assert np.median(free.mean_intensity[6:]) < 0.05          # the dive (black frames) ...
@@ -160,7 +165,8 @@ def test_black_cap_holds_the_largest_amount_in_a_scene_too_dark_for_the_box():
     from gcac.evaluate.loop import run_loop
 
     def last_amounts(**options):
-        ctl = control.get("GT", curve=ResponseCurve.linear(), **options)
+        ctl = control.get("GT", curve=ResponseCurve.linear(), reoptimize="always",
+                          max_stops_per_step=None, **options)   # the cap alone
         cam = FaultyCamera(SimulatedCamera("static", width=128, height=96, seed=1),
                            [Fault("light", 10, 40, 0.001)])
         trace = run_loop(cam, ctl, 40)

@@ -25,7 +25,7 @@ def test_online_calibration_recovers_the_camera_response():
         cam = camera(response=None if gamma == 1.0 else ResponseCurve.gamma(gamma),
                      initial=Command(4000, 0))
         gt = GTController(settle_frames=1)
-        run_loop(cam, gt, 8)
+        run_loop(cam, gt, 40)       # the probe is approached in rate-limited steps
         assert gt.curve is not None
         x = np.linspace(0.05, 0.9, 20)
         np.testing.assert_allclose(gt.curve.f(x), x ** (1 / gamma), atol=0.05)
@@ -171,7 +171,7 @@ def test_gt_refits_the_response_when_it_stops_predicting_frames():
             residuals.append((row.frame, gt.last_record.extra["prediction_residual"]))
     trace = run_loop(cam, gt, 110, on_frame=on_frame)
     notes = [r.note for r in trace.rows]
-    assert any(n.startswith("response fitted online") for n in notes[:10])
+    assert any(n.startswith("response fitted online") for n in notes[:40])
     before = [r for f, r in residuals if f < 40 and r is not None]
     assert before and max(before) < gt.refit_tol, residuals     # no false alarm
     refit = [i for i, n in enumerate(notes) if n.startswith("response stopped predicting")]
@@ -185,7 +185,7 @@ def test_calibration_targets_are_what_a_stepped_camera_applies():
     b = Bounds(100, 20000, 0, 12, exposure_us_step=100)
     cam = camera(bounds=Bounds(100, 20000, 0, 24, exposure_us_step=100), initial=Command(1000, 0))
     gt = GTController(bounds=b, settle_frames=1)
-    trace = run_loop(cam, gt, 8)
+    trace = run_loop(cam, gt, 40)
     notes = [r.note for r in trace.rows]
     assert any(n.startswith("response fitted online") for n in notes), notes
 
@@ -196,10 +196,13 @@ def test_a_failed_online_fit_never_locks_the_controller(monkeypatch):
                         lambda *a, **k: (_ for _ in ()).throw(RuntimeError("solver")))
     cam = camera(initial=Command(3000, 0))
     gt = GTController(settle_frames=1)
-    trace = run_loop(cam, gt, 12)
+    trace = run_loop(cam, gt, 40)       # the probe is reached in rate-limited steps
     notes = [r.note for r in trace.rows]
-    assert any("online response fit failed" in n for n in notes)
-    assert sum(r.decided for r in trace.rows[4:]) >= 3          # it goes on deciding
+    failed_at = next(i for i, n in enumerate(notes) if "online response fit failed" in n)
+    after = trace.rows[failed_at + 1:]
+    # it goes on: deciding, or keeping a decision for want of an event, never waiting
+    assert len(after) >= 8 and not any(r.note.startswith("calibrating") for r in after)
+    assert any(r.decided for r in after)
     assert not any("IndexError" in n for n in notes)
 
 

@@ -48,6 +48,14 @@ BAD = [
         ("anchors", (((2.0, 0.0),), ((0.5,),), 5)),
         ("calibration", ("nope", None)),
         ("online_model", ("nope", "emor", None)),
+        ("probe_stops", (0, 0.1, 5, NAN, "1")),
+        ("reoptimize", ("sometimes", None, True)),
+        ("light_tol_stops", (0, -0.25, NAN, "0.25")),
+        ("metric_tol", (0, -1, INF)),
+        ("max_interval", (0, 1.5, -3, True)),
+        ("max_stops_per_step", (0, -0.1, NAN, INF, "0.1")),
+        ("jump_stops", (0, -0.5, NAN, None)),
+        ("motion_blur", (1, "yes", None)),
     ]],
     ("T", "gain_db", (-1.0, 13.0, NAN)),
     # AE
@@ -97,7 +105,7 @@ def test_every_option_of_every_controller_has_a_bad_value_case():
 
 
 @pytest.mark.parametrize("options", [dict(acquisition="ucb"), dict(var_tol=-1),
-                                     dict(online_model="nope")])
+                                     dict(online_model="nope"), dict(preset="nope")])
 def test_the_issues_misconfigurations_raise_when_built(options):
     """Issue 17: these used to construct and then fall back on every frame."""
     with pytest.raises(ValueError, match=next(iter(options))):

@@ -92,16 +92,32 @@ def ramp(offset=0.0):
     return np.clip(np.linspace(0.1, 0.9, 400) + offset, 0, 1).reshape(20, 20)
 
 
+def moved_to(exposure_us):
+    return SimpleNamespace(exposure_us=exposure_us, gain_db=0.0)
+
+
 def test_monitor_fires_after_refit_after_failures_in_a_row_then_starts_over():
     mon = PredictionMonitor(refit_tol=0.05, refit_after=3)
     mon.remember(FixedRender(ramp()), 1000.0, 0.0)
-    moved = SimpleNamespace(exposure_us=2000.0, gain_db=0.0)
     rec = StepRecord(0, Command(0, 0))
-    assert not mon.failed(moved, ramp(0.1), rec) and rec.extra["prediction_residual"] > 0.05
-    assert not mon.failed(moved, ramp(0.1), rec)
-    assert mon.failed(moved, ramp(0.1), rec)
+    assert (not mon.failed(moved_to(2000.0), ramp(0.1), rec)
+            and rec.extra["prediction_residual"] > 0.05)
+    assert not mon.failed(moved_to(2100.0), ramp(0.1), rec)
+    assert mon.failed(moved_to(2200.0), ramp(0.1), rec)
     assert mon.failures == 0                            # counting restarts after firing
-    assert not mon.failed(moved, ramp(0.1), rec)
+    assert not mon.failed(moved_to(2300.0), ramp(0.1), rec)
+
+
+def test_monitor_checks_a_setting_once():
+    """Frames held at one setting add no evidence against the curve: one check each
+    (GT holds between events, so it sees many frames at one setting)."""
+    mon = PredictionMonitor(refit_tol=0.05, refit_after=2)
+    mon.remember(FixedRender(ramp()), 1000.0, 0.0)
+    rec = StepRecord(0, Command(0, 0))
+    for _ in range(5):
+        assert not mon.failed(moved_to(2000.0), ramp(0.1), rec)
+    assert mon.failures == 1
+    assert mon.failed(moved_to(2100.0), ramp(0.1), rec)
 
 
 def test_monitor_a_good_prediction_resets_the_count_and_small_changes_are_not_checked():
@@ -110,8 +126,8 @@ def test_monitor_a_good_prediction_resets_the_count_and_small_changes_are_not_ch
     moved = SimpleNamespace(exposure_us=2000.0, gain_db=0.0)
     rec = StepRecord(0, Command(0, 0))
     assert not mon.failed(moved, ramp(0.1), rec)
-    assert not mon.failed(moved, ramp(0.0), rec)       # a good check: count back to 0
-    assert not mon.failed(moved, ramp(0.1), rec)
+    assert not mon.failed(moved_to(2100.0), ramp(0.0), rec)   # a good check: count to 0
+    assert not mon.failed(moved_to(2200.0), ramp(0.1), rec)
     held = SimpleNamespace(exposure_us=1100.0, gain_db=0.0)    # 0.14 stop: not checked
     rec2 = StepRecord(0, Command(0, 0))
     assert not mon.failed(held, ramp(0.5), rec2) and "prediction_residual" not in rec2.extra
@@ -123,19 +139,23 @@ def test_monitor_a_good_prediction_resets_the_count_and_small_changes_are_not_ch
 
 # -- OnlineCalibration ------------------------------------------------------------------
 
-def test_calibration_targets_two_stops_toward_mid_grey():
+def test_calibration_targets_probe_stops_toward_mid_grey():
     cal, b = OnlineCalibration(), Bounds()
     dark, bright = frame(4000.0, level=30), frame(4000.0, level=220)
-    assert cal.targets(dark, dark.image, None, b) == (4000.0, 16000.0)
-    assert cal.targets(bright, bright.image, None, b) == (4000.0, 1000.0)
-    near_top = frame(18000.0, level=30)     # no two stops up: the other way
-    assert cal.targets(near_top, near_top.image, None, b) == (18000.0, 4500.0)
+    assert cal.probe_stops == 1.0
+    assert cal.targets(dark, dark.image, None, b) == (4000.0, 8000.0)
+    assert cal.targets(bright, bright.image, None, b) == (4000.0, 2000.0)
+    near_top = frame(18000.0, level=30)     # not half a probe up: the other way
+    assert cal.targets(near_top, near_top.image, None, b) == (18000.0, 9000.0)
+    two = OnlineCalibration(probe_stops=2.0)
+    assert two.targets(dark, dark.image, None, b) == (4000.0, 16000.0)
+    assert two.targets(near_top, near_top.image, None, b) == (18000.0, 4500.0)
     paper = OnlineCalibration(calibration="bounds")
     assert paper.targets(dark, dark.image, None, b) == (b.exposure_us_min, b.exposure_us_max)
 
 
 def test_calibration_collects_two_frames_then_fits_and_starts_over():
-    cal, b = OnlineCalibration(), Bounds()
+    cal, b = OnlineCalibration(probe_stops=2.0), Bounds()
     first = frame(4000.0, level=30)
     step = cal.step(first, first.image, None, bounds=b, gain_db=0.0, settle_frames=1)
     assert step.curve is None and step.command == Command(16000.0, 0.0)

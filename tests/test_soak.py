@@ -14,6 +14,7 @@ import os
 import sys
 
 import numpy as np
+import pytest
 
 import gcac.control
 from gcac.cameras.simulated import SimulatedCamera
@@ -57,11 +58,15 @@ def _sizes(obj) -> dict:
     return out
 
 
-def test_soak_2000_gt_decisions_in_bounds_and_bounded_memory():
+@pytest.mark.parametrize("reoptimize, min_optimized", [
+    ("always", STEPS // 4),   # every frame optimises (but clipped-frame fallbacks)
+    ("event", 40),            # the default: on light events only (88 measured, seed 0)
+])
+def test_soak_2000_gt_decisions_in_bounds_and_bounded_memory(reoptimize, min_optimized):
     light = random_light(0, STEPS * 0.03)
     scene = get_scene("office", light=light, emit=light)
     cam = SimulatedCamera(scene, width=96, height=72, seed=0)
-    ctl = gcac.control.get("GT", settle_frames=0)
+    ctl = gcac.control.get("GT", settle_frames=0, reoptimize=reoptimize)
     bounds = ctl.bounds
     bad = 0
     decided = 0
@@ -76,7 +81,8 @@ def test_soak_2000_gt_decisions_in_bounds_and_bounded_memory():
             bad += 1
         cam.set(cmd)
         rec = ctl.last_record
-        decided += rec.decided
+        # a decision, or a decision frame that kept the last one for want of an event
+        decided += rec.decided or bool(rec.extra.get("held"))
         # what the clip in ControllerBase would hide: a decision outside the box, or one
         # that raised and was replaced by a hold
         clipped += rec.clipped
@@ -89,8 +95,8 @@ def test_soak_2000_gt_decisions_in_bounds_and_bounded_memory():
     assert bad == 0
     assert failed == 0, f"{failed} decisions raised and fell back to holding"
     assert clipped == 0, f"{clipped} decisions asked for settings outside the box"
-    assert decided == STEPS  # settle_frames=0: every frame is a decision
-    assert optimized >= STEPS // 4  # not all clipped-frame fallbacks: the optimizer ran
+    assert decided == STEPS  # settle_frames=0: every frame decides (or keeps, no event)
+    assert optimized >= min_optimized  # not all fallbacks or holds: the optimizer ran
     assert max(lux) / min(lux) > 50  # the light really changed
     assert growth < MAX_RSS_GROWTH_MB, f"RSS grew {growth:.1f} MB after warm-up"
     for owner in (ctl, cam):

@@ -47,6 +47,25 @@ def test_one_worker_does_not_import_ray():
     assert res.returncode == 0, res.stderr[-2000:]
 
 
+def opencv_threads(_):
+    import cv2
+    return cv2.getNumThreads()
+
+
+def test_one_worker_is_one_core_and_the_callers_threads_come_back():
+    """``workers=1`` means one core, as a Ray worker: OpenCV runs on one thread inside the
+    tasks, and the caller's thread count is restored after."""
+    import cv2
+    before = cv2.getNumThreads()
+    cv2.setNumThreads(2)
+    try:
+        out = run_tasks([Task(opencv_threads, {"_": 0}, {})] * 2, workers=1, progress=False)
+        assert [r.value for r in out] == [1, 1]
+        assert cv2.getNumThreads() == 2
+    finally:
+        cv2.setNumThreads(before)
+
+
 def test_bad_engine_arguments():
     with pytest.raises(ValueError, match="workers must be an integer >= 1"):
         run_tasks([], workers=0)

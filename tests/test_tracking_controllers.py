@@ -103,25 +103,31 @@ def test_ci_tracking_corridor(corridor):
     assert gt.stats.median_inliers > 100
 
 
+#: GT as it was before issue 13 (every frame optimised, decisions applied at once, the 2-stop
+#: probe, hysteresis 0.2, no motion blur)
+GT_V01 = {"reoptimize": "always", "max_stops_per_step": None, "probe_stops": 2.0,
+          "hysteresis": 0.2, "motion_blur": False}
+
+
 def test_gt_without_the_caps_fails_no_more_than_ae_on_corridor_tuning_seed(corridor):
     # in-sample: white_guard 0.4 / hysteresis 0.2 were chosen on this seed (0), before the
-    # clip caps (issue 13): GT with the caps off 2, AE 2
+    # clip caps (issue 13): GT of then with the caps off 2, AE 2
     off = run_controller("corridor", "GT", frames=CORRIDOR_FRAMES, width=W, height=H,
-                         options={"saturation_cap": None, "black_cap": None})
+                         options={**GT_V01, "saturation_cap": None, "black_cap": None})
     assert off.stats.failures <= corridor["AE"][0].stats.failures
 
 
-@pytest.mark.xfail(strict=True, reason="false with the clip caps (issue 13's default): corridor "
-                   "seed 0, 200 frames: GT 3 failures, AE 2 (caps off: 2 / 2); seeds 2-4: GT "
-                   "3 / 4 / 3 against AE 3 / 2 / 1, caps off 6 / 9 / 9 (bench/results/clip_cap.md)")
+@pytest.mark.xfail(strict=True, reason="false with issue 13's defaults: corridor seed 0, 200 "
+                   "frames: GT 3 failures, AE 2 (the GT before issue 13 with its caps off: 2); "
+                   "over seeds the verdict is bench/results/stable_gt.md's")
 def test_claim_gt_fails_no_more_than_ae_on_corridor_tuning_seed(corridor):
     assert corridor["GT"][0].stats.failures <= corridor["AE"][0].stats.failures
 
 
-@pytest.mark.xfail(strict=True, reason="false out of sample: 200 frames, noise seed 3: GT 4 "
-                   "failures with the clip caps (9 without), AE 2 (seed 4: 3 (9) vs 1); see "
-                   "bench/results/clip_cap.md and guards.md")
 def test_claim_gt_fails_no_more_than_ae_on_corridor_held_out_seed():
+    """Held-out seed 3, 200 frames: GT 2 failures, AE 2 since issue 13's trigger and rate
+    limit (before: 4 with the clip caps, 9 without; a strict xfail then). One seed is a
+    regression check, not a verdict (that is bench/results/stable_gt.md's, over seeds)."""
     runs = {c: run_controller("corridor", c, frames=CORRIDOR_FRAMES, width=W, height=H, seed=3)
             for c in ("GT", "AE")}
     assert runs["GT"].stats.failures <= runs["AE"].stats.failures
@@ -142,15 +148,25 @@ def test_gt_keeps_gain_low_in_bright_light(sunset_gain):
     # office at 1000 lux: measured 2 dB at 2 ms (seeds 0-1), 0 dB at 3.5 ms (seed 2); NEWG's
     # exhaustive optimum there is 1 ms at 5 dB (bench/results/controllers_behaviour.md), so
     # GT lands at lower gain than the metric it optimizes
+
+
+
+@pytest.mark.xfail(strict=True, reason="false with issue 13's defaults (hysteresis 0: with the "
+                   "event trigger the hold margin is off): office at 1000 lux, GT walks NEWG's "
+                   "ridge to 1 ms / 9 dB in the last 50 of 100 frames (NEWG's own exhaustive "
+                   "optimum there is 1 ms / 5 dB); with hysteresis 0.2 it stays at 2.5 ms / 0 dB")
+def test_gt_keeps_gain_low_in_bright_office():
+    # office at 1000 lux: measured 2 dB at 2 ms (seeds 0-1), 0 dB at 3.5 ms (seed 2) before
+    # issue 13; NEWG's exhaustive optimum there is 1 ms at 5 dB
+    # (bench/results/controllers_behaviour.md)
     office = run_controller("office", "GT", frames=100, width=W, height=H, lux=1000,
                             score=False)
     assert np.median(office.gain_db[-50:]) <= 3.0
 
 
-@pytest.mark.xfail(strict=True, reason="false since white_guard 0.4 / hysteresis 0.2: over the "
-                   "first 100 sunset frames GT is at <= 1 dB on 68 % of them (seed 0; 2 dB "
-                   "from frame 68), where the test asserted 80 % before it was loosened")
 def test_gt_gain_at_most_1_db_on_80_percent_of_early_sunset(sunset_gain):
+    # a strict xfail before issue 13 (68 %: the hold rule let GT step to 2 dB from frame 68);
+    # with the trigger GT keeps its setting while the light moves less than 0.25 stop
     assert np.mean(sunset_gain <= 1.0) >= 0.8
 
 

@@ -9,8 +9,9 @@ __all__ = ["add_engine_args", "engine_options", "parse_seeds", "parse_size", "re
 def add_engine_args(p) -> None:
     """``--workers N`` and ``--address ADDR`` (Ray)."""
     p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="tasks at once (default 1: in-process, no Ray; N > 1: a local Ray "
-                        "with N CPUs; with --address: every CPU of the cluster)")
+                   help="tasks at once, one core each (default 1: in-process, no Ray; "
+                        "N > 1: a local Ray with N CPUs; with --address: every CPU of the "
+                        "cluster)")
     p.add_argument("--address", default=None, metavar="ADDR",
                    help="a running Ray cluster, e.g. auto or ray://head:10001 "
                         "(pip install 'gcac[ray]' on every node)")

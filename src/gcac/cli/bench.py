@@ -45,7 +45,9 @@ def add_parser(sub) -> None:
                    help="scene names or .hdr/.exr files (default: corridor office sunset "
                    "tunnel hall sunrise cloud lights entrance dusk night bracketed:borealhdr)")
     p.add_argument("--controllers", nargs="+", default=None, metavar="NAME",
-                   help="controllers (default: GT T AE shim2014 zhang2017 fixed)")
+                   help="controllers, each NAME or NAME:key=value,... with options "
+                   "(e.g. GT:preset=paper; default: GT GT:preset=paper T AE shim2014 "
+                   "zhang2017 fixed)")
     p.add_argument("--frames", type=int, default=None, help="frames per run")
     p.add_argument("--size", type=int, nargs=2, default=None, metavar=("W", "H"),
                    action="append", help="simulated image size in pixels (repeat for several)")
@@ -61,7 +63,7 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..evaluate.bench import bench, to_markdown, write_report
+    from ..evaluate.bench import bench, parse_variant, to_markdown, write_report
     from ..evaluate.tasks import RayMissing
 
     if args.frames is not None and args.frames < 2:
@@ -69,7 +71,9 @@ def run(args) -> int:
     sizes = [parse_size(s) for s in args.size] if args.size else None
     seeds = parse_seeds(args.seeds)
     try:
-        result = bench(quick=args.quick, scenes=args.scenes, controllers=args.controllers,
+        variants = ([parse_variant(c, check=False) for c in args.controllers] if args.controllers
+                    else None)
+        result = bench(quick=args.quick, scenes=args.scenes, variants=variants,
                        frames=args.frames, sizes=sizes, seed=args.seed, seeds=seeds,
                        optimizer=not args.no_optimizer, **engine_options(args))
     except RayMissing as exc:

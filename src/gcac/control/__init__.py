@@ -37,6 +37,17 @@ def controller_class(name: str) -> type:
     return getattr(importlib.import_module(f"{__name__}.{module}"), cls)
 
 
-def get(name: str, **options) -> Controller:
-    """A new controller by (case-insensitive) name, e.g. ``get("GT", bounds=cam.bounds)``."""
-    return controller_class(name)(**options)
+def get(name: str, *, preset: str | None = None, **options) -> Controller:
+    """A new controller by (case-insensitive) name, e.g. ``get("GT", bounds=cam.bounds)``.
+
+    ``preset`` names an option set of the controller's class (``PRESETS``, e.g.
+    ``get("GT", preset="paper")``: Kim et al.'s GT as published); ``options`` given as well
+    override the preset's. A controller without presets, or an unknown preset, is a
+    ValueError listing the accepted ones.
+    """
+    cls = controller_class(name)
+    if preset is not None:
+        presets = getattr(cls, "PRESETS", {})
+        key = validate_method(preset, presets, f"{cls.name} preset")
+        options = {**presets[key], **options}
+    return cls(**options)

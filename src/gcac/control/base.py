@@ -8,7 +8,8 @@ sleeps inside; the caller owns timing (SPEC 4). Shared behaviour, implemented on
   to its bounds) and says why in :attr:`StepRecord.note`.
 - **Settling**: settings take effect a few frames late on real cameras, and a frame carries
   the settings it was actually captured with; after a decision the controller waits
-  ``settle_frames`` frames before deciding again.
+  ``settle_frames`` frames before deciding again (a controller may still step on towards
+  its decision on those frames: :meth:`ControllerBase._between_decisions`).
 - **Damping**: optional ``max_step_stops`` (log2 exposure) and ``max_step_db`` per decision.
 - **Bounds**: every command is clipped to :attr:`bounds` (and its increments); a decision
   that raises falls back to holding, so no command ever leaves the box. Because the clip
@@ -26,7 +27,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from .._image import check_image
-from ..types import Bounds, Command, Frame
+from ..types import Bounds, Command, Frame, exposure_amount_us
 from ._options import check_instance, check_int, check_number
 
 __all__ = ["Controller", "ControllerBase", "StepRecord"]
@@ -138,7 +139,16 @@ class ControllerBase:
             return self._finish(record, self._hold(frame), t0, note=f"bad frame: {exc}")
         if self._since_decision < self.settle_frames:
             self._since_decision += 1
-            return self._finish(record, self._hold(frame), t0, note="settling")
+            try:
+                between = self._between_decisions(frame)
+            except Exception as exc:  # noqa: BLE001 - the loop must not crash (SPEC 4)
+                record.failed = True
+                return self._finish(record, self._hold(frame), t0,
+                                    note=f"fallback: settling step failed ({exc})")
+            if between is None:
+                return self._finish(record, self._hold(frame), t0, note="settling")
+            return self._finish(record, between, t0,
+                                note="settling: stepping towards the decision")
         try:
             command = self._decide(frame, image, record)
         except Exception as exc:  # noqa: BLE001 - the loop must not crash (SPEC 4)
@@ -158,6 +168,11 @@ class ControllerBase:
     def _decide(self, frame: Frame, image: np.ndarray, record: StepRecord) -> Command | None:
         raise NotImplementedError
 
+    def _between_decisions(self, frame: Frame) -> Command | None:
+        """The command of a settling frame (None: hold the last one). A controller that
+        spreads a decision over frames steps on here (GT's rate limit)."""
+        return None
+
     # -- helpers -------------------------------------------------------------------------
     def _check_frame(self, frame: Frame) -> np.ndarray:
         for label in ("exposure_us", "gain_db"):
@@ -166,6 +181,13 @@ class ControllerBase:
                 raise ValueError(f"frame {label} is {value!r}, not a finite number")
         if frame.exposure_us <= 0:
             raise ValueError(f"frame exposure_us is {frame.exposure_us}, not > 0")
+        try:
+            amount = exposure_amount_us(frame.exposure_us, frame.gain_db)
+        except OverflowError:
+            amount = math.inf
+        if not (math.isfinite(amount) and amount > 0):
+            raise ValueError(f"frame settings ({frame.exposure_us} us, {frame.gain_db} dB) give "
+                             f"an exposure amount of {amount}, not a finite number > 0")
         return check_image(frame.image, bits=frame.bits if frame.image.dtype == np.uint16 else None,
                            name="frame.image")
 

@@ -3,11 +3,12 @@
 Two frames at the same gain and different exposures, intensities paired by quantile
 (:func:`gcac.response.fit_online`). The paper takes them at the exposure bounds
 (``calibration="bounds"``, often mostly black or saturated at one end, which leaves few
-usable levels); by default (``"adaptive"``) the current frame is paired with one two
-stops toward mid-grey, which keeps most levels unclipped in both. Targets are snapped to
+usable levels); by default (``"adaptive"``) the current frame is paired with one ``probe_stops``
+(default 1) toward mid-grey, which keeps most levels unclipped in both. Targets are snapped to
 the camera's increments (what it will really be sent). A fit that fails, or a camera that
-does not apply the calibration exposures within ``settle_frames + 4`` frames, falls back
-to a linear response: the controller never locks up waiting.
+does not apply the calibration exposures within ``settle_frames + 4`` frames of making no
+progress towards them (a rate-limited controller approaches the probe in steps), falls
+back to a linear response: the controller never locks up waiting.
 """
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ from dataclasses import dataclass
 from .._image import downsample, to_float, to_gray
 from ..response.online import MODELS
 from ..types import Command
-from ._options import check_choice
+from ._options import check_choice, check_number
 
 __all__ = ["OnlineCalibration", "CalibrationStep", "CALIBRATIONS", "ONLINE_MODELS"]
 
@@ -46,6 +47,9 @@ class OnlineCalibration:
         Where the two frames are taken (module docstring).
     online_model : {"gamma", "gamma_black"}
         Curve model of :func:`gcac.response.fit_online`.
+    probe_stops : float
+        How far the adaptive probe frame is from the current one, stops in [0.25, 4]
+        (default 1: the rate-limited approach to it takes ~7 frames; it was 2).
 
     Raises
     ------
@@ -53,8 +57,10 @@ class OnlineCalibration:
         An unknown ``calibration`` or ``online_model`` (the message lists the accepted).
     """
 
-    def __init__(self, *, calibration: str = "adaptive", online_model: str = "gamma"):
+    def __init__(self, *, calibration: str = "adaptive", online_model: str = "gamma",
+                 probe_stops: float = 1.0):
         self.calibration = check_choice("calibration", calibration, CALIBRATIONS)
+        self.probe_stops = check_number("probe_stops", probe_stops, lo=0.25, hi=4)
         self.online_model = check_choice("online_model", online_model, ONLINE_MODELS)
         self.reset()
 
@@ -63,6 +69,7 @@ class OnlineCalibration:
         self._frames: list = []
         self._targets: tuple = ()
         self._wait = 0
+        self._off = None        # how far the last frame was from the wanted exposure, us
 
     def targets(self, frame, image, bits, bounds) -> tuple[float, float]:
         """The two exposures of the fit (us, at one gain), snapped to the camera's steps."""
@@ -73,13 +80,15 @@ class OnlineCalibration:
             return snap(bounds.exposure_us_min), snap(bounds.exposure_us_max)
         t0 = snap(frame.exposure_us)
         mean = float(to_float(downsample(to_gray(image), 64), bits).mean())
-        up = snap(min(t0 * 4.0, bounds.exposure_us_max))
-        down = snap(max(t0 / 4.0, bounds.exposure_us_min))
-        # Two stops toward mid-grey; the other way when the box does not allow it; the
-        # larger ratio when neither direction has two stops.
-        if up / t0 >= 2.0 and (mean < 0.5 or t0 / down < 2.0):
+        factor = 2.0 ** self.probe_stops
+        half = 2.0 ** (0.5 * self.probe_stops)
+        up = snap(min(t0 * factor, bounds.exposure_us_max))
+        down = snap(max(t0 / factor, bounds.exposure_us_min))
+        # probe_stops toward mid-grey; the other way when the box does not allow half of
+        # it; the larger ratio when neither direction has half.
+        if up / t0 >= half and (mean < 0.5 or t0 / down < half):
             second = up
-        elif t0 / down >= 2.0:
+        elif t0 / down >= half:
             second = down
         else:
             second = up if up / t0 >= t0 / down else down
@@ -106,11 +115,14 @@ class OnlineCalibration:
         if not self._targets:
             self._targets = self.targets(frame, image, bits, bounds)
         want = self._targets[len(self._frames)]
-        if abs(frame.exposure_us - want) <= 0.02 * want + 1.0:
+        off = abs(frame.exposure_us - want)
+        if off <= 0.02 * want + 1.0:
             self._frames.append((image, float(frame.exposure_us), float(frame.gain_db), bits))
-            self._wait = 0
+            self._wait, self._off = 0, None
+        elif self._off is not None and off < 0.99 * self._off:
+            self._wait, self._off = 0, off      # closing in (a rate-limited approach)
         else:
-            self._wait += 1
+            self._wait, self._off = self._wait + 1, off
         if len(self._frames) == 2:
             (ia, ta, ga, bits_a), (ib, tb, gb, _) = self._frames
             self.reset()

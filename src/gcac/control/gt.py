@@ -15,7 +15,9 @@ One decision, :meth:`GTController._decide`, reads top-down as its named pieces:
    :mod:`gcac.acquisition`) over the candidates of the **search space**
    (:class:`~gcac.control.space.ExposureGainBox`; T's is a
    :class:`~gcac.control.space.GainLine`); each evaluation renders the seed at the
-   candidate and scores it with the metric (:class:`~gcac.control.objective.RenderedMetric`);
+   candidate (with the motion blur of its exposure time:
+   :class:`~gcac.control.blur.MotionBlur`) and scores it with the metric
+   (:class:`~gcac.control.objective.RenderedMetric`);
    seed points are the frame's own settings (its value known), the previous decision
    (warm start) and the anchors;
 6. **hold** (:class:`~gcac.control.hold.HoldRule`): a decision that does not beat the
@@ -24,7 +26,16 @@ One decision, :meth:`GTController._decide`, reads top-down as its named pieces:
    black_cap=None`` turns it off, the paper's GT): a decision
    predicted to saturate more than ``saturation_cap`` or blacken more than ``black_cap``
    of the pixels is moved back to that amount (no guard / optimizer limit cycle, no dive
-   into a black frame that NEWG scores 0).
+   into a black frame that NEWG scores 0);
+8. **rate limit** (:class:`~gcac.control.rate_limit.RateLimit`): the decision becomes a
+   goal reached in steps the trackers survive, except a clipped frame (the guard jumps)
+   and the compensation of a measured light change (passes at once).
+
+Between 3-4 and 5 the **trigger** (:class:`~gcac.control.trigger.ChangeTrigger`) asks
+whether anything changed since the last decision; if not, the frame only steps on
+towards the goal (or holds). The online calibration's probe is reached through the rate
+limit as well, so the tracker survives it. ``control.get("GT", preset="paper")`` is the
+controller as published (:data:`PRESETS`).
 
 Every option is checked when the controller is built (ValueError naming it). Why each
 default is what it is: BENCHMARKS.md (bench/results/controllers.md, optimizer.md).
@@ -40,19 +51,35 @@ from __future__ import annotations
 import math
 import time
 
+import numpy as np
+
 from ..optimize import CORNERS
 from ..types import Command, Frame, exposure_amount_us
 from ._options import check_bool, check_instance, check_int, check_number
 from .base import ControllerBase, StepRecord
+from .blur import MotionBlur
 from .calibration import OnlineCalibration
 from .guards import ClipGuard
 from .hold import HoldRule
 from .clip_cap import ClipCap
 from .monitor import PredictionMonitor, quantile_residual
 from .objective import RenderedMetric
+from .rate_limit import RateLimit
 from .space import ExposureGainBox
+from .trigger import ChangeTrigger
 
-__all__ = ["GTController", "quantile_residual"]
+__all__ = ["GTController", "quantile_residual", "PRESETS"]
+
+#: Named option sets for :func:`gcac.control.get` (``preset=``): ``"paper"`` is Kim et al.'s
+#: GT as published (SPEC 1-4): re-optimised every decision frame with the max-variance
+#: acquisition from the current frame and the warm start alone, calibrated at the exposure
+#: bounds, applied at once, no hold margin, no clip caps. The clip guard stays (without it a
+#: black frame has nothing to optimise over; SPEC 4's safe fallback).
+PRESETS = {
+    "paper": dict(acquisition="max_variance", anchors=(), hysteresis=0.0,
+                  saturation_cap=None, black_cap=None, calibration="bounds",
+                  reoptimize="always", max_stops_per_step=None, motion_blur=False),
+}
 
 
 def _option(piece: str, name: str) -> property:
@@ -115,6 +142,24 @@ class GTController(ControllerBase):
         0.3 / 0.1, chosen on noise seeds 0-1 and measured on 2-4
         (bench/results/clip_cap.md); ``saturation_cap=None, black_cap=None`` is the
         paper's GT (and this package's before issue 13).
+    reoptimize : {"event", "always"}
+        ``"event"``: a decision frame optimises only when the scene changed
+        (:class:`~gcac.control.trigger.ChangeTrigger`); ``"always"``: every one (the paper).
+    light_tol_stops, metric_tol, max_interval
+        The trigger's events: a light change in stops, a metric fall as a fraction of the
+        last decision's spread, decision frames between optimisations at most.
+    max_stops_per_step : float or None
+        Largest exposure-amount step between a frame and the next command, stops
+        (:class:`~gcac.control.rate_limit.RateLimit`; None: decisions apply at once).
+        Default 0.15: the largest step after which the bench's KLT tracker keeps >= 95 %
+        of its tracks (median over scenes; bench/results/tracker_tolerance.md).
+    motion_blur : bool
+        Render every candidate with the motion blur of its exposure time (the image
+        motion from ``frame.meta``'s IMU rate or from consecutive frames;
+        :class:`~gcac.control.blur.MotionBlur`); False: brightness only (the paper).
+    jump_stops : float
+        A measured light change of at least this many stops is compensated at once (the
+        trackers lost that step anyway); smaller ones are followed at the rate limit.
     anchors : sequence of (u, v)
         Extra seed points of every decision, in the unit square (default: three of
         :data:`gcac.optimize.CORNERS` -- the least and the largest exposure amount and
@@ -128,6 +173,8 @@ class GTController(ControllerBase):
         ``"bounds"`` is the paper's pair at the exposure bounds.
     online_model : {"gamma", "gamma_black"}
         Curve model of :func:`gcac.response.fit_online`.
+    probe_stops : float
+        Distance of the adaptive calibration's probe frame, stops (default 1).
     **kwargs
         ControllerBase options (bounds, settle_frames, max_step_stops, max_step_db).
 
@@ -138,6 +185,7 @@ class GTController(ControllerBase):
     """
 
     name = "GT"
+    PRESETS = PRESETS
 
     def __init__(self, *, curve=None, metric: str = "newg", sensor=None, snr: str = "iso",
                  snr_level: float = 0.18, kappa: float = 5.0, snr_ref: float = 20.0,
@@ -145,10 +193,14 @@ class GTController(ControllerBase):
                  acquisition="gp_mi", log_exposure: bool = False,
                  warm_start: bool = True, refit_tol: float = 0.2, refit_after: int = 3,
                  clipped_fraction: float = 0.9, clipped_factor: float = 4.0,
-                 white_guard: float = 0.4, hysteresis: float = 0.2,
+                 white_guard: float = 0.4, hysteresis: float = 0.0,
                  saturation_cap: float | None = 0.3,
-                 black_cap: float | None = 0.1, anchors=CORNERS[:3],
-                 calibration: str = "adaptive", online_model: str = "gamma", **kwargs):
+                 black_cap: float | None = 0.1, reoptimize: str = "event",
+                 light_tol_stops: float = 0.25, metric_tol: float = 0.5,
+                 max_interval: int = 30, max_stops_per_step: float | None = 0.05,
+                 jump_stops: float = 0.5, motion_blur: bool = True,
+                 anchors=CORNERS[:3], calibration: str = "adaptive",
+                 online_model: str = "gamma", probe_stops: float = 1.0, **kwargs):
         from .. import acquisition as acquisitions
         from ..gp import HyperParams, load_hyperparams
         from ..response import ResponseCurve
@@ -165,12 +217,17 @@ class GTController(ControllerBase):
         self.log_exposure = check_bool("log_exposure", log_exposure)
         self.warm_start = check_bool("warm_start", warm_start)
         self.anchors = _check_anchors(anchors)
-        self.calibrator = OnlineCalibration(calibration=calibration, online_model=online_model)
+        self.calibrator = OnlineCalibration(calibration=calibration, online_model=online_model,
+                                            probe_stops=probe_stops)
         self.guard = ClipGuard(clipped_fraction=clipped_fraction, clipped_factor=clipped_factor,
                                white_guard=white_guard)
         self.monitor = PredictionMonitor(refit_tol=refit_tol, refit_after=refit_after)
         self.hold = HoldRule(hysteresis=hysteresis)
         self.cap = ClipCap(saturation_cap=saturation_cap, black_cap=black_cap)
+        self.trigger = ChangeTrigger(reoptimize=reoptimize, light_tol_stops=light_tol_stops,
+                                     metric_tol=metric_tol, max_interval=max_interval)
+        self.rate = RateLimit(max_stops_per_step=max_stops_per_step, jump_stops=jump_stops)
+        self.blur = MotionBlur(enabled=motion_blur)
         super().__init__(**kwargs)
         self.space = self._make_space()
 
@@ -185,19 +242,26 @@ class GTController(ControllerBase):
     clipped_fraction, clipped_factor, white_guard = (
         _option("guard", n) for n in ("clipped_fraction", "clipped_factor", "white_guard"))
     refit_tol, refit_after = (_option("monitor", n) for n in ("refit_tol", "refit_after"))
-    calibration, online_model = (_option("calibrator", n)
-                                 for n in ("calibration", "online_model"))
+    calibration, online_model, probe_stops = (
+        _option("calibrator", n) for n in ("calibration", "online_model", "probe_stops"))
     hysteresis = _option("hold", "hysteresis")
     saturation_cap, black_cap = (_option("cap", n) for n in ("saturation_cap", "black_cap"))
+    reoptimize, light_tol_stops, metric_tol, max_interval = (
+        _option("trigger", n) for n in ("reoptimize", "light_tol_stops", "metric_tol",
+                                        "max_interval"))
+    max_stops_per_step, jump_stops = (_option("rate", n)
+                                      for n in ("max_stops_per_step", "jump_stops"))
+    motion_blur = _option("blur", "enabled")
 
     # -- state ---------------------------------------------------------------------------
     def reset(self) -> None:
         super().reset()
         self.curve = self.initial_curve
         self._prev_x = None             # previous decision, unit square (warm start)
+        self._jump = False              # the next decision may jump (after clipped frames)
         self.last_result = None
         for piece in (self.calibrator, self.guard, self.monitor, self.hold, self.cap,
-                      self.objective):
+                      self.trigger, self.rate, self.blur, self.objective):
             piece.reset()
 
     # -- one decision --------------------------------------------------------------------
@@ -209,18 +273,56 @@ class GTController(ControllerBase):
         t_start = time.perf_counter()
         seed = prepare_seed(image, self.curve, bits=bits, max_side=self.synth_max_side)
         prep_s = time.perf_counter() - t_start
+        self.blur.update(frame, seed, full_width=image.shape[1])
         clipped = self.guard.step(seed)
         if clipped is not None:
             factor, record.note = clipped
-            self.monitor.forget()
+            self._forget()
+            self._jump = True       # the tracker lost these frames: the way back may jump
             return self.space.scale_amount(frame, factor)
         if self.initial_curve is None and self.monitor.failed(frame, seed.image, record):
             self.curve = None
             self.calibrator.reset()
+            self._forget()
             command = self._calibrate(frame, image, bits, record)
             record.note = f"response stopped predicting frames: recalibrating; {record.note}"
             return command
+        event = self.trigger.due(frame, seed, lambda: self._frame_metric(frame, seed, record))
+        if event is None:
+            return self._keep(frame, record)
+        record.extra["event"] = event
         return self._optimize(frame, image, bits, record, seed=seed, prep_s=prep_s)
+
+    def _between_decisions(self, frame: Frame) -> Command | None:
+        """Settling frames step on towards the goal (the rate limit's), if any."""
+        return self.rate.step(frame) if self.rate.pending else None
+
+    def _forget(self) -> None:
+        """A fallback took over: no prediction to check, no goal, optimise next time."""
+        self.monitor.forget()
+        self.rate.clear()
+        self.trigger.reset()
+
+    def _keep(self, frame: Frame, record: StepRecord) -> Command | None:
+        """No event: step on towards the goal, or hold (None)."""
+        record.extra["held"] = True
+        command = self.rate.step(frame)
+        record.note = ("no event: stepping towards the decision" if command is not None
+                       else "no event: keeping the decision")
+        return command
+
+    def _frame_metric(self, frame: Frame, seed, record: StepRecord) -> float:
+        """The metric of the frame itself (its seed at its own settings)."""
+        t0, g0 = float(frame.exposure_us), float(frame.gain_db)
+        timers = {"synthesis": 0.0, "metric": 0.0}
+        record.metric = self.objective.scorer(seed, t0, g0, timers,
+                                              blur=self._blur())(t0, g0)
+        record.metric_ms += timers["metric"] * 1e3
+        return record.metric
+
+    def _blur(self):
+        """The candidates' motion blur (None when off)."""
+        return self.blur.apply if self.blur.enabled else None
 
     def _calibrate(self, frame: Frame, image, bits, record: StepRecord) -> Command:
         step = self.calibrator.step(frame, image, bits, bounds=self.bounds,
@@ -228,8 +330,10 @@ class GTController(ControllerBase):
                                      settle_frames=self.settle_frames)
         record.note = step.note
         if step.curve is None:
-            return step.command
+            # the probe is reached in steps the tracker survives
+            return self.rate.limit(frame, step.command)
         self.curve = step.curve
+        self.rate.clear()
         return self._optimize(frame, image, bits, record)
 
     def _optimize(self, frame: Frame, image, bits, record: StepRecord, *, seed=None,
@@ -242,7 +346,7 @@ class GTController(ControllerBase):
             prep_s = time.perf_counter() - t_start
         t0, g0 = float(frame.exposure_us), float(frame.gain_db)
         timers = {"synthesis": prep_s, "metric": 0.0}
-        score = self.objective.scorer(seed, t0, g0, timers)
+        score = self.objective.scorer(seed, t0, g0, timers, blur=self._blur())
         space = self.space
 
         def objective(u, v):
@@ -277,8 +381,21 @@ class GTController(ControllerBase):
         capped, note = self.cap.limit(seed, exposure_amount_us(t0, g0),
                                       exposure_amount_us(command.exposure_us, command.gain_db))
         if capped is not None:
-            command, record.note = space.with_amount(command, capped), note
-        return command
+            command = space.with_amount(command, capped)
+            record.note = f"{record.note}; {note}" if record.note else note
+        values = np.asarray(result.values, dtype=float)
+        spread = float(np.nanmax(values) - np.nanmin(values)) if values.size else 0.0
+        light = self.trigger.light_stops
+        self.trigger.remember(seed, t0, g0, command, spread)
+        # the compensation of a light change the tracker already saw passes at once, and so
+        # does the first decision after clipped frames (nothing left to keep tracking)
+        if self._jump:
+            self._jump = False
+            return self.rate.limit(frame, command, allowance_stops=math.copysign(
+                math.inf, math.log(exposure_amount_us(command.exposure_us, command.gain_db)
+                                   / exposure_amount_us(t0, g0)) or 1.0))
+        return self.rate.limit(frame, command,
+                               allowance_stops=-light if light is not None else 0.0)
 
     def _seeds(self, here, current_value: float) -> list:
         """The optimizer's seeds: the current settings (value known when finite), the

@@ -55,12 +55,14 @@ class PredictionMonitor:
     def reset(self) -> None:
         """Forget the last seed and the failure count."""
         self._prev = None        # (seed, exposure_us, gain_db) of the last decision
+        self._checked = None     # settings of the last check
         self.failures = 0
 
     def remember(self, seed, exposure_us: float, gain_db: float) -> None:
         """The seed of a decision and the settings it was captured at (what the next
         frame is predicted from)."""
         self._prev = (seed, exposure_us, gain_db)
+        self._checked = None
 
     def forget(self) -> None:
         """No prediction for the next frame (e.g. after a clipped-frame fallback)."""
@@ -76,6 +78,10 @@ class PredictionMonitor:
         change = abs(math.log2(frame.exposure_us / t_prev)) + abs(frame.gain_db - g_prev) / 6.02
         if change < self.min_change_stops:
             return False
+        settings = (float(frame.exposure_us), float(frame.gain_db))
+        if settings == self._checked:
+            return False       # one check per setting: a held frame adds no evidence
+        self._checked = settings
         pred, unknown = seed.render(float(frame.exposure_us), float(frame.gain_db),
                                     seed_exposure_us=t_prev, seed_gain_db=g_prev)
         top = 1.0 if unknown is None else 1.0 - float(unknown.mean()) - 0.02

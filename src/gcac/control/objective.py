@@ -61,10 +61,12 @@ class RenderedMetric:
         """Empty the SNR cache."""
         self._snr_cache: dict = {}      # ISO SNR by gain (a function of gain alone)
 
-    def scorer(self, seed, t0: float, g0: float, timers: dict):
+    def scorer(self, seed, t0: float, g0: float, timers: dict, *, blur=None):
         """``score(exposure_us, gain_db) -> metric`` of ``seed`` (captured at ``t0`` us,
         ``g0`` dB) rendered there; adds render and metric time (s) to
-        ``timers["synthesis"]`` and ``timers["metric"]``."""
+        ``timers["synthesis"]`` and ``timers["metric"]``. ``blur(image, exposure_us)``,
+        when given, is applied to each render first (the candidate's motion blur,
+        :class:`~gcac.control.blur.MotionBlur`; counted as synthesis time)."""
         seed_level = None
         if self._noise_aware and self.snr == "photon":
             seed_level = float(np.mean(seed.linear))
@@ -73,6 +75,8 @@ class RenderedMetric:
         def score(exposure_us: float, gain_db: float) -> float:
             ts = time.perf_counter()
             img, mask = seed.render(exposure_us, gain_db, seed_exposure_us=t0, seed_gain_db=g0)
+            if blur is not None:
+                img = blur(img, exposure_us)
             tm = time.perf_counter()
             if noise_aware:
                 value = fn(img, self._snr_db(exposure_us, gain_db, t0, g0, seed_level),

@@ -23,20 +23,27 @@ class TController(GTController):
         The fixed gain, inside the bounds' gain range (default: the bounds' minimum).
     metric : str
         As GT's, default ``"ewg"``.
-    saturation_cap, black_cap : float or None
+    saturation_cap, black_cap, max_stops_per_step : float or None
         As GT's, default None (off): T stays the published controller.
+    reoptimize : {"event", "always"}
+        As GT's, default ``"always"`` (the published loop).
+    motion_blur : bool
+        As GT's, default False.
     **kwargs
         As :class:`~gcac.control.gt.GTController`.
     """
 
     name = "T"
+    PRESETS: dict = {}      # T is the published controller already
 
     def __init__(self, *, gain_db: float | None = None, metric: str = "ewg",
                  saturation_cap: float | None = None, black_cap: float | None = None,
-                 **kwargs):
+                 reoptimize: str = "always", max_stops_per_step: float | None = None,
+                 motion_blur: bool = False, **kwargs):
         self.gain_db = gain_db
         super().__init__(metric=metric, saturation_cap=saturation_cap, black_cap=black_cap,
-                         **kwargs)
+                         reoptimize=reoptimize, max_stops_per_step=max_stops_per_step,
+                         motion_blur=motion_blur, **kwargs)
 
     def _make_space(self) -> GainLine:
         return GainLine(self.bounds, gain_db=self.gain_db, log_exposure=self.log_exposure)

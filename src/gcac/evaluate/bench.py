@@ -36,6 +36,7 @@ from .._files import data_dir
 from ..types import Bounds
 
 __all__ = ["SCENES", "QUICK_SCENES", "REAL_SCENES", "CONTROLLERS", "ControllerRun", "BenchResult",
+           "parse_variant",
            "bench", "bench_tasks", "run_controller", "variant_label", "optimizer_quality",
            "write_report", "to_markdown"]
 
@@ -47,6 +48,9 @@ SCENES = ("corridor", "office", "sunset", "tunnel") + REAL_SCENES + ("bracketed:
 QUICK_SCENES = ("corridor", "office", "entrance")
 #: Controllers benchmarked (``fixed``: the manual reference).
 CONTROLLERS = ("GT", "T", "AE", "shim2014", "zhang2017", "fixed")
+#: The default bench rows: every controller at its defaults, and the paper's GT beside GT.
+VARIANTS = (("GT", {}), ("GT", {"preset": "paper"}), ("T", {}), ("AE", {}),
+            ("shim2014", {}), ("zhang2017", {}), ("fixed", {}))
 #: The scenes whose light changes during the run.
 LIGHT_CHANGES = ("corridor", "sunset", "tunnel", "cloud", "lights", "entrance", "dusk")
 
@@ -107,6 +111,11 @@ class ControllerRun:
     def variant(self) -> str:
         """The option set as text (``"hysteresis=0.1 white_guard=0.4"``; ``""``: defaults)."""
         return variant_label(self.options)
+
+    @property
+    def label(self) -> str:
+        """The controller and its options as the report names it (``"GT (preset=paper)"``)."""
+        return self.controller + (f" ({self.variant})" if self.variant else "")
 
     @property
     def photometric_step(self) -> float:
@@ -302,6 +311,45 @@ def run_controller(scene: str, controller: str, *, frames: int, width: int = 640
     return (run, shot) if keep_frames else run
 
 
+def _option_value(text: str):
+    """An option value written on a command line: None, a bool, a number or the text."""
+    if text in ("None", "none"):
+        return None
+    if text in ("True", "False"):
+        return text == "True"
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
+
+
+def parse_variant(text: str, *, check: bool = True) -> tuple[str, dict]:
+    """A controller with options from ``"NAME[:key=value,...]"``.
+
+    ``"GT:preset=paper"`` -> ``("GT", {"preset": "paper"})``; values are read as None,
+    True / False, an int, a float or else the text. With ``check`` the controller is built
+    once here, so a bad name or option is a ValueError before any run (``gcac bench``
+    leaves that to the task, which is then reported as failed with its parameters).
+
+    >>> parse_variant("GT:max_stops_per_step=None,reoptimize=always")
+    ('GT', {'max_stops_per_step': None, 'reoptimize': 'always'})
+    """
+    from .. import control
+    name, _, rest = str(text).partition(":")
+    options = {}
+    for item in filter(None, rest.split(",")):
+        key, eq, value = item.partition("=")
+        if not eq or not key:
+            raise ValueError(f"controller {text!r}: options are written key=value, "
+                             f"comma-separated (got {item!r})")
+        options[key] = _option_value(value)
+    if check:
+        control.get(name, **options)
+    return name, options
+
+
 def variant_label(options: dict | None) -> str:
     """Controller options as a short stable label: ``"a=1 b=x"`` (sorted); ``""`` for none."""
     return " ".join(f"{k}={options[k]}" for k in sorted(options or {}))
@@ -446,7 +494,8 @@ def bench(*, quick: bool = False, scenes=None, controllers=None, frames: int | N
         every 7th start. Otherwise
         :data:`SCENES`, 450 frames at 640 x 480, every start.
     scenes, controllers : sequence of str, optional
-        Override the scene and controller lists.
+        Override the scene and controller lists (default controllers: :data:`VARIANTS`,
+        every controller at its defaults and GT with ``preset="paper"``).
     frames : int, optional
         Frames per run (>= 2).
     width, height : int, optional
@@ -479,7 +528,7 @@ def bench(*, quick: bool = False, scenes=None, controllers=None, frames: int | N
 
     scenes = tuple(scenes or (QUICK_SCENES if quick else SCENES))
     if variants is None:
-        variants = [(c, {}) for c in (controllers or CONTROLLERS)]
+        variants = [(c, {}) for c in controllers] if controllers else list(VARIANTS)
     variants = [(str(c), dict(o or {})) for c, o in variants]
     if frames is not None and (isinstance(frames, bool) or int(frames) != frames or frames < 2):
         raise ValueError(f"frames must be an integer >= 2, got {frames!r}")
@@ -542,23 +591,24 @@ def _run_table(result: BenchResult, *, several_sizes: bool) -> list:
     for r in result.runs:
         s = r.summary()
         scene = f"{r.scene} {r.width}x{r.height}" if several_sizes else r.scene
-        lines.append(f"| {scene} | {r.controller} | {s['failures']} | "
+        lines.append(f"| {scene} | {r.label} | {s['failures']} | "
                      f"{_f(100 * s['failure_rate'])} | {_f(s['mean_inliers'], 0)} | "
                      f"{_f(s['median_inliers'], 0)} | {_f(s['mean_track_length'])} | "
                      f"{_f(s['mean_motion_error_px'], 2)} | {_f(100 * s['usable_fraction'], 0)} | "
                      f"{_f(100 * s['mean_saturated'], 2)} | {_f(s['median_gain_db'])} | "
                      f"{_f(255 * s['photometric_step'], 2)} |")
     scenes = list(dict.fromkeys(r.scene for r in result.runs))
-    ctls = list(dict.fromkeys(r.controller for r in result.runs))
+    ctls = list(dict.fromkeys(r.label for r in result.runs))
     lines += ["", "## Tracking failures (pairs), scene x controller", "",
               "| scene | " + " | ".join(ctls) + " |", "|---|" + "---:|" * len(ctls)]
+    first = {}
+    for r in result.runs:
+        first.setdefault((r.scene, r.label), r)
     for sc in scenes:
         cells = []
         for c in ctls:
-            try:
-                cells.append(str(result.run(sc, c).stats.failures))
-            except KeyError:
-                cells.append("-")
+            r = first.get((sc, c))
+            cells.append("-" if r is None or r.stats is None else str(r.stats.failures))
         lines.append(f"| {sc} | " + " | ".join(cells) + " |")
     return lines
 
@@ -600,7 +650,7 @@ def to_markdown(result: BenchResult, *, command: str = "gcac bench") -> str:
         for f in result.failed:
             params = " ".join(f"{k}={v}" for k, v in f.items() if k != "error")
             lines.append(f"| {params} | {f['error'].splitlines()[0]} |")
-    ctls = list(dict.fromkeys(r.controller for r in result.runs))
+    ctls = list(dict.fromkeys(r.label for r in result.runs))
     # timing
     lines += ["", "## Decision time per module (paper's table format)", "",
               "Medians over the frames where the controller decided, from its StepRecord, "
@@ -611,7 +661,7 @@ def to_markdown(result: BenchResult, *, command: str = "gcac bench") -> str:
               "total control ms | decisions / s |", "|---|---:|---:|---:|---:|---:|---:|",
               "| paper (Kim, Cho & Kim; their table) | 15 | - | - | - | 93-101 | ~10 |"]
     for c in ctls:
-        rs = [r for r in result.runs if r.controller == c and not r.scene.startswith("bracketed")]
+        rs = [r for r in result.runs if r.label == c and not r.scene.startswith("bracketed")]
         if not rs:
             continue
         t = {k: float(np.nanmedian([r.timing[k] for r in rs])) if any(
@@ -682,7 +732,7 @@ def _plots(result: BenchResult, out: Path) -> list:
         fig, ax = plt.subplots(figsize=(9, 4))
         for r in rs:
             ax.plot(np.arange(1, r.frames), r.stats.inliers, lw=1,
-                    label=r.controller + (f" ({r.variant})" if r.variant else ""))
+                    label=r.label)
         ax.axhline(30, color="k", ls=":", lw=1)
         ax.set_xlabel("frame")
         ax.set_ylabel("RANSAC inliers to previous frame")

@@ -11,7 +11,10 @@ name it in a report (scene, controller, seed, ...). :func:`run_tasks` runs a lis
   used as is and left running; one started here is shut down at the end.
 
 Each task holds one CPU (Ray's ``num_cpus=1``; OpenCV inside a Ray task is told to use one
-thread, as Ray already does for OpenMP). Results stream back as tasks finish (progress bar,
+thread, as Ray already does for OpenMP), and so does the in-process run: ``workers=N`` uses
+N cores, whichever engine runs it. (OpenCV's own threads gave the in-process run about 20 %
+of the second core on the bench's 320x240 tasks: bench/results/parallel.md. That is the
+price of ``workers=1`` meaning one core; ``workers=2`` uses both.) Results stream back as tasks finish (progress bar,
 ``on_result``) and are returned in task order, so a run on Ray returns the numbers of the
 serial run: every task builds its own camera and controller from its arguments and shares
 no state with the others. A task that raises (or whose worker dies) becomes a
@@ -130,7 +133,8 @@ def run_tasks(tasks, *, workers: int | None = 1, address: str | None = None,
     ----------
     tasks : sequence of Task
     workers : int or None
-        Tasks run at once (>= 1). ``1`` without ``address``: in-process, Ray not imported.
+        Tasks run at once (>= 1), each on one core (OpenCV on one thread). ``1`` without
+        ``address``: in-process, Ray not imported.
         Otherwise the CPUs of the local Ray started here, or the cap on tasks in flight on
         an existing Ray / cluster; None: every CPU (this machine's, or the cluster's).
     address : str, optional
@@ -171,15 +175,27 @@ def run_tasks(tasks, *, workers: int | None = 1, address: str | None = None,
 
     try:
         if workers == 1 and address is None:
-            out = []
-            for i, t in enumerate(tasks):
-                value, error, seconds = _call(t.fn, t.kwargs)
-                out.append(TaskResult(t, i, value, error, seconds))
-                done(out[-1])
-            return out
+            return _run_here(tasks, done)
         return _run_ray(tasks, workers, address, done)
     finally:
         bar.close()
+
+
+def _run_here(tasks, done) -> list[TaskResult]:
+    """The in-process run: one worker, so OpenCV on one thread, as in a Ray worker (the
+    caller's thread count is restored after)."""
+    import cv2
+    threads = cv2.getNumThreads()
+    cv2.setNumThreads(1)
+    try:
+        out = []
+        for i, t in enumerate(tasks):
+            value, error, seconds = _call(t.fn, t.kwargs)
+            out.append(TaskResult(t, i, value, error, seconds))
+            done(out[-1])
+        return out
+    finally:
+        cv2.setNumThreads(threads)
 
 
 def _import_ray():

@@ -1,0 +1,132 @@
+"""``MotionBlur``: what a candidate's exposure time costs in motion blur (SPEC 6).
+
+The image moves at ``rate`` pixels per second; an exposure of ``t`` smears every point
+over ``b = rate * t`` pixels along the motion. The synthesis renders brightness only, so
+without this a longer exposure at lower gain always looks better (less noise) and GT keeps
+20 ms while the camera turns. Here every candidate's render is blurred by its own ``b``
+(a line kernel along the motion direction, ``cv2.filter2D``) before the metric scores it:
+the metric then trades the blur's lost gradients against the noise of more gain, as the
+MIT Sensors 2022 controller balances them. The seed itself already carries the blur of its
+own exposure; every candidate, the current settings included, gets its own on top, so the
+ranking between exposures is kept.
+
+The rate comes from ``frame.meta`` when the caller has it (an IMU: ``angular_rate_rad_s``,
+3-vector in the camera frame or a scalar, with ``focal_px``; rotation about the optical
+axis is left out), else from consecutive frames: the phase correlation
+(``cv2.phaseCorrelate``) of the previous and the current seed gives the shift, divided by
+the time between their stamps. Shorter blurs than ``min_px`` seed pixels are not rendered.
+"""
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+
+from ._options import check_bool, check_number
+
+__all__ = ["MotionBlur", "line_kernel"]
+
+
+def line_kernel(length_px: float, angle_rad: float) -> np.ndarray:
+    """A normalised line (box) kernel of ``length_px`` pixels along ``angle_rad``, float32
+    of odd side; sub-pixel lengths are drawn anti-aliased."""
+    side = int(2 * math.ceil(length_px / 2.0) + 1)
+    scale = 8                                  # draw at 8x, then area-downsample
+    big = np.zeros((side * scale, side * scale), np.float32)
+    c = side * scale / 2.0
+    dx = 0.5 * length_px * scale * math.cos(angle_rad)
+    dy = 0.5 * length_px * scale * math.sin(angle_rad)
+    cv2.line(big, (int(round(c - dx)), int(round(c - dy))),
+             (int(round(c + dx)), int(round(c + dy))), 1.0, thickness=scale)
+    k = cv2.resize(big, (side, side), interpolation=cv2.INTER_AREA)
+    return k / max(float(k.sum()), 1e-12)
+
+
+class MotionBlur:
+    """Image-motion estimate and the blur it puts on a render (module docstring).
+
+    Parameters
+    ----------
+    enabled : bool
+        False: no blur (the paper's GT).
+    min_px : float
+        Blur lengths below this (seed pixels, > 0) are not rendered.
+
+    Raises
+    ------
+    ValueError
+        ``enabled`` not a bool, ``min_px`` not > 0.
+    """
+
+    def __init__(self, *, enabled: bool = True, min_px: float = 1.0):
+        self.enabled = check_bool("motion_blur", enabled)
+        self.min_px = check_number("min_px", min_px, lo=0, lo_open=True)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the previous frame and the rate."""
+        self._prev = None                 # (seed image, stamp_ns)
+        self.rate_px_s = 0.0              # seed pixels per second
+        self.angle_rad = 0.0
+        self._kernels: dict = {}
+
+    def update(self, frame, seed, *, full_width: int) -> None:
+        """Estimate the image-motion rate at ``frame`` (prepared as ``seed``; the frame's
+        own width is ``full_width`` pixels)."""
+        if not self.enabled:
+            return
+        scale = seed.shape[1] / float(full_width)          # seed px per frame px
+        rate = _meta_rate(frame.meta if isinstance(frame.meta, dict) else {})
+        if rate is not None:
+            self.rate_px_s, self.angle_rad = rate[0] * scale, rate[1]
+            return
+        img = np.asarray(seed.image, np.float32)
+        prev, self._prev = self._prev, (img, int(frame.stamp_ns))
+        if prev is None or prev[0].shape != img.shape or frame.stamp_ns <= prev[1]:
+            return
+        (dx, dy), response = cv2.phaseCorrelate(prev[0], img)
+        dt_s = (frame.stamp_ns - prev[1]) * 1e-9
+        if not (response > 0.05 and math.isfinite(dx) and math.isfinite(dy)):
+            return                        # no reliable peak: keep the last estimate
+        self.rate_px_s = math.hypot(dx, dy) / dt_s
+        self.angle_rad = math.atan2(dy, dx)
+
+    def length_px(self, exposure_us: float) -> float:
+        """Blur length of an exposure, seed pixels."""
+        return self.rate_px_s * exposure_us * 1e-6 if self.enabled else 0.0
+
+    def apply(self, image: np.ndarray, exposure_us: float) -> np.ndarray:
+        """``image`` (a render, seed size) blurred as an exposure of ``exposure_us`` would
+        be at the current rate (unchanged below ``min_px``)."""
+        length = self.length_px(exposure_us)
+        if length < self.min_px:
+            return image
+        key = (round(length * 2) / 2, round(self.angle_rad / (math.pi / 16)))
+        kernel = self._kernels.get(key)
+        if kernel is None:
+            kernel = line_kernel(key[0], key[1] * math.pi / 16)
+            if len(self._kernels) < 256:
+                self._kernels[key] = kernel
+        return cv2.filter2D(image, -1, kernel, borderType=cv2.BORDER_REFLECT)
+
+
+def _meta_rate(meta: dict):
+    """(image rate px/s, direction rad) from an IMU angular rate in ``meta``, or None."""
+    omega, focal = meta.get("angular_rate_rad_s"), meta.get("focal_px")
+    if omega is None or focal is None:
+        return None
+    try:
+        w = np.asarray(omega, float).ravel()
+        f = float(focal)
+    except (TypeError, ValueError):
+        return None
+    if not (np.all(np.isfinite(w)) and math.isfinite(f) and f > 0):
+        return None
+    if w.size == 1:
+        return abs(float(w[0])) * f, 0.0
+    if w.size != 3:
+        return None
+    # rotation about x (pitch) moves the image vertically, about y (yaw) horizontally
+    vx, vy = f * w[1], f * w[0]
+    return math.hypot(vx, vy), math.atan2(vy, vx)

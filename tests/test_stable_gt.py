@@ -1,0 +1,267 @@
+"""Issue 13's pieces of GT: the light-change measure, the rate limit, the event trigger,
+the motion blur of a candidate, the rate-limited calibration probe, the paper preset, and
+GT with them on a camera (the start-up no longer costs the tracker its tracks)."""
+import math
+from types import SimpleNamespace
+
+import cv2
+import numpy as np
+import pytest
+
+from gcac import control
+from gcac.control.blur import MotionBlur, line_kernel
+from gcac.control.light_change import light_change_stops
+from gcac.control.rate_limit import RateLimit, amount_step_stops
+from gcac.control.trigger import ChangeTrigger
+from gcac.response import ResponseCurve
+from gcac.synthesis import prepare_seed
+from gcac.types import Command, Frame
+
+RNG = np.random.default_rng(3)
+TEXTURE = cv2.GaussianBlur(RNG.uniform(0, 1, (120, 160)).astype(np.float32), (0, 0), 2)
+TEXTURE = (TEXTURE - TEXTURE.min()) / np.ptp(TEXTURE)
+
+
+def seed_at(light, amount=1.0, gamma=2.2, shift=(0, 0)):
+    """A gamma camera's seed of TEXTURE under ``light`` x ``amount`` (linear), shifted."""
+    lin = np.clip(np.roll(TEXTURE, shift, axis=(0, 1)) * 0.8 * light * amount, 0, 1)
+    codes = np.rint(255 * lin ** (1 / gamma)).astype(np.uint8)
+    return prepare_seed(codes, ResponseCurve.gamma(gamma), max_side=None)
+
+
+def frame(exposure_us, gain_db=0.0, stamp_ns=0, meta=None, image=None):
+    img = np.zeros((24, 32), np.uint8) if image is None else image
+    return Frame(img, exposure_us, gain_db, stamp_ns=stamp_ns, meta=meta or {})
+
+
+# -- light_change_stops -----------------------------------------------------------------
+
+@pytest.mark.parametrize("light, amount", [(0.5, 1.0), (0.5, 2.0), (1.0, 0.5), (0.7, 1.3)])
+def test_light_change_is_the_light_not_the_exposure(light, amount):
+    ref = seed_at(1.0)
+    seen = seed_at(light, amount)
+    got = light_change_stops(ref, 1000.0, seen, 1000.0 * amount)
+    assert got == pytest.approx(math.log2(light), abs=0.06)
+
+
+def test_light_change_ignores_small_motion_and_is_unknown_on_clipped_frames():
+    ref = seed_at(1.0)
+    moved = seed_at(1.0, shift=(3, 5))
+    assert abs(light_change_stops(ref, 1000.0, moved, 1000.0)) < 0.03
+    white = seed_at(40.0)                            # almost every pixel saturated
+    assert light_change_stops(ref, 1000.0, white, 1000.0) is None
+    with pytest.raises(ValueError, match="amounts"):
+        light_change_stops(ref, 0.0, moved, 1000.0)
+
+
+# -- RateLimit --------------------------------------------------------------------------
+
+def test_rate_limit_reaches_the_goal_in_steps_of_at_most_the_limit():
+    rate = RateLimit(max_stops_per_step=0.1)
+    goal = Command(8000.0, 6.0)                       # 3 + 1 stops above the frame
+    here = frame(1000.0)
+    steps, command = [], rate.limit(here, goal)
+    prev = (here.exposure_us, here.gain_db)
+    while True:
+        steps.append(amount_step_stops(*prev, command))
+        prev = (command.exposure_us, command.gain_db)
+        if not rate.pending:
+            break
+        command = rate.step(frame(*prev))
+    assert command == goal and not rate.pending
+    assert max(abs(s) for s in steps) <= 0.1 + 1e-9
+    assert sum(steps) == pytest.approx(math.log2(8.0) + 6 / 20 * math.log2(10))
+    # ... log-linearly: the gain moves in proportion with the exposure
+    assert len(steps) == math.ceil(sum(steps) / 0.1 - 1e-9)
+
+
+def test_rate_limit_steps_on_from_its_last_step_when_the_camera_lags():
+    rate = RateLimit(max_stops_per_step=0.25)
+    stale = frame(1000.0)                               # the camera applies a frame late
+    first = rate.limit(stale, Command(4000.0, 0.0))
+    second = rate.step(stale)
+    assert second.exposure_us == pytest.approx(first.exposure_us * 2 ** 0.25)
+
+
+def test_rate_limit_lets_a_large_light_compensation_through_and_not_a_small_one():
+    rate = RateLimit(max_stops_per_step=0.1, jump_stops=0.5)
+    goal = Command(8000.0, 0.0)
+    assert rate.limit(frame(1000.0), goal, allowance_stops=3.0) == goal     # light fell 3
+    limited = RateLimit(max_stops_per_step=0.1, jump_stops=0.5).limit(
+        frame(1000.0), goal, allowance_stops=0.3)                            # a ramp
+    assert amount_step_stops(1000.0, 0.0, limited) == pytest.approx(0.1)
+    against = RateLimit(max_stops_per_step=0.1, jump_stops=0.5).limit(
+        frame(1000.0), goal, allowance_stops=-3.0)                           # wrong way
+    assert amount_step_stops(1000.0, 0.0, against) == pytest.approx(0.1)
+    assert RateLimit(max_stops_per_step=None).limit(frame(1000.0), goal) == goal
+
+
+def test_rate_limit_does_not_limit_a_trade_at_equal_brightness():
+    rate = RateLimit(max_stops_per_step=0.1)
+    trade = Command(2000.0, -20 * math.log10(2))        # same amount, less gain... in dB
+    assert rate.limit(frame(1000.0, 0.0), trade) == trade
+
+
+# -- ChangeTrigger ----------------------------------------------------------------------
+
+def test_trigger_keeps_the_decision_until_the_light_moves():
+    trig = ChangeTrigger(light_tol_stops=0.25, max_interval=100)
+    ref = seed_at(1.0)
+    assert trig.due(frame(1000.0), ref, lambda: 0.0) == "optimise"      # nothing known
+    trig.remember(ref, 1000.0, 0.0, Command(2000.0, 0.0), spread=1.0)
+    # the controller's own step (the frame at twice the amount) is not an event
+    assert trig.due(frame(2000.0), seed_at(1.0, 2.0), lambda: 0.0) is None
+    reason = trig.due(frame(2000.0), seed_at(0.6, 2.0), lambda: 0.0)
+    assert reason is not None and "light changed" in reason
+    assert trig.light_stops == pytest.approx(math.log2(0.6), abs=0.06)
+
+
+def test_trigger_fires_on_a_metric_fall_at_the_decided_settings_and_on_the_interval():
+    trig = ChangeTrigger(metric_tol=0.5, max_interval=5)
+    ref = seed_at(1.0)
+    trig.remember(ref, 1000.0, 0.0, Command(1000.0, 0.0), spread=2.0)
+    values = iter([10.0, 9.5, 8.5])
+    assert trig.due(frame(1000.0), ref, lambda: next(values)) is None    # the baseline
+    assert trig.due(frame(1000.0), ref, lambda: next(values)) is None    # -0.5 < 1
+    assert "metric fell" in trig.due(frame(1000.0), ref, lambda: next(values))
+    trig.remember(ref, 1000.0, 0.0, Command(3000.0, 0.0), spread=2.0)   # not there yet
+    out = [trig.due(frame(1000.0), ref, lambda: 0.0) for _ in range(5)]
+    assert out[:4] == [None] * 4 and "frames since" in out[4]
+    always = ChangeTrigger(reoptimize="always")
+    always.remember(ref, 1000.0, 0.0, Command(1000.0, 0.0), spread=1.0)
+    assert always.due(frame(1000.0), ref, lambda: 0.0) == "optimise"
+
+
+# -- MotionBlur -------------------------------------------------------------------------
+
+def test_line_kernel_is_normalised_and_along_its_angle():
+    k = line_kernel(6.0, 0.0)
+    assert k.sum() == pytest.approx(1.0, abs=1e-5)
+    assert k.shape[0] % 2 == 1
+    rows = k.sum(axis=1)
+    assert rows.max() > 0.8                       # horizontal: one row carries it
+    v = line_kernel(6.0, math.pi / 2)
+    assert v.sum(axis=0).max() > 0.8
+
+
+def test_motion_rate_from_consecutive_frames_and_from_an_imu():
+    blur = MotionBlur()
+    a = seed_at(1.0)
+    b = seed_at(1.0, shift=(0, 4))                 # 4 px to the right in 1/30 s
+    blur.update(frame(1000.0, stamp_ns=0), a, full_width=160)
+    assert blur.rate_px_s == 0.0
+    blur.update(frame(1000.0, stamp_ns=int(1e9 / 30)), b, full_width=160)
+    assert blur.rate_px_s == pytest.approx(120.0, rel=0.1)
+    assert abs(math.cos(blur.angle_rad)) > 0.95
+    assert blur.length_px(10000.0) == pytest.approx(1.2, rel=0.1)
+    imu = MotionBlur()
+    imu.update(frame(1000.0, meta={"angular_rate_rad_s": (0.0, 1.0, 0.0), "focal_px": 300.0}),
+               a, full_width=320)                 # yaw 1 rad/s: 300 px/s, half in the seed
+    assert imu.rate_px_s == pytest.approx(150.0 * a.shape[1] / 160, rel=1e-6)
+    off = MotionBlur(enabled=False)
+    off.update(frame(1000.0, stamp_ns=0), a, full_width=160)
+    assert off.apply(a.image, 20000.0) is a.image
+
+
+def test_a_longer_exposure_blurs_the_render_more():
+    blur = MotionBlur()
+    blur.rate_px_s, blur.angle_rad = 400.0, 0.0
+    img = seed_at(1.0).image
+    short, long_ = blur.apply(img, 1000.0), blur.apply(img, 20000.0)
+    assert short is img                                   # 0.4 px: below min_px
+    grad = lambda x: float(np.mean(np.abs(np.diff(x, axis=1))))  # noqa: E731
+    assert grad(long_) < 0.7 * grad(img)
+
+
+def test_gt_trades_exposure_for_gain_when_the_camera_moves_fast():
+    """The same frame, the same curve: told by the IMU that the image moves at 600 px/s
+    (a 20 ms exposure smears 12 px), GT picks a shorter exposure and more gain than when
+    still (the blur of a long exposure costs NEWG its gradients)."""
+    rng = np.random.default_rng(3)
+    tex = sum(cv2.resize(rng.uniform(0, 1, (120 // s, 160 // s)).astype(np.float32),
+                         (160, 120), interpolation=cv2.INTER_NEAREST) for s in (1, 2, 4, 8))
+    tex = (tex - tex.min()) / np.ptp(tex)
+    img = np.rint(255 * (0.35 * tex) ** (1 / 2.2)).astype(np.uint8)
+    picks = {}
+    for rate in (0.0, 600.0):
+        gt = control.get("GT", curve=ResponseCurve.gamma(2.2), settle_frames=0,
+                         max_stops_per_step=None, hysteresis=0.0)
+        meta = {"angular_rate_rad_s": rate / 160.0, "focal_px": 160.0}
+        picks[rate] = gt.step(Frame(img, 4000.0, 0.0, meta=meta))
+    still, moving = picks[0.0], picks[600.0]
+    assert moving.exposure_us < 0.5 * still.exposure_us, picks
+    assert moving.gain_db > still.gain_db + 3, picks
+    off = control.get("GT", curve=ResponseCurve.gamma(2.2), settle_frames=0,
+                      max_stops_per_step=None, hysteresis=0.0, motion_blur=False)
+    assert off.step(Frame(img, 4000.0, 0.0, meta={"angular_rate_rad_s": 600.0 / 160.0,
+                                                   "focal_px": 160.0})) == still
+
+
+# -- the calibration probe, the preset, GT on a camera ----------------------------------
+
+def test_paper_preset_is_the_published_controller():
+    paper = control.get("GT", preset="paper")
+    assert paper.reoptimize == "always" and paper.max_stops_per_step is None
+    assert (paper.saturation_cap, paper.black_cap, paper.hysteresis) == (None, None, 0.0)
+    assert paper.calibration == "bounds" and paper.anchors == ()
+    assert type(paper.acquisition).__name__ == "MaxVariance" and not paper.motion_blur
+    assert control.get("GT", preset="paper", hysteresis=0.1).hysteresis == 0.1
+    gt = control.get("GT")
+    assert gt.reoptimize == "event" and gt.max_stops_per_step == 0.05 and gt.motion_blur
+    with pytest.raises(ValueError, match="preset"):
+        control.get("GT", preset="fast")
+    with pytest.raises(ValueError, match="preset"):
+        control.get("AE", preset="paper")
+
+
+def _klt_deaths(controller, frames=30):
+    from gcac.evaluate.bench import run_controller
+    from gcac.evaluate.tracking import KLTTracker
+    _, shot = run_controller("tunnel", controller["name"], frames=frames, width=320,
+                             height=240, seed=0, score=False, keep_frames=True,
+                             options=controller["options"])
+    klt, deaths = KLTTracker(), 0
+    for f in shot:
+        before = len(klt._finished)
+        klt.update(f.image, bits=f.bits)
+        deaths += len(klt._finished) - before
+    return deaths, shot
+
+
+def test_gt_calibrates_without_costing_the_tracker_its_tracks():
+    """Issue 13: the calibration probe broke tracking at start-up (all ~300 KLT tracks died
+    twice in the first five frames). Reached in rate-limited steps, the tracks survive;
+    the probe applied at once (the old GT) still kills them."""
+    deaths, shot = _klt_deaths({"name": "GT", "options": {}})
+    old, _ = _klt_deaths({"name": "GT", "options": {"max_stops_per_step": None,
+                                                    "probe_stops": 2.0}})
+    assert old > 300                       # the old probe: every track dies at least once
+    assert deaths < 0.25 * old, (deaths, old)
+    stops = np.log2([f.exposure_us * 10 ** (f.gain_db / 20) for f in shot])
+    assert np.max(np.abs(np.diff(stops))) <= 0.05 + 0.02   # no step the tracker loses
+
+
+def test_calibration_waits_for_a_rate_limited_approach():
+    """The probe is 1 stop away and the steps 0.05: the calibration must not give up
+    while the exposure is closing in (it falls back to linear only without progress)."""
+    from gcac.cameras.simulated import SimulatedCamera
+    from gcac.evaluate.loop import run_loop
+    cam = SimulatedCamera("static", width=160, height=120, seed=0,
+                          response=ResponseCurve.gamma(2.2), initial=Command(4000, 0))
+    gt = control.get("GT", settle_frames=1)
+    trace = run_loop(cam, gt, 40)
+    notes = [r.note for r in trace.rows]
+    assert any(n.startswith("response fitted online") for n in notes), notes
+    assert not any("did not apply" in n for n in notes)
+    x = np.linspace(0.05, 0.9, 20)
+    np.testing.assert_allclose(gt.curve.f(x), x ** (1 / 2.2), atol=0.06)
+
+
+def test_bench_accepts_controllers_with_options(tmp_path):
+    from gcac.evaluate.bench import parse_variant
+    assert parse_variant("GT:preset=paper") == ("GT", {"preset": "paper"})
+    assert parse_variant("AE") == ("AE", {})
+    with pytest.raises(ValueError, match="key=value"):
+        parse_variant("GT:paper")
+    with pytest.raises(ValueError, match="reoptimize"):
+        parse_variant("GT:reoptimize=never")
