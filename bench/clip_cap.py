@@ -160,6 +160,7 @@ def phase_tables(data, titles, *, baselines=("GT", "AE")) -> list:
                   f"Seeds {seeds}; {', '.join(f'{w}x{h}, {n} frames' for w, h, n in sizes)}. "
                   "Commands:", ""]
         lines += [f"- `{m['command']}` ({m['seconds']} s; load at the end `{m['uptime']}`)"
+                  + (f"; {m['relabelled']}" if m.get("relabelled") else "")
                   for m in data["meta"] if m["phase"] == phase]
         cell = {(r["scene"], r["variant"], r["seed"]): r for r in rs}
         lines += ["", "Tracking failures, one number per seed:", "",

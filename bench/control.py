@@ -30,6 +30,7 @@ Writes bench/results/control.md (the paper's per-module table format, its number
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import math
 import os
@@ -49,6 +50,8 @@ import numpy as np  # noqa: E402
 N_EVAL = 15
 VARIANTS = {
     "numba": ("gcac GT, numba (gcac[fast])", {}),
+    "moving": ("gcac GT, numba, camera turning (every candidate rendered with its motion "
+               "blur)", {"GCAC_BENCH_MOVING": "1"}),
     "opencv": ("gcac GT, OpenCV (GCAC_NO_NUMBA=1)", {"GCAC_NO_NUMBA": "1"}),
     "plain": ("straightforward: skimage NEWG + sklearn GP refit per point", {}),
 }
@@ -65,15 +68,27 @@ def test_frame():
 
 # ------------------------------------------------------------------ gcac GT
 
+#: The IMU rate of the "moving" variant: 1.5 rad/s of yaw with a 554 px focal length (60 deg
+#: across 640 px): 830 px/s, i.e. 208 px/s at the 160-px seed, 1-4 px of blur at 5-20 ms.
+MOVING_META = {"angular_rate_rad_s": (0.0, 1.5, 0.0), "focal_px": 554.0}
+
+
 def run_gt(n_decisions: int, warmup: int) -> dict:
     import gcac.control
     from gcac.metrics._filters import numba_kernels
     from gcac.response.curve import ResponseCurve
+    from gcac.types import Frame
     frame = test_frame()
+    if os.environ.get("GCAC_BENCH_MOVING"):
+        frame = Frame(frame.image, frame.exposure_us, frame.gain_db, frame.stamp_ns,
+                      frame.bits, {**frame.meta, **MOVING_META})
     t0 = time.perf_counter()
     kernels = numba_kernels()  # compile / load from cache outside the timing
     compile_s = time.perf_counter() - t0
-    ctrl = gcac.control.get("GT", curve=ResponseCurve.linear(), var_tol=0.0, settle_frames=0)
+    # reoptimize="always": every step a decision (the default GT optimises on events only,
+    # and the same frame fed again is none); a held frame is timed in gt_overheads
+    ctrl = gcac.control.get("GT", curve=ResponseCurve.linear(), var_tol=0.0, settle_frames=0,
+                            reoptimize="always")
     rows, first = [], None
     for i in range(warmup + n_decisions):
         cmd = ctrl.step(frame)
@@ -100,11 +115,37 @@ def gt_overheads(ctrl, frame) -> dict:
     def clipped_check():  # what GTController._decide does before prepare_seed
         small = to_float(downsample(to_gray(frame.image), ctrl.synth_max_side), None)
         return float(np.mean(small <= 2.0 / 255.0)), float(np.mean(small >= 1.0 - 2.0 / 255.0))
+    import gcac.control
+    from gcac.control.blur import MotionBlur
+    from gcac.types import Frame
+    from gcac.control.light_change import light_change_stops
     seed = prepare_seed(frame.image, ctrl.curve, max_side=ctrl.synth_max_side)
     img, mask = seed.render(3000.0, 6.0, seed_exposure_us=frame.exposure_us,
                             seed_gain_db=frame.gain_db)
     ms = lambda fn: 1e3 * median_time_s(fn, repeat=200, warmup=10)  # noqa: E731
+    blur = MotionBlur()
+    frames = (Frame(frame.image, frame.exposure_us, frame.gain_db, i * 33_333_333, frame.bits)
+              for i in itertools.count(1))      # new stamps: every update correlates
+    fixed = MotionBlur()
+    fixed.rate_px_s = 250.0                     # 5 px at 20 ms
+
+    def _blurred(image):
+        return fixed.apply(image, 20000.0)
+    current = prepare_seed(frame.image, ctrl.curve, max_side=ctrl.synth_max_side)
+    held = gcac.control.get("GT", curve=ctrl.curve, settle_frames=0, max_stops_per_step=None,
+                            max_interval=10 ** 9)
+    held.step(frame)                            # decides once; the same frame then holds
+
+    def held_step():
+        held.step(frame)
+        assert not held.last_record.decided
     return {
+        # the reference's quantiles are kept from its decision; the frame's are new
+        "light_change_ms": ms(lambda: (setattr(current, "_quantile_codes", None),
+                                       light_change_stops(seed, 5000.0, current, 5000.0))),
+        "blur_update_ms": ms(lambda: blur.update(next(frames), seed, full_width=640)),
+        "blur_apply_ms": ms(lambda: _blurred(img)),
+        "held_step_ms": ms(held_step),
         "prepare_seed_ms": ms(lambda: prepare_seed(frame.image, ctrl.curve,
                                                    max_side=ctrl.synth_max_side)),
         "render_ms": ms(lambda: seed.render(3000.0, 6.0, seed_exposure_us=frame.exposure_us,
@@ -288,7 +329,7 @@ def render(args, res) -> str:
            "the lowest median total, the medians of all rounds are listed below).",
            "Input: 640x480 uint8 frame of `SimulatedCamera(\"office\", seed=0)` (5 ms, 0 dB); "
            f"`gcac.control.get(\"GT\", curve=ResponseCurve.linear(), var_tol=0, "
-           f"settle_frames=0)`: {N_EVAL} NEWG evaluations per decision on 160x120 "
+           f"settle_frames=0, reoptimize=\"always\")`: {N_EVAL} NEWG evaluations per decision on 160x120 "
            "synthesized images (seed points included: the frame's settings, the previous "
            "decision and GT's anchors), GP-MI over the 39x13 grid; the same frame fed "
            "repeatedly. "
@@ -303,7 +344,7 @@ def render(args, res) -> str:
         if name == "numba" and not r.get("numba"):
             label += " -- numba NOT available, OpenCV path ran"
         out.append(row(f"{label} (n={r['n']})", r))
-    num, cv, plain = res["numba"], res["opencv"], res["plain"]
+    num, cv, plain, moving = res["numba"], res["opencv"], res["plain"], res["moving"]
     ov = num["overheads"]
     ov_cv = cv["overheads"]
     med_num = statistics.median(num["rounds"])
@@ -315,6 +356,9 @@ def render(args, res) -> str:
             f"{cv['total_ms']:.2f} ms best, {med_cv:.2f} ms median of rounds "
             f"({'met' if med_cv <= 5 else 'missed'}). The rounds differ by the load of this "
             "shared machine, not by the code. "
+            f"With the camera turning (every candidate rendered with its motion blur, "
+            f"1-4 px at the seed): {moving['total_ms']:.2f} ms "
+            f"({'met' if moving['total_ms'] <= 5 else 'MISSED'}). "
             f"Speed-up over the straightforward implementation: "
             f"{plain['total_ms'] / num['total_ms']:.0f}x (numba), "
             f"{plain['total_ms'] / cv['total_ms']:.0f}x (OpenCV).", "",
@@ -332,7 +376,15 @@ def render(args, res) -> str:
             f"{ov_cv['predict_snr_db_ms']:.3f} | x{N_EVAL} |",
             f"| GT's clipped-frame check (downsample 640x480 -> 160 + 2 means; not in a "
             f"module timer, so in 'other') | {ov['clipped_check_ms']:.3f} | "
-            f"{ov_cv['clipped_check_ms']:.3f} | once |", "",
+            f"{ov_cv['clipped_check_ms']:.3f} | once |",
+            f"| light change from matched quantiles (the trigger, every decision frame) | "
+            f"{ov['light_change_ms']:.3f} | {ov_cv['light_change_ms']:.3f} | once |",
+            f"| image motion by phase correlation (MotionBlur.update, every decision frame) | "
+            f"{ov['blur_update_ms']:.3f} | {ov_cv['blur_update_ms']:.3f} | once |",
+            f"| a 5-px motion blur on a render (filter2D) | {ov['blur_apply_ms']:.3f} | "
+            f"{ov_cv['blur_apply_ms']:.3f} | per evaluation of >= 1 px blur |",
+            f"| a whole frame without an event (default GT: seed, guard, trigger, hold) | "
+            f"{ov['held_step_ms']:.3f} | {ov_cv['held_step_ms']:.3f} | per frame |", "",
             "Synthesis = `prepare_seed` + 15 renders; metric = 15 x (`predict_snr_db` + "
             "`newg_prepared`); GP = `gcac.optimize.maximize` minus the objective calls (one "
             "rank-one update per evaluation, acquisitions over 507 candidates); other = the rest of "

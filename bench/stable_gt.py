@@ -26,6 +26,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import clip_cap  # noqa: E402
 from clip_cap import PROCEDURAL, RESULTS, machine, phase_tables  # noqa: E402
 
+import numpy as np  # noqa: E402
+
 from gcac.evaluate.bench import REAL_SCENES  # noqa: E402
 
 STEM = "stable_gt"
@@ -41,22 +43,127 @@ def parse_variant(text: str):
     return _PARSE(ALIASES.get(text, text))
 
 
-def report(decision: str = "") -> str:
+#: Scenes whose light changes during the run (the issue's ">= 1.2x AE inliers" set) and the
+#: window / sun scenes (its saturation target).
+LIGHT_CHANGES = ("cloud", "lights", "entrance", "dusk", "corridor", "sunset", "tunnel")
+WINDOW_SUN = ("office", "sunset", "sunrise", "entrance")
+
+
+def _per_seed(rs, variant, scene, key):
+    return {r["seed"]: r[key] for r in rs if r["variant"] == variant and r["scene"] == scene
+            and r.get(key) is not None}
+
+
+def verdict(data, phase: str, *, gt: str = "GT", ae: str = "AE") -> list:
+    """Markdown lines: issue 13's targets, scene by scene, for ``phase``'s runs (mean over
+    seeds; failure differences paired by seed with the Student-t 95 % interval)."""
+    from gcac.evaluate.seeds import paired
+    rs = [r for r in data["runs"] if r["phase"] == phase]
+    if not any(r["variant"] == gt for r in rs) or not any(r["variant"] == ae for r in rs):
+        return []
+    seeds = sorted({r["seed"] for r in rs})
+    scenes = [s for s in (*REAL_SCENES, *PROCEDURAL) if any(r["scene"] == s for r in rs)]
+    mean = lambda d: float(np.mean(list(d.values()))) if d else float("nan")  # noqa: E731
+    lines = [f"Issue 13's targets, {phase} runs (seeds {seeds}; `{gt}` against `{ae}`; "
+             "failures: mean GT - AE paired by seed +- the 95 % interval, **worse** / "
+             "**better** only where the interval excludes 0, n.s. where it does not):", "",
+             "| scene | failures GT - AE | GT <= AE | inliers GT / AE | target | KLT GT / AE "
+             "| >= 0.9 | saturated GT - AE, points | <= +2 |",
+             "|---|---:|:-:|---:|:-:|---:|:-:|---:|:-:|"]
+    met = {"fail": 0, "inl": 0, "klt": 0, "sat": 0}
+    counted = {"sat": 0}
+    for sc in scenes:
+        f = paired(_per_seed(rs, gt, sc, "failures"), _per_seed(rs, ae, sc, "failures"))
+        worse = f["differs"] and f["diff"] > 0
+        fmark = ("**worse**" if worse else "**better**" if f["differs"] else
+                 "yes" if f["diff"] <= 0 else "no (n.s.)")
+        inl = mean(_per_seed(rs, gt, sc, "mean_inliers")) / mean(_per_seed(rs, ae, sc,
+                                                                             "mean_inliers"))
+        need = 1.2 if sc in LIGHT_CHANGES else 1.0
+        klt = mean(_per_seed(rs, gt, sc, "track_length")) / mean(_per_seed(rs, ae, sc,
+                                                                             "track_length"))
+        sat = 100 * (mean(_per_seed(rs, gt, sc, "saturated"))
+                     - mean(_per_seed(rs, ae, sc, "saturated")))
+        ok_sat = sat <= 2.0
+        met["fail"] += f["diff"] <= 0
+        met["inl"] += inl >= need
+        met["klt"] += klt >= 0.9
+        if sc in WINDOW_SUN:
+            met["sat"] += ok_sat
+            counted["sat"] += 1
+        lines.append(f"| {sc} | {f['diff']:+.1f} +- {f['half_width']:.1f} | {fmark} | "
+                     f"{inl:.2f} | {'yes' if inl >= need else 'no'} (>= {need:g}) | {klt:.2f} | "
+                     f"{'yes' if klt >= 0.9 else 'no'} | {sat:+.1f} | "
+                     f"{('yes' if ok_sat else 'no') if sc in WINDOW_SUN else '(not a window / sun scene)'} |")
+    totals = {}
+    for v in dict.fromkeys(r["variant"] for r in rs):
+        per = [sum(r["failures"] for r in rs if r["variant"] == v and r["seed"] == s)
+               for s in seeds]
+        totals[v] = per
+    n = len(scenes)
+    lines += ["", f"Met on {met['fail']} / {n} scenes (mean GT failures <= AE's), "
+              f"{met['inl']} / {n} (inliers), {met['klt']} / {n} (KLT), {met['sat']} / "
+              f"{counted['sat']} window / sun scenes (saturation).", "",
+              "Total failures over all scenes, per seed (mean):", ""]
+    lines += [f"- `{v}`: {' / '.join(map(str, per))} (mean {np.mean(per):.1f})"
+              for v, per in sorted(totals.items(), key=lambda kv: np.mean(kv[1]))]
+    return lines + [""]
+
+
+#: What was chosen on the choice seeds (0-1), and why; the numbers are the choice tables'.
+DECISION = """\
+Chosen on noise seeds 0-1 (320x240, 200 frames, 11 scenes; the choice tables below), all
+against AE (10 failures over both seeds: 4 / 6):
+
+- **Rate limit 0.05 stop per frame.** With the hold margin of before (hysteresis 0.2):
+  0.15 stop 9 / 6 failures and KLT track length below 0.9x AE's on 7 scenes (worst 0.31x,
+  dusk); 0.1 stop 8 / 6 and 7 scenes; 0.05 stop 8 / 7 and 2 scenes (worst 0.65x). The
+  trackers' own tolerance (bench/results/tracker_tolerance.md) says why: the KLT loss per
+  step is convex in the step, so the thinnest spread costs least.
+- **No hold margin (hysteresis 0)** once the trigger decides when to optimise: at 0.05 stop,
+  5 / 5 failures without the margin against 8 / 7 with it (blur off), mean inliers 1.01x AE
+  against 0.98x. At 0.1 stop without the margin 4 / 6 failures but KLT below 0.9x on 6
+  scenes: 0.05 kept. Lost: GT walks NEWG's ridge to 1 ms / 9 dB in the 1000-lux office (a
+  strict xfail says so), and it saturates more than with the margin (office +11 points over
+  AE against +5.5).
+- **Motion blur on:** 7 / 4 failures against 5 / 5 off, KLT below 0.9x on 3 scenes against
+  4: no difference these scenes can show (their camera turns at most ~140 px/s at the
+  160-px seed, 1-2 px of blur at 10 ms). It is on because it is what a camera turning fast
+  needs (test_gt_trades_exposure_for_gain_when_the_camera_moves_fast) and it did not cost.
+- **Trigger 0.25 stop / metric 0.5 / 30 frames kept:** 0.15 stop 9 / 5, 0.4 stop 7 / 4
+  (KLT one scene worse), 10 frames 7 / 6, 90 frames 9 / 7, metric 0.25 identical.
+- **Caps kept at 0.3 / 0.1:** saturation_cap 0.2 gave 9 / 11 failures and 0.15 9 / 9 (less
+  saturation: entrance +2.8 / -0.4 points over AE instead of +9.3), black_cap 0.05 identical,
+  white_guard 0.6 10 / 4. Lower saturation cost tracking on every cap tried.
+- Light steps of >= 0.5 stop jump (jump_stops: the tracker tolerance's 0.6-0.7 median
+  survival) and the probe of the calibration is 1 stop (was 2), reached in steps: neither
+  was tuned on the bench."""
+
+
+def report(decision: str = DECISION) -> str:
     data = clip_cap._load_all(STEM)
     lines = ["# The stable GT (`bench/stable_gt.py`)", "",
              __doc__.split("\n\n", 3)[2].replace("\n", " "), "",
              f"Machine: {machine()}.", ""]
     if decision:
         lines += ["## Decision", "", decision, ""]
-    lines += phase_tables(data, (("choice", "Choice seeds (defaults chosen here)"),
-                                 ("report", "Report seeds (not used for any choice)")),
+    for phase, title in (("report", "320x240"), ("report640", "640x480")):
+        v = verdict(data, phase)
+        if v:
+            lines += [f"## Verdict, {title} (held-out seeds)", "", *v]
+    lines += phase_tables(data, (("report", "Report seeds, 320x240 (not used for any choice)"),
+                                 ("report640", "Report seeds, 640x480 (not used for any "
+                                  "choice)"),
+                                 ("choice", "Choice seeds (defaults chosen here)")),
                           baselines=("GT", "AE"))
     return "\n".join(lines) + "\n"
 
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--phase", choices=("choice", "report"), required=True)
+    p.add_argument("--phase", choices=("choice", "report", "report640"), required=True,
+                   help="choice: defaults chosen here; report / report640: held-out seeds "
+                   "at 320x240 / 640x480 (kept apart: one table per size)")
     p.add_argument("--size", type=int, nargs=2, default=(320, 240))
     p.add_argument("--frames", type=int, default=200)
     p.add_argument("--seeds", type=int, nargs="+", required=True)
@@ -64,14 +171,14 @@ def main() -> None:
     p.add_argument("--variants", nargs="+", default=["GT", "AE"])
     p.add_argument("--part", default="", help=f"write {STEM}_<part>.json (parallel runs)")
     p.add_argument("--report-only", action="store_true")
-    p.add_argument("--decision", default="", help="text of the Decision section (a file)")
+    p.add_argument("--decision", default="", help="a file replacing the Decision section")
     args = p.parse_args()
     for v in args.variants:
         parse_variant(v)
     clip_cap.parse_variant = parse_variant      # the runs resolve the aliases too
     if not args.report_only:
         clip_cap.run(args, STEM, "bench/stable_gt.py")
-    decision = Path(args.decision).read_text().strip() if args.decision else ""
+    decision = Path(args.decision).read_text().strip() if args.decision else DECISION
     text = report(decision)
     (RESULTS / f"{STEM}.md").write_text(text)
     print(text)

@@ -2,8 +2,7 @@
 
     nice -n 5 python bench/tracker_tolerance.py --size 320 240 --seeds 0 1
 
-GT's rate limit (gcac.control.rate_limit) takes its default from this measurement, not
-from bench scores: KLT (pyramidal Lucas-Kanade, the bench's ``KLTTracker`` with its
+GT's rate limit (gcac.control.rate_limit) rests on this measurement of the trackers: KLT (pyramidal Lucas-Kanade, the bench's ``KLTTracker`` with its
 forward-backward check) assumes brightness constancy, ORB's FAST test uses an absolute
 threshold; both lose features when the exposure amount jumps between frames.
 
@@ -148,8 +147,12 @@ def main(argv=None) -> int:
     for s, (km, kp, im, ip, n) in table.items():
         lines.append(f"| {s:+.2f} | {km:.3f} | {kp:.3f} | {im:.3f} | {ip:.3f} | {n} |")
     lines += ["", f"Largest step with median KLT survival >= 95 % and p10 >= 80 % in both "
-              f"directions (all smaller steps too): **{safe:.2f} stops**. GT's "
-              f"`max_stops_per_step` default is taken from this row.", ""]
+              f"directions (all smaller steps too): **{safe:.2f} stops**. The loss grows "
+              "faster than the step (convex), so a change costs the tracker least spread "
+              "thinly: GT's `max_stops_per_step` is chosen at or below this row, among "
+              "0.05 / 0.1 / 0.15, on the bench's choice seeds (bench/results/stable_gt.md: "
+              "0.05); a light step of 0.5 stop or more (median survival 0.6-0.7, already "
+              "lost) is compensated at once (`jump_stops`).", ""]
     Path(a.out).write_text("\n".join(lines))
     print("\n".join(lines))
     return 0

@@ -166,7 +166,7 @@ def test_gt_refits_the_response_when_it_stops_predicting_frames():
     residuals = []
 
     def on_frame(row):
-        cam.calibrating = gt.last_record.note.startswith("calibrating")
+        cam.calibrating = gt.curve is None      # its steps towards the probe included
         if "prediction_residual" in gt.last_record.extra:
             residuals.append((row.frame, gt.last_record.extra["prediction_residual"]))
     trace = run_loop(cam, gt, 110, on_frame=on_frame)

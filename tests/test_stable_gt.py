@@ -44,6 +44,18 @@ def test_light_change_is_the_light_not_the_exposure(light, amount):
     assert got == pytest.approx(math.log2(light), abs=0.06)
 
 
+@pytest.mark.parametrize("bits, n", [(8, 11), (8, 19200), (12, 5000), (16, 777)])
+def test_light_change_quantiles_are_numpys_nearest(bits, n):
+    """The histogram shortcut reads the same codes as np.quantile(method="nearest")."""
+    from gcac.control.light_change import LEVELS, _quantile_codes
+    rng = np.random.default_rng(bits + n)
+    codes = np.clip(rng.normal(0.3, 0.2, n) * 2 ** bits, 0, 2 ** bits - 1)
+    codes = codes.astype(np.uint8 if bits == 8 else np.uint16).reshape(1, -1)
+    want = np.quantile(codes, LEVELS, method="nearest").astype(np.int64)
+    got = _quantile_codes(SimpleNamespace(codes=codes, bits=bits))
+    np.testing.assert_array_equal(got, want)
+
+
 def test_light_change_ignores_small_motion_and_is_unknown_on_clipped_frames():
     ref = seed_at(1.0)
     moved = seed_at(1.0, shift=(3, 5))

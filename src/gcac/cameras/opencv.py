@@ -276,7 +276,9 @@ class OpenCVCamera(CameraBase):
                 ok, image = self._reader(remaining)
             except CameraTimeout:
                 self._disconnect_if_gone()
-                raise
+                # the read's own message names the time left (0.199999 s under load)
+                raise CameraTimeout(f"camera {self.source!r}: no frame within "
+                                    f"{self.timeout_s:g} s") from None
             if ok and image is not None and image.size:
                 break
             self._disconnect_if_gone()

@@ -88,7 +88,7 @@ def summarize(trace) -> dict:
     mean = trace.column("mean_intensity")
     metric = trace.column("metric")
     total = trace.column("total_ms")
-    decided = trace.column("decided").astype(bool) if trace.rows else np.array([], bool)
+    decided = trace.decisions()
     usable = (mean >= 0.25) & (mean <= 0.75)
     last = trace.rows[-1] if trace.rows else None
     fin = metric[np.isfinite(metric)]

@@ -135,7 +135,11 @@ class GTController(ControllerBase):
     hysteresis : float
         Keep the current settings unless the decision's predicted metric beats the
         current frame's by this fraction of the decision's value spread, in [0, 1)
-        (:class:`~gcac.control.hold.HoldRule`).
+        (:class:`~gcac.control.hold.HoldRule`). Default 0: with the event trigger the
+        decision no longer wanders from frame to frame, and on noise seeds 0-1 the margin
+        of 0.2 (the default before) cost failures (bench/results/stable_gt.md); it kept
+        the gain lower in bright light, though (GT now walks NEWG's ridge to 9 dB in the
+        1000-lux office).
     saturation_cap, black_cap : float or None
         Largest predicted fraction (0, 1] of saturated (black) pixels a brightening
         (darkening) decision may reach (:class:`~gcac.control.clip_cap.ClipCap`). Default
@@ -151,8 +155,10 @@ class GTController(ControllerBase):
     max_stops_per_step : float or None
         Largest exposure-amount step between a frame and the next command, stops
         (:class:`~gcac.control.rate_limit.RateLimit`; None: decisions apply at once).
-        Default 0.15: the largest step after which the bench's KLT tracker keeps >= 95 %
-        of its tracks (median over scenes; bench/results/tracker_tolerance.md).
+        Default 0.05: 0.15 is the largest step after which the bench's KLT tracker keeps
+        >= 95 % of its tracks (bench/results/tracker_tolerance.md) and the loss is convex
+        in the step, so smaller steps cost less; 0.05 against 0.1 / 0.15 was chosen on
+        noise seeds 0-1 (bench/results/stable_gt.md).
     motion_blur : bool
         Render every candidate with the motion blur of its exposure time (the image
         motion from ``frame.meta``'s IMU rate or from consecutive frames;

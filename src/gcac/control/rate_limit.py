@@ -3,8 +3,10 @@
 KLT (Lucas-Kanade) and direct trackers assume brightness constancy between frames; ORB's
 FAST test has an absolute threshold. Measured on the bench's scenes
 (bench/results/tracker_tolerance.md), a step of the exposure amount between two frames of
-0.15 stop keeps >= 97 % of the KLT tracks (median; 10th percentile 88 %), 0.3 stop
-loses 10-15 % and 1 stop 75-85 %. So a decision that
+0.1 stop keeps ~all KLT tracks (median; 10th percentile 94 %), 0.15 stop >= 97 % (88 %),
+0.3 stop loses 10-15 % and 1 stop 75-85 %: the loss is convex in the step, so a change
+spread thinly costs the tracker least (default 0.05, chosen on the bench's choice seeds:
+bench/results/stable_gt.md). So a decision that
 changes the exposure amount by more than ``max_stops_per_step`` is reached in steps of at
 most that size, one per frame (the *goal* is kept; later frames step on towards it),
 log-linearly in exposure and gain. Two cases jump at once:

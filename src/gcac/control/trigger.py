@@ -11,7 +11,8 @@ NightHawk (2025) the controller re-optimises on *events* only:
   ``metric_tol`` of the last decision's value spread below the first frame there (the view
   changed: a window came in, the texture went);
 - **unreadable**: the light change cannot be read (a frame mostly clipped);
-- **interval**: ``max_interval`` frames passed (a safety net for slow changes both miss).
+- **interval**: ``max_interval`` decision frames passed (a safety net for slow changes both
+  miss; a frame without an event is a decision frame, so while GT holds that is frames).
 
 ``reoptimize="always"`` is the paper's loop: every decision frame optimises.
 """
@@ -40,7 +41,10 @@ class ChangeTrigger:
         Fall of the metric at the decided settings that re-optimises, as a fraction of
         the last decision's value spread (> 0).
     max_interval : int
-        Frames after which the controller re-optimises anyway (>= 1).
+        Decision frames after which the controller re-optimises anyway (>= 1).
+
+    The defaults (0.25 stop, 0.5, 30) were compared with 0.15 / 0.4 stop, 0.25 and 10 / 90
+    on noise seeds 0-1 and kept (bench/results/stable_gt.md).
 
     Raises
     ------

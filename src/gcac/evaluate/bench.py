@@ -224,7 +224,7 @@ def _controller_bounds(camera, scene: str) -> Bounds:
 
 
 def _timing(trace) -> dict:
-    decided = np.array([r.decided for r in trace.rows], bool)
+    decided = trace.decisions()
     out = {"decisions": int(decided.sum())}
     for key in ("synthesis_ms", "metric_ms", "gp_ms", "total_ms", "evaluations"):
         col = trace.column(key)[decided] if decided.any() else np.array([])

@@ -63,6 +63,16 @@ class Trace:
     def column(self, name: str) -> np.ndarray:
         return np.array([getattr(r, name) for r in self.rows])
 
+    def decisions(self) -> np.ndarray:
+        """Rows (bool mask, one per frame) that are decisions to time: the decided frames;
+        for a controller that optimises (some decided frame spent metric evaluations) only
+        those -- GT's steps towards a goal and its frames without an event are not."""
+        if not self.rows:
+            return np.array([], bool)
+        decided = self.column("decided").astype(bool)
+        optimised = decided & (self.column("evaluations") > 0)
+        return optimised if optimised.any() else decided
+
 
 _BAD = (ValueError, TypeError, AttributeError)
 
