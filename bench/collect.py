@@ -13,8 +13,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "bench" / "results"
 ORDER = ("summary", "metrics", "synthesis", "optimizer", "optimizer_design", "camera", "control", "install",
-         "controllers", "seeds", "real_scenes", "gt_diagnosis", "clip_cap", "guards", "restructure",
-         "parallel", "parallel_load2", "parallel_busy", "lux_table", "fidelity", "tracking", "soak",
+         "controllers", "stable_gt", "tracker_tolerance", "seeds", "real_scenes", "gt_diagnosis",
+         "clip_cap", "guards", "restructure",
+         "parallel", "parallel_3repeats", "parallel_load2", "parallel_busy", "lux_table",
+         "fidelity", "tracking", "soak",
          "soak_rates")
 
 

@@ -56,6 +56,7 @@ BAD = [
         ("max_stops_per_step", (0, -0.1, NAN, INF, "0.1")),
         ("jump_stops", (0, -0.5, NAN, None)),
         ("motion_blur", (1, "yes", None)),
+        ("white_guard_jumps", (0, "no", None)),
     ]],
     ("T", "gain_db", (-1.0, 13.0, NAN)),
     # AE

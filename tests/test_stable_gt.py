@@ -277,3 +277,20 @@ def test_bench_accepts_controllers_with_options(tmp_path):
         parse_variant("GT:paper")
     with pytest.raises(ValueError, match="reoptimize"):
         parse_variant("GT:reoptimize=never")
+
+
+@pytest.mark.parametrize("jumps", [True, False])
+def test_white_guard_halves_at_once_or_at_the_rate_limit(jumps):
+    """A frame 60 % saturated (past white_guard, short of clipped_fraction): the guard's
+    halving is applied at once by default, or reached at 0.05 stop per frame."""
+    img = np.full((120, 160), 255, np.uint8)
+    img[:48] = np.rint(255 * (0.3 * TEXTURE[:48]) ** (1 / 2.2)).astype(np.uint8)
+    gt = control.get("GT", curve=ResponseCurve.gamma(2.2), settle_frames=0,
+                     white_guard_jumps=jumps)
+    cmd = gt.step(Frame(img, 8000.0, 0.0))
+    assert gt.last_record.note.startswith("fallback: 60 % of pixels white")
+    step = amount_step_stops(8000.0, 0.0, cmd)
+    if jumps:
+        assert step == pytest.approx(-1.0)
+    else:
+        assert step == pytest.approx(-0.05) and gt.rate.pending

@@ -159,6 +159,13 @@ class GTController(ControllerBase):
         >= 95 % of its tracks (bench/results/tracker_tolerance.md) and the loss is convex
         in the step, so smaller steps cost less; 0.05 against 0.1 / 0.15 was chosen on
         noise seeds 0-1 (bench/results/stable_gt.md).
+    white_guard_jumps : bool
+        The ``white_guard`` step (a frame more than ``white_guard`` but less than
+        ``clipped_fraction`` saturated) halves the amount at once (True) or is reached at
+        the rate limit (False: the rest of the frame is still tracked). Default True:
+        False lengthened the KLT tracks on sunrise and lights (seeds 0-1: 26 / 52 frames
+        against 18 / 35) but cost ORB inliers (536 / 447 against 552 / 495) and no fewer
+        failures (6 against 5 over sunrise, lights, dusk): not adopted on that evidence.
     motion_blur : bool
         Render every candidate with the motion blur of its exposure time (the image
         motion from ``frame.meta``'s IMU rate or from consecutive frames;
@@ -205,6 +212,7 @@ class GTController(ControllerBase):
                  light_tol_stops: float = 0.25, metric_tol: float = 0.5,
                  max_interval: int = 30, max_stops_per_step: float | None = 0.05,
                  jump_stops: float = 0.5, motion_blur: bool = True,
+                 white_guard_jumps: bool = True,
                  anchors=CORNERS[:3], calibration: str = "adaptive",
                  online_model: str = "gamma", probe_stops: float = 1.0, **kwargs):
         from .. import acquisition as acquisitions
@@ -234,6 +242,7 @@ class GTController(ControllerBase):
                                      metric_tol=metric_tol, max_interval=max_interval)
         self.rate = RateLimit(max_stops_per_step=max_stops_per_step, jump_stops=jump_stops)
         self.blur = MotionBlur(enabled=motion_blur)
+        self.white_guard_jumps = check_bool("white_guard_jumps", white_guard_jumps)
         super().__init__(**kwargs)
         self.space = self._make_space()
 
@@ -284,8 +293,12 @@ class GTController(ControllerBase):
         if clipped is not None:
             factor, record.note = clipped
             self._forget()
-            self._jump = True       # the tracker lost these frames: the way back may jump
-            return self.space.scale_amount(frame, factor)
+            command = self.space.scale_amount(frame, factor)
+            if self.guard.is_clipped(seed) or self.white_guard_jumps:
+                self._jump = True   # the tracker lost these frames: the way back may jump
+                return command
+            # a frame with much saturated but a trackable rest: stepped down at the rate
+            return self.rate.limit(frame, command)
         if self.initial_curve is None and self.monitor.failed(frame, seed.image, record):
             self.curve = None
             self.calibrator.reset()

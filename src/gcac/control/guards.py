@@ -47,6 +47,13 @@ class ClipGuard:
     def reset(self) -> None:
         """Stateless: nothing to forget."""
 
+    def is_clipped(self, seed) -> bool:
+        """True when more than ``clipped_fraction`` of ``seed`` is black or white (nothing
+        left to track), not merely more than ``white_guard`` saturated."""
+        dark = float(np.mean(seed.image <= BLACK_LEVEL))
+        white = float(np.mean(seed.saturated))
+        return dark > self.clipped_fraction or white > self.clipped_fraction
+
     def step(self, seed) -> tuple[float, str] | None:
         """``(factor, note)`` for the exposure amount when ``seed`` is too clipped, else None.
 
