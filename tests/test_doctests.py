@@ -5,7 +5,8 @@ import importlib
 import pytest
 
 MODULES = ["gcac.optimize", "gcac.acquisition", "gcac._registry", "gcac.synthesis",
-           "gcac.metrics.newg", "gcac.gp.model"]
+           "gcac.metrics.newg", "gcac.gp.model", "gcac.control.light_change",
+           "gcac.evaluate.bench"]
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -294,3 +294,82 @@ def test_white_guard_halves_at_once_or_at_the_rate_limit(jumps):
         assert step == pytest.approx(-1.0)
     else:
         assert step == pytest.approx(-0.05) and gt.rate.pending
+
+
+def test_rate_limit_splits_exposure_and_gain_log_linearly():
+    rate = RateLimit(max_stops_per_step=0.1)
+    goal = Command(8000.0, 6.0)
+    command = rate.limit(frame(1000.0), goal)
+    while True:
+        # every step is the same fraction of the way in log exposure and in gain
+        assert math.log2(command.exposure_us / 1000.0) / 3 == pytest.approx(command.gain_db / 6)
+        if not rate.pending:
+            break
+        command = rate.step(frame(command.exposure_us, command.gain_db))
+
+
+def test_imu_yaw_moves_the_image_sideways_and_pitch_up_and_down():
+    a = seed_at(1.0)
+    yaw, pitch = MotionBlur(), MotionBlur()
+    yaw.update(frame(1000.0, meta={"angular_rate_rad_s": (0.0, 1.0, 0.0), "focal_px": 100.0}),
+               a, full_width=160)
+    pitch.update(frame(1000.0, meta={"angular_rate_rad_s": (1.0, 0.0, 0.0), "focal_px": 100.0}),
+                 a, full_width=160)
+    assert abs(math.cos(yaw.angle_rad)) == pytest.approx(1.0)
+    assert abs(math.sin(pitch.angle_rad)) == pytest.approx(1.0)
+
+
+def test_gt_answers_a_light_step_with_the_opposite_jump():
+    """The light halves at frame 60 (a 1-stop step the tracker has seen): GT's decision on
+    that event is let through at once in the compensating direction (brighter), not at
+    0.05 stop per frame."""
+    from gcac.cameras.faults import Fault, FaultyCamera
+    from gcac.cameras.simulated import SimulatedCamera
+    from gcac.evaluate.loop import run_loop
+    cam = FaultyCamera(SimulatedCamera("static", width=160, height=120, seed=1),
+                       [Fault("light", 60, 120, 0.5)])
+    gt = control.get("GT", curve=ResponseCurve.linear())
+    events = []
+
+    def on_frame(row):
+        ev = gt.last_record.extra.get("event", "")
+        if row.frame >= 60 and "light changed" in ev:
+            events.append((row, gt.trigger.light_stops))
+    run_loop(cam, gt, 90, on_frame=on_frame)
+    assert events, "no light event after the step"
+    row, light = events[0]
+    assert light == pytest.approx(-1.0, abs=0.25)
+    step = amount_step_stops(row.exposure_us, row.gain_db,
+                             Command(row.command_exposure_us, row.command_gain_db))
+    assert step > 0.5
+
+
+def test_settling_frames_step_on_and_respect_the_damping():
+    from gcac.cameras.simulated import SimulatedCamera
+    from gcac.evaluate.loop import run_loop
+    cam = SimulatedCamera("static", width=160, height=120, seed=0, initial=Command(2000, 0))
+    gt = control.get("GT", curve=ResponseCurve.linear(), settle_frames=1, max_step_db=0.01)
+    trace = run_loop(cam, gt, 60)
+    notes = [r.note for r in trace.rows]
+    assert any(n.startswith("settling: stepping") for n in notes)     # steps on settle frames
+    gain = trace.column("command_gain_db")
+    assert np.max(np.abs(np.diff(gain))) <= 0.01 + 1e-9                # damped there too
+    gt.reset()
+    assert not gt.rate.pending and gt._jump is False and gt.trigger._ref is None
+
+
+def test_calibration_on_a_camera_with_coarse_increments_does_not_give_up():
+    """100-us exposure steps from 100 us: a 0.05-stop step often does not move the camera,
+    which must not count as the camera ignoring the probe."""
+    from gcac.cameras.simulated import SimulatedCamera
+    from gcac.evaluate.loop import run_loop
+    from gcac.types import Bounds
+    box = Bounds(100, 20000, 0, 12, exposure_us_step=100)
+    cam = SimulatedCamera("static", width=160, height=120, seed=0, initial=Command(100, 0),
+                          bounds=Bounds(100, 20000, 0, 24, exposure_us_step=100),
+                          response=ResponseCurve.gamma(2.2))
+    gt = control.get("GT", bounds=box, settle_frames=1)
+    trace = run_loop(cam, gt, 60)
+    notes = [r.note for r in trace.rows]
+    assert not any("did not apply" in n for n in notes), notes
+    assert any(n.startswith("response fitted online") for n in notes), notes

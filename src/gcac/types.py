@@ -43,8 +43,10 @@ class Frame:
     bits : int
         Significant bits of integer image data (8 for uint8; 10, 12 or 16 for uint16).
     meta : dict
-        Free-form extras (scene light level, ground-truth pose, ...). Not used by
-        controllers.
+        Free-form extras (scene light level, ground-truth pose, ...). Controllers read
+        only GT's optional IMU keys: ``angular_rate_rad_s`` (3-vector in the camera frame,
+        or a scalar) with ``focal_px`` (the image motion of its motion-blur term,
+        :class:`~gcac.control.blur.MotionBlur`); the rest is for benchmarks.
     """
 
     image: np.ndarray

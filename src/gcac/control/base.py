@@ -147,7 +147,7 @@ class ControllerBase:
                                     note=f"fallback: settling step failed ({exc})")
             if between is None:
                 return self._finish(record, self._hold(frame), t0, note="settling")
-            return self._finish(record, between, t0,
+            return self._finish(record, self._apply(between, frame, record), t0,
                                 note="settling: stepping towards the decision")
         try:
             command = self._decide(frame, image, record)
@@ -157,13 +157,24 @@ class ControllerBase:
                                 note=f"fallback: decision failed ({type(exc).__name__}: {exc})")
         if command is None:  # the subclass chose to hold (e.g. waiting for a calibration frame)
             return self._finish(record, self._hold(frame), t0, note=record.note)
-        raw = self._damp(command, frame)
-        command = self.bounds.clip(raw)
-        record.clipped = not (math.isfinite(raw.exposure_us) and math.isfinite(raw.gain_db)
-                              and self.bounds.contains(raw))
+        command = self._apply(command, frame, record)
         record.decided = True
         self._since_decision = 0
         return self._finish(record, command, t0, note=record.note)
+
+    def _apply(self, command: Command, frame: Frame, record: StepRecord) -> Command:
+        """``command`` damped and clipped into the box (``record.clipped`` says whether the
+        damped command lay outside it); the controller hears what damping made of it."""
+        raw = self._damp(command, frame)
+        if raw != command:
+            self._damped(command, raw)
+        record.clipped = not (math.isfinite(raw.exposure_us) and math.isfinite(raw.gain_db)
+                              and self.bounds.contains(raw))
+        return self.bounds.clip(raw)
+
+    def _damped(self, wanted: Command, sent: Command) -> None:
+        """Damping (``max_step_*``) changed ``wanted`` into ``sent``: a controller that
+        steps towards a goal picks up from ``sent`` (GT's rate limit)."""
 
     def _decide(self, frame: Frame, image: np.ndarray, record: StepRecord) -> Command | None:
         raise NotImplementedError

@@ -102,6 +102,7 @@ class MotionBlur:
         length = self.length_px(exposure_us)
         if length < self.min_px:
             return image
+        length = min(length, float(max(image.shape)))   # a bogus rate: no giant kernel
         key = (round(length * 2) / 2, round(self.angle_rad / (math.pi / 16)))
         kernel = self._kernels.get(key)
         if kernel is None:

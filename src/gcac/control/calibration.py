@@ -49,7 +49,7 @@ class OnlineCalibration:
         Curve model of :func:`gcac.response.fit_online`.
     probe_stops : float
         How far the adaptive probe frame is from the current one, stops in [0.25, 4]
-        (default 1: the rate-limited approach to it takes ~7 frames; it was 2).
+        (default 1: at GT's 0.05 stop per frame the approach takes ~20 frames; it was 2).
 
     Raises
     ------
@@ -95,7 +95,7 @@ class OnlineCalibration:
         return t0, second
 
     def step(self, frame, image, bits, *, bounds, gain_db: float,
-             settle_frames: int) -> CalibrationStep:
+             settle_frames: int, approaching: bool = False) -> CalibrationStep:
         """Take ``frame`` if it is at the exposure wanted; fit once two are in.
 
         Parameters
@@ -110,6 +110,10 @@ class OnlineCalibration:
             The gain the calibration frames are commanded at.
         settle_frames : int
             The controller's settling; ``settle_frames + 4`` frames off target give up.
+        approaching : bool
+            The controller is still stepping towards the probe (a rate limit): frames
+            off target do not count then (on a camera with coarse increments its
+            exposure moves only every few steps).
         """
         from ..response import ResponseCurve, fit_online
         if not self._targets:
@@ -121,7 +125,7 @@ class OnlineCalibration:
             self._wait, self._off = 0, None
         elif self._off is not None and off < 0.99 * self._off:
             self._wait, self._off = 0, off      # closing in (a rate-limited approach)
-        else:
+        elif not approaching:
             self._wait, self._off = self._wait + 1, off
         if len(self._frames) == 2:
             (ia, ta, ga, bits_a), (ib, tb, gb, _) = self._frames

@@ -292,13 +292,15 @@ class GTController(ControllerBase):
         clipped = self.guard.step(seed)
         if clipped is not None:
             factor, record.note = clipped
-            self._forget()
-            command = self.space.scale_amount(frame, factor)
             if self.guard.is_clipped(seed) or self.white_guard_jumps:
+                self._forget()
                 self._jump = True   # the tracker lost these frames: the way back may jump
-                return command
-            # a frame with much saturated but a trackable rest: stepped down at the rate
-            return self.rate.limit(frame, command)
+                return self.space.scale_amount(frame, factor)
+            # a frame with much saturated but a trackable rest: stepped down at the rate,
+            # on from the step already under way (not from a lagging camera's settings)
+            self.monitor.forget()
+            self.trigger.reset()
+            return self.rate.limit(frame, self.space.scale_amount(frame, factor))
         if self.initial_curve is None and self.monitor.failed(frame, seed.image, record):
             self.curve = None
             self.calibrator.reset()
@@ -315,6 +317,9 @@ class GTController(ControllerBase):
     def _between_decisions(self, frame: Frame) -> Command | None:
         """Settling frames step on towards the goal (the rate limit's), if any."""
         return self.rate.step(frame) if self.rate.pending else None
+
+    def _damped(self, wanted: Command, sent: Command) -> None:
+        self.rate.held_back(wanted, sent)
 
     def _forget(self) -> None:
         """A fallback took over: no prediction to check, no goal, optimise next time."""
@@ -346,7 +351,8 @@ class GTController(ControllerBase):
     def _calibrate(self, frame: Frame, image, bits, record: StepRecord) -> Command:
         step = self.calibrator.step(frame, image, bits, bounds=self.bounds,
                                      gain_db=self.space.calibration_gain_db(frame),
-                                     settle_frames=self.settle_frames)
+                                     settle_frames=self.settle_frames,
+                                     approaching=self.rate.pending)
         record.note = step.note
         if step.curve is None:
             # the probe is reached in steps the tracker survives
@@ -405,7 +411,7 @@ class GTController(ControllerBase):
         values = np.asarray(result.values, dtype=float)
         spread = float(np.nanmax(values) - np.nanmin(values)) if values.size else 0.0
         light = self.trigger.light_stops
-        self.trigger.remember(seed, t0, g0, command, spread)
+        self.trigger.remember(seed, t0, g0, self.bounds.clip(command), spread)
         # the compensation of a light change the tracker already saw passes at once, and so
         # does the first decision after clipped frames (nothing left to keep tracking)
         if self._jump:

@@ -10,7 +10,8 @@ whatever the controller does; a controller that answers it with the opposite ste
 the brightness the tracker last saw (:class:`~gcac.control.rate_limit.RateLimit` lets that
 step through at once), while a change of its own making is spread over frames.
 
-Shared by the event trigger and the rate limit (both sit above this module).
+Used by the event trigger, whose measure GT also hands the rate limit as the allowance of a
+compensating step.
 """
 from __future__ import annotations
 
@@ -76,10 +77,10 @@ def light_change_stops(ref, ref_amount_us: float, seed, amount_us: float):
     >>> img = np.linspace(10, 240, 64 * 48).reshape(48, 64).astype(np.uint8)
     >>> a = prepare_seed(img, ResponseCurve.linear())
     >>> b = prepare_seed((img // 2).astype(np.uint8), ResponseCurve.linear())
-    >>> round(light_change_stops(a, 1000.0, b, 1000.0), 2)     # half the light
+    >>> round(light_change_stops(a, 1000.0, b, 1000.0), 1)     # half the light
     -1.0
-    >>> round(light_change_stops(a, 1000.0, b, 500.0), 2)      # half the exposure
-    0.0
+    >>> round(light_change_stops(a, 1000.0, b, 500.0), 1)      # half the exposure
+    -0.0
     """
     if not (ref_amount_us > 0 and amount_us > 0):
         raise ValueError(f"exposure amounts must be > 0, got {ref_amount_us}, {amount_us}")

@@ -68,6 +68,7 @@ class RateLimit:
         """Forget the goal."""
         self.goal: Command | None = None
         self._last: Command | None = None   # the last intermediate step commanded
+        self._reached: Command | None = None  # the goal last handed out as reached
 
     @property
     def pending(self) -> bool:
@@ -78,6 +79,15 @@ class RateLimit:
         """Drop the goal (a fallback took over)."""
         self.goal = None
         self._last = None
+        self._reached = None
+
+    def held_back(self, wanted: Command, sent: Command) -> None:
+        """The last step returned (``wanted``) was damped to ``sent`` by the caller: step on
+        from ``sent``, and keep the goal if ``wanted`` was the goal itself."""
+        if self.goal is None and self._reached == wanted:
+            self.goal = wanted
+        if self.goal is not None:
+            self._last = sent
 
     def limit(self, frame, command: Command, *, allowance_stops: float = 0.0) -> Command:
         """The next command towards ``command`` from ``frame``'s settings; ``command``
@@ -116,6 +126,7 @@ class RateLimit:
             reach = max(reach, abs(allowance_stops))
         if reach is None or abs(delta) <= reach * (1 + 1e-9):
             self.goal = self._last = None
+            self._reached = goal
             return goal
         f = reach / abs(delta)
         exposure_us = t0 * (goal.exposure_us / t0) ** f

@@ -26,7 +26,9 @@ class TController(GTController):
     saturation_cap, black_cap, max_stops_per_step : float or None
         As GT's, default None (off): T stays the published controller.
     reoptimize : {"event", "always"}
-        As GT's, default ``"always"`` (the published loop).
+        As GT's, default ``"always"`` (the published loop). T shares GT's other defaults,
+        among them ``hysteresis=0`` (the ICRA 2018 controller has no hold margin) and the
+        1-stop adaptive calibration probe (applied at once: T has no rate limit).
     motion_blur : bool
         As GT's, default False.
     **kwargs
