@@ -28,7 +28,7 @@ from clip_cap import PROCEDURAL, RESULTS, machine, phase_tables  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from gcac.evaluate.bench import REAL_SCENES  # noqa: E402
+from gcac.evaluate.bench import LIGHT_CHANGES, REAL_SCENES  # noqa: E402
 
 STEM = "stable_gt"
 #: GT before issue 13's trigger / rate limit / short probe (the clip caps stay).
@@ -43,9 +43,8 @@ def parse_variant(text: str):
     return _PARSE(ALIASES.get(text, text))
 
 
-#: Scenes whose light changes during the run (the issue's ">= 1.2x AE inliers" set) and the
-#: window / sun scenes (its saturation target).
-LIGHT_CHANGES = ("cloud", "lights", "entrance", "dusk", "corridor", "sunset", "tunnel")
+#: The window / sun scenes (issue 13's saturation target); the light-change scenes (its
+#: ">= 1.2x AE inliers" set) are gcac.evaluate.bench.LIGHT_CHANGES.
 WINDOW_SUN = ("office", "sunset", "sunrise", "entrance")
 
 

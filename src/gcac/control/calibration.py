@@ -6,9 +6,9 @@ Two frames at the same gain and different exposures, intensities paired by quant
 usable levels); by default (``"adaptive"``) the current frame is paired with one ``probe_stops``
 (default 1) toward mid-grey, which keeps most levels unclipped in both. Targets are snapped to
 the camera's increments (what it will really be sent). A fit that fails, or a camera that
-does not apply the calibration exposures within ``settle_frames + 4`` frames of making no
-progress towards them (a rate-limited controller approaches the probe in steps), falls
-back to a linear response: the controller never locks up waiting.
+does not apply the calibration exposures within ``settle_frames + 4`` frames (not counting
+the frames a rate-limited controller is still stepping towards them), falls back to a
+linear response: the controller never locks up waiting.
 """
 from __future__ import annotations
 
@@ -69,7 +69,6 @@ class OnlineCalibration:
         self._frames: list = []
         self._targets: tuple = ()
         self._wait = 0
-        self._off = None        # how far the last frame was from the wanted exposure, us
 
     def targets(self, frame, image, bits, bounds) -> tuple[float, float]:
         """The two exposures of the fit (us, at one gain), snapped to the camera's steps."""
@@ -119,14 +118,11 @@ class OnlineCalibration:
         if not self._targets:
             self._targets = self.targets(frame, image, bits, bounds)
         want = self._targets[len(self._frames)]
-        off = abs(frame.exposure_us - want)
-        if off <= 0.02 * want + 1.0:
+        if abs(frame.exposure_us - want) <= 0.02 * want + 1.0:
             self._frames.append((image, float(frame.exposure_us), float(frame.gain_db), bits))
-            self._wait, self._off = 0, None
-        elif self._off is not None and off < 0.99 * self._off:
-            self._wait, self._off = 0, off      # closing in (a rate-limited approach)
+            self._wait = 0
         elif not approaching:
-            self._wait, self._off = self._wait + 1, off
+            self._wait += 1
         if len(self._frames) == 2:
             (ia, ta, ga, bits_a), (ib, tb, gb, _) = self._frames
             self.reset()

@@ -414,12 +414,8 @@ class GTController(ControllerBase):
         self.trigger.remember(seed, t0, g0, self.bounds.clip(command), spread)
         # the compensation of a light change the tracker already saw passes at once, and so
         # does the first decision after clipped frames (nothing left to keep tracking)
-        if self._jump:
-            self._jump = False
-            return self.rate.limit(frame, command, allowance_stops=math.copysign(
-                math.inf, math.log(exposure_amount_us(command.exposure_us, command.gain_db)
-                                   / exposure_amount_us(t0, g0)) or 1.0))
-        return self.rate.limit(frame, command,
+        jump, self._jump = self._jump, False
+        return self.rate.limit(frame, command, jump=jump,
                                allowance_stops=-light if light is not None else 0.0)
 
     def _seeds(self, here, current_value: float) -> list:

@@ -50,9 +50,7 @@ class ClipGuard:
     def is_clipped(self, seed) -> bool:
         """True when more than ``clipped_fraction`` of ``seed`` is black or white (nothing
         left to track), not merely more than ``white_guard`` saturated."""
-        dark = float(np.mean(seed.image <= BLACK_LEVEL))
-        white = float(np.mean(seed.saturated))
-        return dark > self.clipped_fraction or white > self.clipped_fraction
+        return max(_fractions(seed)) > self.clipped_fraction
 
     def step(self, seed) -> tuple[float, str] | None:
         """``(factor, note)`` for the exposure amount when ``seed`` is too clipped, else None.
@@ -63,8 +61,7 @@ class ClipGuard:
             The prepared frame (:func:`gcac.synthesis.prepare_seed`): ``image`` (h, w) in
             [0, 1] and its ``saturated`` mask.
         """
-        dark = float(np.mean(seed.image <= BLACK_LEVEL))
-        white = float(np.mean(seed.saturated))
+        dark, white = _fractions(seed)
         if not (dark > self.clipped_fraction
                 or white > min(self.white_guard, self.clipped_fraction)):
             return None
@@ -77,3 +74,8 @@ class ClipGuard:
         note = (f"fallback: {100 * max(dark, white):.0f} % of pixels "
                 f"{'black' if factor > 1 else 'white'}; exposure amount x{factor:g}")
         return factor, note
+
+
+def _fractions(seed) -> tuple[float, float]:
+    """Fractions of ``seed``'s pixels that are black (<= BLACK_LEVEL) and saturated."""
+    return float(np.mean(seed.image <= BLACK_LEVEL)), float(np.mean(seed.saturated))

@@ -12,7 +12,7 @@ most that size, one per frame (the *goal* is kept; later frames step on towards 
 log-linearly in exposure and gain. Two cases jump at once:
 
 - the frame is **clipped** (the clip guard acts: nothing to track anyway), and the first
-  decision after clipped frames (the caller passes an unlimited allowance);
+  decision after clipped frames (``jump=True``);
 - the **scene's light** jumped by at least ``jump_stops``
   (:func:`~gcac.control.light_change.light_change_stops`): a step the trackers do not
   survive (at 0.5 stop the median KLT track survival is 0.6-0.7) has already happened, and
@@ -89,9 +89,10 @@ class RateLimit:
         if self.goal is not None:
             self._last = sent
 
-    def limit(self, frame, command: Command, *, allowance_stops: float = 0.0) -> Command:
+    def limit(self, frame, command: Command, *, allowance_stops: float = 0.0,
+              jump: bool = False) -> Command:
         """The next command towards ``command`` from ``frame``'s settings; ``command``
-        becomes the goal.
+        becomes the goal (``jump``: it is returned at once, as after clipped frames).
 
         Parameters
         ----------
@@ -102,7 +103,13 @@ class RateLimit:
         allowance_stops : float
             A step of up to this many stops in the direction of its sign passes at once
             (the compensation of a measured light change: + brighter, - darker).
+        jump : bool
+            No limit for this decision.
         """
+        if jump:
+            self.goal = self._last = None
+            self._reached = command
+            return command
         self.goal = command
         return self.step(frame, allowance_stops=allowance_stops)
 
