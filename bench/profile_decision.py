@@ -76,9 +76,12 @@ STAGES = (
      "evaluation"),
     ("kernel: entropy map", "gcac.metrics._entropy_numba", "entropy_map", "evaluation"),
     ("kernel: combine (Sobel, sums)", "gcac.metrics._entropy_numba", "combine", "evaluation"),
-    ("fused evaluation (render + NEWG)", "gcac.metrics._newg_fused", "newg_lut",
+    ("LUT evaluation wrapper (ewg_terms_lut)", "gcac.metrics._lut_numba", "ewg_terms_lut",
      "evaluation"),
-    ("fused GP update", "gcac.gp._kernels", "add_candidate_row", "evaluation"),
+    ("kernel: table + render + entropy map", "gcac.metrics._lut_numba", "lut_entropy",
+     "evaluation"),
+    ("kernel: GP add_point", "gcac.gp._kernels", "add_point", "evaluation"),
+    ("kernel: GP-MI argmax", "gcac.gp._kernels", "gpmi_argmax", "evaluation"),
 )
 
 

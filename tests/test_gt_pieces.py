@@ -219,7 +219,10 @@ def test_rendered_metric_is_the_registered_prepared_metric_of_the_render():
     timers = {"synthesis": 0.0, "metric": 0.0}
     newg = RenderedMetric("newg").scorer(seed, 4000.0, 0.0, timers)(8000.0, 6.0)
     assert newg == newg_prepared(img, predict_snr_db(6.0, level=0.18), saturated=mask)
-    assert timers["synthesis"] > 0 and timers["metric"] > 0
+    # the one-call LUT path (numba) renders inside the metric's kernel: its time is metric
+    from gcac._accel import kernels
+    fused = kernels("gcac.metrics._lut_numba") is not None
+    assert timers["metric"] > 0 and (timers["synthesis"] == 0) == fused
     ewg = RenderedMetric("ewg").scorer(seed, 4000.0, 0.0, timers)(8000.0, 6.0)
     assert ewg == ewg_prepared(img, saturated=mask)
     with pytest.raises(ValueError, match="metric"):

@@ -17,6 +17,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from gcac import _accel
+
 import gcac.metrics as M
 from gcac.metrics import _filters
 from gcac.metrics._filters import _local_entropy_cv, local_entropy, numba_kernels
@@ -211,14 +213,13 @@ def _broken_kernels():
 def test_failed_numba_falls_back_and_is_remembered(monkeypatch, failure):
     import gcac.metrics as package
     monkeypatch.delenv("GCAC_NO_NUMBA", raising=False)
-    monkeypatch.setitem(_filters._NUMBA, "module", None)
-    monkeypatch.setitem(_filters._NUMBA, "failed", False)
+    monkeypatch.delitem(_accel._LOADED, "gcac.metrics._entropy_numba", raising=False)
     monkeypatch.delattr(package, "_entropy_numba", raising=False)
     # None in sys.modules: the import fails as with numba missing; or a compile error
     monkeypatch.setitem(sys.modules, "gcac.metrics._entropy_numba",
                         None if failure == "import" else _broken_kernels())
     assert numba_kernels() is None
-    assert _filters._NUMBA["failed"] is True
+    assert _accel._LOADED["gcac.metrics._entropy_numba"] is None   # the failure remembered
     monkeypatch.delitem(sys.modules, "gcac.metrics._entropy_numba")
     assert numba_kernels() is None  # remembered: no retry in this process
     gray = np.random.default_rng(4).random((10, 10), dtype=np.float32)

@@ -16,6 +16,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from ._accel import kernels
+
 __all__ = ["check_image", "to_gray", "to_float", "downsample", "prepare", "full_scale", "ACCEPTED"]
 
 ACCEPTED = ("accepted: 2-D (H, W) or 3-channel (H, W, 3) arrays of uint8, uint16 "
@@ -122,6 +124,12 @@ def downsample(image: np.ndarray, max_side: int | None) -> np.ndarray:
         return image
     scale = max_side / side
     size = (max(1, int(round(w * scale))), max(1, int(round(h * scale))))
+    factor = w // size[0]
+    if (image.dtype == np.uint8 and image.ndim == 2 and factor in (4, 8)
+            and size[0] * factor == w and size[1] * factor == h):
+        fast = kernels("gcac._downsample_numba")   # OpenCV's f = 4 / 8 path is scalar
+        if fast is not None:
+            return fast.area_mean_u8(image, factor)
     if image.dtype == np.float64 or image.dtype == np.float16:
         image = image.astype(np.float32)
     return cv2.resize(image, size, interpolation=cv2.INTER_AREA)

@@ -51,8 +51,25 @@ class Acquisition:
     def chosen(self, posterior, index: int) -> None:
         """Candidate ``index`` was chosen (called before its evaluation)."""
 
+    def argmax(self, posterior, taken: np.ndarray) -> tuple[int, float]:
+        """``(index, score)`` of the best candidate not ``taken`` (bool, shape (c,)): the
+        first maximum of :meth:`scores` (a NaN wins, as in ``np.argmax``); ``score`` is
+        ``-inf`` when every candidate is taken."""
+        score = self.scores(posterior)
+        score[taken] = -np.inf
+        i = int(np.argmax(score))
+        return i, float(score[i])
+
     def __repr__(self) -> str:
         return f"{type(self).__name__}()"
+
+
+def _fast(posterior):
+    """The numba kernels when ``posterior`` is a GaussianProcess with candidates (the
+    model looked them up once)."""
+    if getattr(posterior, "_Cs", None) is None:
+        return None
+    return getattr(posterior, "_fast", None)
 
 
 class MaxVariance(Acquisition):
@@ -62,6 +79,13 @@ class MaxVariance(Acquisition):
 
     def scores(self, posterior) -> np.ndarray:
         return posterior.var.copy()
+
+    def argmax(self, posterior, taken: np.ndarray) -> tuple[int, float]:
+        fast = _fast(posterior)
+        if fast is None:
+            return super().argmax(posterior, taken)
+        i, score = fast.max_variance_argmax(posterior.var, taken)
+        return (0, -math.inf) if i < 0 else (int(i), float(score))
 
 
 class GPMI(Acquisition):
@@ -103,6 +127,15 @@ class GPMI(Acquisition):
 
     def chosen(self, posterior, index: int) -> None:
         self.gamma += float(posterior.var[index])
+
+    def argmax(self, posterior, taken: np.ndarray) -> tuple[int, float]:
+        fast = _fast(posterior)
+        if fast is None:
+            return super().argmax(posterior, taken)
+        i, score = fast.gpmi_argmax(posterior._my, posterior._m1, posterior.offset,
+                                    posterior.scale, posterior.var, self.gamma,
+                                    self._alpha_sqrt, taken)
+        return (0, -math.inf) if i < 0 else (int(i), float(score))
 
     def __repr__(self) -> str:
         return f"GPMI(alpha={self.alpha!r})"

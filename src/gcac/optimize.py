@@ -245,7 +245,7 @@ def maximize(objective: Callable[[float, float], float], *, seeds=(), hyper: Hyp
     run = _Run(objective, n_max)
     best_seed = run.add_seeds(gp, seed_list)
     stop = run.loop(gp, acq, cand, var_tol * hyper.signal_var, box if continuous else None)
-    max_var = float(gp.var.max()) / hyper.signal_var
+    max_var = gp.max_var / hyper.signal_var
     points, values = gp.X, gp.y
     if run.ok_calls == 0 and run.calls > 0:
         stop = "all_failed"
@@ -340,14 +340,12 @@ class _Run:
         """Acquire, evaluate, add until a stop rule fires -> the stop reason."""
         taken = np.zeros(cand.shape[0], dtype=bool)
         while True:
-            if float(gp.var.max()) < var_floor:
+            if gp.max_var < var_floor:
                 return "var_tol"
             if self.calls >= self.n_max:
                 return "budget"
-            score = acq.scores(gp)
-            score[taken] = -np.inf
-            i = int(np.argmax(score))
-            if not np.isfinite(score[i]):
+            i, best = acq.argmax(gp, taken)
+            if not math.isfinite(best):
                 return "candidates_exhausted"
             taken[i] = True
             pt = (float(cand[i, 0]), float(cand[i, 1]))

@@ -32,6 +32,7 @@ lookup path serves them.
 from __future__ import annotations
 
 import math
+from functools import cached_property
 
 import cv2
 import numpy as np
@@ -116,12 +117,23 @@ class Seed:
         self.inverse_table = curve.lut(bits)
         self._forward_x = curve.exposure
         self._forward_y = curve.intensity
-        self.image = codes.astype(np.float32) * np.float32(1.0 / full)
-        self.linear = self.inverse_table.astype(np.float32).take(codes)
+        self._full = full
         self.saturated = codes >= self.sat_code
         self._any_saturated = bool(self.saturated.any())
-        self.mean = float(self.image.mean())
         self._is8 = codes.dtype == np.uint8
+
+    # image, linear and mean are computed on first use: a decision renders from the codes
+    @cached_property
+    def image(self) -> np.ndarray:
+        return self.codes.astype(np.float32) * np.float32(1.0 / self._full)
+
+    @cached_property
+    def linear(self) -> np.ndarray:
+        return self.inverse_table.astype(np.float32).take(self.codes)
+
+    @cached_property
+    def mean(self) -> float:
+        return float(self.image.mean())
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -174,8 +186,12 @@ class Seed:
         render = getattr(self, attr)
         k = exposure_ratio(seed_exposure_us, seed_gain_db, exposure_us, gain_db)
         out = render(k, exposure_us, gain_db, seed_exposure_us, seed_gain_db, f_n)
-        unknown = self.saturated if (k < 1.0 and self._any_saturated) else None
-        return out, unknown
+        return out, self.unknown(k)
+
+    def unknown(self, k: float):
+        """The pixels a render at exposure ratio ``k`` cannot predict: the seed-saturated
+        ones when ``k < 1`` (bool (h, w)), else None."""
+        return self.saturated if (k < 1.0 and self._any_saturated) else None
 
     def _render_lut(self, k, *_) -> np.ndarray:
         """SPEC 2: one lookup ``T_k[z]`` per pixel."""

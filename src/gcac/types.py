@@ -168,6 +168,12 @@ class Bounds:
     def from_unit(self, u, v, *, log_exposure: bool = False):
         """Inverse of :meth:`to_unit`: ``(exposure_us, gain_db)`` from ``(u, v)``
         (ValueError for non-finite ``u`` or ``v``)."""
+        if type(u) is float and type(v) is float and not log_exposure:
+            # the optimizer's scalar call (16 a decision): the same IEEE arithmetic as below
+            if not (math.isfinite(u) and math.isfinite(v)):
+                raise ValueError(f"from_unit needs finite (u, v), got {u!r}, {v!r}")
+            return (self.exposure_us_min + u * (self.exposure_us_max - self.exposure_us_min),
+                    self.gain_db_min + v * (self.gain_db_max - self.gain_db_min))
         u = np.asarray(u, dtype=float)
         if not (np.all(np.isfinite(u)) and np.all(np.isfinite(np.asarray(v, dtype=float)))):
             raise ValueError(f"from_unit needs finite (u, v), got {u!r}, {v!r}")

@@ -96,6 +96,10 @@ class MotionBlur:
         """Blur length of an exposure, seed pixels."""
         return self.rate_px_s * exposure_us * 1e-6 if self.enabled else 0.0
 
+    def sharp(self, exposure_us: float) -> bool:
+        """True when an exposure of ``exposure_us`` gets no blur (below ``min_px``)."""
+        return self.length_px(exposure_us) < self.min_px
+
     def apply(self, image: np.ndarray, exposure_us: float) -> np.ndarray:
         """``image`` (a render, seed size) blurred as an exposure of ``exposure_us`` would
         be at the current rate (unchanged below ``min_px``)."""

@@ -188,6 +188,10 @@ class GTController(ControllerBase):
         Curve model of :func:`gcac.response.fit_online`.
     probe_stops : float
         Distance of the adaptive calibration's probe frame, stops (default 1).
+    threads : int
+        Threads of one evaluation (>= 1; :class:`~gcac.control.objective.RenderedMetric`):
+        2 uses a second core for the local entropy (same decisions,
+        bench/results/control.md); default 1, the core beside SLAM left free.
     **kwargs
         ControllerBase options (bounds, settle_frames, max_step_stops, max_step_db).
 
@@ -214,14 +218,15 @@ class GTController(ControllerBase):
                  jump_stops: float = 0.5, motion_blur: bool = True,
                  white_guard_jumps: bool = True,
                  anchors=CORNERS[:3], calibration: str = "adaptive",
-                 online_model: str = "gamma", probe_stops: float = 1.0, **kwargs):
+                 online_model: str = "gamma", probe_stops: float = 1.0, threads: int = 1,
+                 **kwargs):
         from .. import acquisition as acquisitions
         from ..gp import HyperParams, load_hyperparams
         from ..response import ResponseCurve
         self.initial_curve = check_instance("curve", curve, ResponseCurve,
                                             "a gcac.response.ResponseCurve")
         self.objective = RenderedMetric(metric, sensor=sensor, snr=snr, snr_level=snr_level,
-                                        kappa=kappa, snr_ref=snr_ref)
+                                        kappa=kappa, snr_ref=snr_ref, threads=threads)
         self.synth_max_side = check_int("synth_max_side", synth_max_side, lo=8)
         self.hyper = (load_hyperparams() if check_instance(
             "hyper", hyper, HyperParams, "a gcac.gp.HyperParams") is None else hyper)
@@ -251,9 +256,9 @@ class GTController(ControllerBase):
         return ExposureGainBox(self.bounds, log_exposure=self.log_exposure)
 
     # -- the pieces' options under their option names (read-only) -----------------------
-    metric, sensor, snr, snr_level, kappa, snr_ref = (
+    metric, sensor, snr, snr_level, kappa, snr_ref, threads = (
         _option("objective", n) for n in ("metric", "sensor", "snr", "snr_level", "kappa",
-                                          "snr_ref"))
+                                          "snr_ref", "threads"))
     clipped_fraction, clipped_factor, white_guard = (
         _option("guard", n) for n in ("clipped_fraction", "clipped_factor", "white_guard"))
     refit_tol, refit_after = (_option("monitor", n) for n in ("refit_tol", "refit_after"))
@@ -346,7 +351,7 @@ class GTController(ControllerBase):
 
     def _blur(self):
         """The candidates' motion blur (None when off)."""
-        return self.blur.apply if self.blur.enabled else None
+        return self.blur if self.blur.enabled else None
 
     def _calibrate(self, frame: Frame, image, bits, record: StepRecord) -> Command:
         step = self.calibrator.step(frame, image, bits, bounds=self.bounds,

@@ -7,19 +7,40 @@ photon SNR from the candidate's exposure and the seed's level.
 """
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
 
 from .. import metrics
+from .._accel import kernels
+from ..metrics._filters import SIGMA_H_MIN
+from ..metrics.ewg import DEFAULTS as _EWG
+from ..metrics.newg import newg_from_terms
 from ..noise import IMX174, SensorModel, predict_snr_db
-from ._options import check_choice, check_instance, check_number
+from ..synthesis import exposure_ratio
+from ._options import check_choice, check_instance, check_int, check_number
 
 __all__ = ["RenderedMetric", "SNR_DEFINITIONS"]
 
 #: Accepted ``snr`` values (SPEC 1).
 SNR_DEFINITIONS = ("iso", "photon")
 _CACHE_SIZE = 4096
+#: ewg_terms_lut's positional EWG parameters: the SPEC 1 defaults the metrics use.
+_EWG_ARGS = (_EWG["bins"], _EWG["window"], _EWG["h_sat"], _EWG["alpha"], _EWG["tau"],
+             SIGMA_H_MIN)
+
+
+def _ratio(t0, g0, log_t0, exposure_us, gain_db) -> float:
+    """:func:`gcac.synthesis.exposure_ratio` with the seed's log10 exposure precomputed
+    (the same operations, so the same bits); anything unusual goes through it."""
+    if (log_t0 is not None and type(exposure_us) is float and type(gain_db) is float
+            and exposure_us > 0 and math.isfinite(exposure_us) and math.isfinite(gain_db)
+            and math.isfinite(g0)):
+        log10_k = math.log10(exposure_us) - log_t0 + (gain_db - g0) / 20.0
+        if -300.0 < log10_k < 300.0:
+            return 10.0 ** log10_k
+    return exposure_ratio(t0, g0, exposure_us, gain_db)
 
 
 class RenderedMetric:
@@ -37,6 +58,9 @@ class RenderedMetric:
         Output level of the ISO SNR, fraction of full scale in (0, 1).
     kappa, snr_ref : float
         NEWG's weights (> 0; SPEC 1).
+    threads : int
+        Threads of one evaluation (>= 1): 2 runs the local entropy of an 8-bit seed's
+        renders in two row bands (numba's pool; the same values). Default 1.
 
     Raises
     ------
@@ -45,7 +69,8 @@ class RenderedMetric:
     """
 
     def __init__(self, metric: str = "newg", *, sensor=None, snr: str = "iso",
-                 snr_level: float = 0.18, kappa: float = 5.0, snr_ref: float = 20.0):
+                 snr_level: float = 0.18, kappa: float = 5.0, snr_ref: float = 20.0,
+                 threads: int = 1):
         self.metric = check_choice("metric", metric, metrics.PREPARED_METRIC_METHODS)
         self._fn, self._noise_aware = metrics.PREPARED_METRIC_METHODS[metric]
         self.sensor = IMX174 if check_instance("sensor", sensor, SensorModel,
@@ -55,6 +80,7 @@ class RenderedMetric:
                                       hi_open=True)
         self.kappa = check_number("kappa", kappa, lo=0, lo_open=True)
         self.snr_ref = check_number("snr_ref", snr_ref, lo=0, lo_open=True)
+        self.threads = check_int("threads", threads, lo=1)
         self.reset()
 
     def reset(self) -> None:
@@ -64,19 +90,36 @@ class RenderedMetric:
     def scorer(self, seed, t0: float, g0: float, timers: dict, *, blur=None):
         """``score(exposure_us, gain_db) -> metric`` of ``seed`` (captured at ``t0`` us,
         ``g0`` dB) rendered there; adds render and metric time (s) to
-        ``timers["synthesis"]`` and ``timers["metric"]``. ``blur(image, exposure_us)``,
-        when given, is applied to each render first (the candidate's motion blur,
-        :class:`~gcac.control.blur.MotionBlur`; counted as synthesis time)."""
+        ``timers["synthesis"]`` and ``timers["metric"]``. ``blur``, when given (a
+        :class:`~gcac.control.blur.MotionBlur`), blurs each render by the candidate's
+        motion first (counted as synthesis time).
+
+        An 8-bit seed whose candidate gets no blur is rendered and scored in one kernel
+        call (:func:`gcac.metrics._lut_numba.ewg_terms_lut`, the same values; its time
+        counts as metric time) when numba is available."""
         seed_level = None
         if self._noise_aware and self.snr == "photon":
             seed_level = float(np.mean(seed.linear))
         fn, noise_aware = self._fn, self._noise_aware
+        log_t0 = math.log10(t0) if (isinstance(t0, float) and math.isfinite(t0)
+                                    and t0 > 0) else None
+        lut = (kernels("gcac.metrics._lut_numba") if seed.codes.dtype == np.uint8
+               and self.metric in ("newg", "ewg") else None)
 
         def score(exposure_us: float, gain_db: float) -> float:
             ts = time.perf_counter()
+            if lut is not None and (blur is None or blur.sharp(exposure_us)):
+                k = _ratio(t0, g0, log_t0, exposure_us, gain_db)
+                g_t, e_bar = lut.ewg_terms_lut(seed, k, seed.unknown(k), *_EWG_ARGS,
+                                                threads=self.threads)
+                value = g_t if not noise_aware else newg_from_terms(
+                    g_t, e_bar, self._snr_db(exposure_us, gain_db, t0, g0, seed_level),
+                    kappa=self.kappa, snr_ref=self.snr_ref)
+                timers["metric"] += time.perf_counter() - ts
+                return float(value)
             img, mask = seed.render(exposure_us, gain_db, seed_exposure_us=t0, seed_gain_db=g0)
             if blur is not None:
-                img = blur(img, exposure_us)
+                img = blur.apply(img, exposure_us)
             tm = time.perf_counter()
             if noise_aware:
                 value = fn(img, self._snr_db(exposure_us, gain_db, t0, g0, seed_level),

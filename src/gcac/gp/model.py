@@ -36,7 +36,13 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from .._accel import kernels
+
 __all__ = ["HyperParams", "GaussianProcess", "se_kernel"]
+
+#: Stand-ins for the candidate arrays of a model without candidates (numba's add_point).
+_NO_CANDIDATES = (np.zeros((1, 1)), np.zeros((1, 2)), np.zeros(1), np.zeros(1), np.zeros(1),
+                  np.zeros(1))
 
 
 def _check_positive(name: str, value) -> float:
@@ -199,6 +205,8 @@ class GaussianProcess:
             self._m1 = np.zeros(c)           # V^T L^-1 1
         self._sum = 0.0
         self._sumsq = 0.0
+        self._max_var = None                 # max of _var, when known (numba's add)
+        self._fast = kernels("gcac.gp._kernels")   # looked up once per model
 
     # -- state ---------------------------------------------------------------------
     @property
@@ -235,6 +243,14 @@ class GaussianProcess:
         points may be a round-off below zero."""
         self._need_candidates()
         return self._var
+
+    @property
+    def max_var(self) -> float:
+        """``max(var)`` over the candidates (standardised units)."""
+        self._need_candidates()
+        if self._max_var is None:
+            self._max_var = float(self._var.max())
+        return self._max_var
 
     @property
     def mean(self) -> np.ndarray:
@@ -306,6 +322,10 @@ class GaussianProcess:
         n = self.n
         if n == self._y.shape[0]:
             self._grow()
+        self._max_var = None
+        if self._fast is not None:
+            self._add_fast(self._fast, n, xs, y, index)
+            return
         if index is not None and n:
             l = self._V[:n, index]
         elif n:
@@ -342,6 +362,24 @@ class GaussianProcess:
             self._var -= row * row          # rank-one downdate (>= -1e-15 by round-off)
             self._my += wn * row
             self._m1 += w1n * row
+        self._sum += y
+        self._sumsq += y * y
+        self.n = n + 1
+
+    def _add_fast(self, fast, n: int, xs, y: float, index) -> None:
+        """:meth:`add` by one numba call (:func:`gcac.gp._kernels.add_point`)."""
+        has = self._Cs is not None
+        cand = (self._V, self._Cs, self._kc0, self._var, self._my, self._m1) if has else \
+            _NO_CANDIDATES
+        jitter, top = fast.add_point(self._Xs, self._L, self._Linv, self._w, self._w1, n,
+                                     float(xs[0]), float(xs[1]), y, self.signal_var,
+                                     self.noise_var, self._min_pivot, *cand,
+                                     -1 if index is None else int(index), has)
+        if jitter:
+            self.n_jitter += 1
+        if has:
+            self._max_var = top
+        self._y[n] = y
         self._sum += y
         self._sumsq += y * y
         self.n = n + 1

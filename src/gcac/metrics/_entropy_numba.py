@@ -34,8 +34,8 @@ import cv2
 import numba
 import numpy as np
 
-__all__ = ["local_entropy", "ewg_terms", "warmup", "entropy_map", "combine", "tables",
-           "SHIFT"]
+__all__ = ["local_entropy", "ewg_terms", "warmup", "entropy_map", "entropy_map_parallel",
+           "combine", "tables", "lut_table", "lut_entropy", "lut_entropy_parallel", "SHIFT"]
 
 #: Fixed-point scale of ``c log2 c`` in :func:`entropy_map`: 2^SHIFT.
 SHIFT = 32
@@ -361,10 +361,49 @@ def entropy_map(gray, bins_f, bins, r, up, down, t_n, scale, saturated, has_satu
     uint8, ``cols`` (W + 2r) int64 and ``hist`` (8, 256) int32 are scratch.
     ``saturated`` (H, W) bool is read only when ``has_saturated``.
     """
-    h, w = gray.shape
-    ww = 2 * r + 1
     _quantize_padded(gray, bins_f, bins, r, qp, cols)
-    start = 0
+    h, w = gray.shape
+    entropy_rows(qp, 0, h, w, bins, r, up, down, t_n, scale, hist, out)
+    return _finish(out, saturated, has_saturated)
+
+
+@numba.njit(**_JIT)
+def _finish(out, saturated, has_saturated):
+    """Force ``H = 0`` on saturated pixels; ``(sum H, sum H^2)``."""
+    if has_saturated:
+        h, w = out.shape
+        for y in range(h):
+            for x in range(w):
+                if saturated[y, x]:
+                    out[y, x] = 0.0
+    return _sums(out)
+
+
+@numba.njit(parallel=True, **_JIT)
+def entropy_map_parallel(gray, bins_f, bins, r, up, down, t_n, scale, saturated,
+                         has_saturated, qp, cols, hists, out):
+    """:func:`entropy_map` with its rows in ``hists.shape[0]`` bands run in parallel
+    (``hists`` (bands, 8, 256) int32: one histogram set per band). The same ``H`` to
+    the bit (each pixel's ``S`` is exact)."""
+    _quantize_padded(gray, bins_f, bins, r, qp, cols)
+    h, w = gray.shape
+    bands = hists.shape[0]
+    step = -(-h // bands)
+    step = -(-step // 8) * 8                     # bands of whole 8-row blocks
+    for b in numba.prange(bands):
+        y0 = b * step
+        y1 = min(h, y0 + step)
+        if y0 < y1:
+            entropy_rows(qp, y0, y1, w, bins, r, up, down, t_n, scale, hists[b], out)
+    return _finish(out, saturated, has_saturated)
+
+
+@numba.njit(**_JIT)
+def entropy_rows(qp, y_begin, y_end, w, bins, r, up, down, t_n, scale, hist, out):
+    """Rows ``y_begin .. y_end - 1`` of :func:`entropy_map` from the padded bins ``qp``."""
+    h = y_end
+    ww = 2 * r + 1
+    start = y_begin
     if r == 2:
         while start + 8 <= h:
             _band8(qp, start, w, up, down, t_n, scale, hist, out)
@@ -494,12 +533,6 @@ def entropy_map(gray, bins_f, bins, r, up, down, t_n, scale, saturated, has_satu
                 out[y1, x] = (t_n - s1) * scale
                 out[y2, x] = (t_n - s2) * scale
                 out[y3, x] = (t_n - s3) * scale
-    if has_saturated:
-        for y in range(h):
-            for x in range(w):
-                if saturated[y, x]:
-                    out[y, x] = 0.0
-    return _sums(out)
 
 
 @numba.njit(fastmath=True, **_JIT)
@@ -588,3 +621,106 @@ def combine(gray, entropy, phi, h_sat, alpha, tau):
                     last_pi = math.tanh((alpha * np.float64(hv) - tau) * 0.5)
                 penalty += last_pi * np.float64(prow[x])
     return sum_e, sum_p, sum_pe, penalty
+
+
+# -- a look-up-table render, rendered and mapped in one call (gcac.metrics._lut_numba) --
+
+@numba.njit(**_JIT)
+def lut_table(inverse, k, fx, fy, sat_code, out):
+    """``out[z] = float32(interp(min(inverse[z] k, 1), fx, fy))`` as ``np.interp``; codes
+    from ``sat_code`` on get 1 when ``k >= 1``, else the darkened saturation level."""
+    n = fx.shape[0]
+    last = fx[n - 1]
+    for c in range(inverse.shape[0]):
+        x = inverse[c] * k
+        if x > 1.0:
+            x = 1.0
+        if x < fx[0]:
+            v = fy[0]
+        elif x > last:
+            v = fy[n - 1]
+        elif x == last:
+            v = fy[n - 1]
+        else:
+            lo = 0
+            hi = n - 1
+            while hi - lo > 1:                 # largest j with fx[j] <= x
+                mid = (lo + hi) >> 1
+                if fx[mid] <= x:
+                    lo = mid
+                else:
+                    hi = mid
+            if fx[lo] == x:
+                v = fy[lo]
+            else:
+                slope = (fy[lo + 1] - fy[lo]) / (fx[lo + 1] - fx[lo])
+                v = slope * (x - fx[lo]) + fy[lo]
+        out[c] = np.float32(v)
+    if k >= 1.0:
+        for c in range(sat_code, out.shape[0]):
+            out[c] = 1.0
+    else:
+        s = out[sat_code]
+        for c in range(sat_code, out.shape[0]):
+            out[c] = s
+
+
+@numba.njit(**_JIT)
+def lut_entropy(codes, inverse, k, fx, fy, sat_code, table, image, bins_f, bins, r, up, down,
+                t_n, scale, saturated, has_saturated, qp, cols, hist, entropy, phi, sigma_min):
+    """Table, render ``image = table[codes]``, :func:`entropy_map` of it and the exponent
+    of the Gaussian weight (:func:`gauss_exponent`) in one call; returns ``(sum H,
+    sum H^2, exp needed)``."""
+    lut_table(inverse, k, fx, fy, sat_code, table)
+    h, w = codes.shape
+    for y in range(h):
+        src = codes[y]
+        dst = image[y]
+        for x in range(w):
+            dst[x] = table[src[x]]
+    total, total_sq = entropy_map(image, bins_f, bins, r, up, down, t_n, scale, saturated,
+                                  has_saturated, qp, cols, hist, entropy)
+    return total, total_sq, gauss_exponent(entropy, total, total_sq, sigma_min, phi)
+
+
+@numba.njit(**_JIT)
+def lut_entropy_parallel(codes, inverse, k, fx, fy, sat_code, table, image, bins_f, bins, r,
+                         up, down, t_n, scale, saturated, has_saturated, qp, cols, hists,
+                         entropy, phi, sigma_min):
+    """:func:`lut_entropy` with the entropy rows in ``hists.shape[0]`` parallel bands
+    (:func:`~gcac.metrics._entropy_numba.entropy_map_parallel`; the same values to the
+    bit). Not itself ``parallel=True``: numba runs a parallel function called from a
+    parallel one serially (measured: no speed-up)."""
+    lut_table(inverse, k, fx, fy, sat_code, table)
+    h, w = codes.shape
+    for y in range(h):
+        src = codes[y]
+        dst = image[y]
+        for x in range(w):
+            dst[x] = table[src[x]]
+    total, total_sq = entropy_map_parallel(image, bins_f, bins, r, up, down, t_n, scale,
+                                           saturated, has_saturated, qp, cols, hists, entropy)
+    return total, total_sq, gauss_exponent(entropy, total, total_sq, sigma_min, phi)
+
+
+@numba.njit(**_JIT)
+def gauss_exponent(entropy, total, total_sq, sigma_min, phi):
+    """``phi = -(H - mu)^2 / (2 sigma^2)`` in float32 as :func:`ewg_terms` computes it
+    with NumPy and ``cv2.multiply`` (``(scale * z) * z``: the same bits); ``phi = 1`` and
+    False (no exponential to take) when ``sigma < sigma_min``."""
+    h, w = entropy.shape
+    n = h * w
+    mu = total / n
+    sigma = math.sqrt(max(total_sq / n - mu * mu, 0.0))
+    if sigma < sigma_min:
+        phi[:] = 1.0
+        return False
+    m = np.float32(mu)
+    s = np.float32(-0.5 / (sigma * sigma))
+    for y in range(h):
+        src = entropy[y]
+        dst = phi[y]
+        for x in range(w):
+            z = src[x] - m
+            dst[x] = (s * z) * z
+    return True

@@ -27,13 +27,13 @@ use, never at import; if that fails the OpenCV path is used for the rest of the 
 """
 from __future__ import annotations
 
-import os
 import threading
-import warnings
 from functools import lru_cache
 
 import cv2
 import numpy as np
+
+from .._accel import kernels
 
 __all__ = ["gradient_energy", "quantize", "local_entropy", "entropy_weight", "activation",
            "numba_kernels", "SIGMA_H_MIN"]
@@ -43,32 +43,12 @@ SIGMA_H_MIN = 1e-6
 
 _BORDER = cv2.BORDER_REFLECT
 
-_NUMBA = {"module": None, "failed": False}
-
-
 def numba_kernels():
-    """The numba kernels module, or None for the OpenCV path.
-
-    None when ``GCAC_NO_NUMBA`` is set to anything but "" or "0" (checked on every
-    call, so tests and benchmarks can switch), when numba is not installed, or when
-    compiling the kernels failed once in this process (remembered; no retry). The
-    first successful call compiles the kernels (or loads them from the disk cache).
-    """
-    if os.environ.get("GCAC_NO_NUMBA", "0") not in ("", "0"):
-        return None
-    module = _NUMBA["module"]
-    if module is not None or _NUMBA["failed"]:
-        return module
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            from . import _entropy_numba as module
-            module.warmup()
-    except Exception:  # no numba, or it cannot compile here: the OpenCV path it is
-        _NUMBA["failed"] = True
-        return None
-    _NUMBA["module"] = module
-    return module
+    """The numba kernels module (:mod:`gcac.metrics._entropy_numba`), or None for the
+    OpenCV path (:func:`gcac._accel.kernels`: ``GCAC_NO_NUMBA`` set, numba missing, or
+    a compile failure remembered for the process). The first successful call compiles
+    the kernels (or loads them from the disk cache)."""
+    return kernels("gcac.metrics._entropy_numba")
 
 
 def gradient_energy(gray: np.ndarray, *, kernel: str = "sobel") -> np.ndarray:

@@ -19,7 +19,7 @@ from .._image import check_image, prepare
 from ..noise import estimate_snr_db
 from .ewg import check_params, ewg_details, ewg_terms
 
-__all__ = ["newg", "newg_prepared", "newg_details"]
+__all__ = ["newg", "newg_prepared", "newg_details", "newg_from_terms"]
 
 
 def newg_prepared(gray: np.ndarray, snr_db: float, *, kappa: float = 5.0,
@@ -44,6 +44,12 @@ def newg_prepared(gray: np.ndarray, snr_db: float, *, kappa: float = 5.0,
     float
     """
     g_t, e_bar = ewg_terms(gray, saturated=saturated, **params)
+    return newg_from_terms(g_t, e_bar, snr_db, kappa=kappa, snr_ref=snr_ref)
+
+
+def newg_from_terms(g_t: float, e_bar: float, snr_db: float, *, kappa: float = 5.0,
+                    snr_ref: float = 20.0) -> float:
+    """NEWG from EWG's terms: ``G_t - (1 - SNR_dB / SNR_ref) e_bar / kappa``."""
     return g_t - (1.0 - snr_db / snr_ref) * e_bar / kappa
 
 

@@ -1,0 +1,86 @@
+"""Fast path of the EWG terms of a look-up-table render ``table[codes]`` (GT's objective).
+
+A candidate of a GT decision is the 8-bit seed ``codes`` rendered through
+``T_k[z] = f(k f^-1(z))`` (:meth:`gcac.synthesis.Seed.table`). Here the table, the
+render and the local entropy run in one kernel call (:func:`lut_entropy`), then the
+Gaussian weight and the sums exactly as :func:`gcac.metrics._entropy_numba.ewg_terms`
+does, on the same buffers: the values are bit-identical to rendering with
+:meth:`~gcac.synthesis.Seed.render` and scoring with
+:func:`~gcac.metrics.newg.newg_prepared` (tests/test_fast_decision.py), without the
+~40 us of Python and NumPy calls between them per evaluation
+(bench/results/profile_before.md). ``np.interp`` is reproduced operation for operation
+(binary search, ``slope * (x - x_j) + y_j``), so the table is the same to the bit.
+"""
+from __future__ import annotations
+
+import threading
+
+import cv2
+import numpy as np
+
+from ._entropy_numba import (_workspace, combine, lut_entropy, lut_entropy_parallel,
+                             tables)
+
+__all__ = ["ewg_terms_lut", "warmup"]
+
+
+_NO_SATURATED = np.zeros((1, 1), np.bool_)
+
+
+def ewg_terms_lut(seed, k: float, saturated, bins: int, window: int, h_sat: float,
+                  alpha: float, tau: float, sigma_min: float,
+                  threads: int = 1) -> tuple[float, float]:
+    """``(G_t, e_bar)`` of ``seed`` (an 8-bit :class:`~gcac.synthesis.Seed`) rendered at
+    exposure ratio ``k`` (> 0); ``saturated`` (H, W) bool or None: pixels whose entropy
+    is forced to 0 (the render's unknown mask). ``threads >= 2`` runs the rows in that
+    many parallel bands (numba's thread pool; the same values)."""
+    up, down, t_n, scale = tables(bins, window)
+    codes = seed.codes
+    h, w = codes.shape
+    r = window // 2
+    qp, cols, hist, entropy, phi = _workspace(h, w, r)
+    image, table, hists = _render_buffers(h, w, threads)
+    has = saturated is not None
+    args = (codes, seed.inverse_table, float(k), seed._forward_x, seed._forward_y,
+            seed.sat_code, table, image, np.float32(bins), bins, r, up, down, t_n, scale,
+            saturated if has else _NO_SATURATED, has, qp, cols)
+    if threads > 1:
+        total, total_sq, weighted = lut_entropy_parallel(*args, hists, entropy, phi,
+                                                         float(sigma_min))
+    else:
+        total, total_sq, weighted = lut_entropy(*args, hist, entropy, phi, float(sigma_min))
+    if weighted:
+        cv2.exp(phi, dst=phi)         # OpenCV's SIMD exp (numba has none without SVML)
+    # the sums stay on one thread: in two bands they took 26.5 us against 27.8 (the
+    # parallel region's start-up eats the gain at 160x120)
+    sum_e, sum_p, sum_pe, penalty = combine(image, entropy, phi, float(h_sat), float(alpha),
+                                            float(tau))
+    e_bar = sum_e / (h * w)
+    return sum_pe / sum_p + penalty / sum_p * e_bar, e_bar
+
+
+_LOCAL = threading.local()
+
+
+def _render_buffers(h: int, w: int, threads: int):
+    """Per-thread scratch: the render (h, w) float32, the table (256,) float32 and one
+    histogram set per parallel band (threads, 8, 256) int32."""
+    key = (h, w, threads)
+    cached = getattr(_LOCAL, "buffers", None)
+    if cached is None or cached[0] != key:
+        cached = (key, (np.empty((h, w), np.float32), np.empty(256, np.float32),
+                        np.zeros((max(threads, 1), 8, 256), np.int32)))
+        _LOCAL.buffers = cached
+    return cached[1]
+
+
+def warmup() -> None:
+    """Compile (or load from the cache) the kernels for the types the callers pass."""
+    from ..response.curve import ResponseCurve
+    from ..synthesis import prepare_seed
+    seed = prepare_seed(np.arange(42, dtype=np.uint8).reshape(6, 7) * 6,
+                        ResponseCurve.linear())
+    ewg_terms_lut(seed, 1.5, None, 32, 5, 0.05, 16.0, 4.0, 1e-6)
+    ewg_terms_lut(seed, 0.5, seed.saturated, 32, 3, 0.05, 16.0, 4.0, 1e-6)
+    ewg_terms_lut(seed, 1.5, None, 32, 5, 0.05, 16.0, 4.0, 1e-6, threads=2)
+    ewg_terms_lut(seed, 0.5, seed.saturated, 32, 5, 0.05, 16.0, 4.0, 1e-6, threads=2)
