@@ -9,13 +9,17 @@ camera (``SimulatedCamera("office", seed=0)``, first frame, 5 ms / 0 dB): prepar
 previous decision -- count), GP-MI acquisition over the 39 x 13 grid, the decision.
 The controller gets a linear response (``curve=ResponseCurve.linear()``: no online
 calibration to time) and ``settle_frames=0``; the same frame is fed again and again, so
-every step is a decision warm-started from the previous one. Times come from the
+every step is a decision warm-started from the previous one (each frame gets a new
+stamp, 33 ms apart, so the motion estimate correlates consecutive frames as it does on a
+camera; before issue 16 the stamps were equal and it did not run). Times come from the
 controller's own ``StepRecord`` (synthesis incl. seed preparation, metric, GP, total).
 
 Variants, each in its own subprocess, one thread (``cv2.setNumThreads(1)``,
 ``*_NUM_THREADS=1``), all in the same run:
 
 - ``gcac GT, numba``: the default when numba is installed (``gcac[fast]``);
+- ``gcac GT, numba, two threads``: ``threads=2`` (the local entropy in two row bands),
+  ``NUMBA_NUM_THREADS=2``;
 - ``gcac GT, OpenCV``: ``GCAC_NO_NUMBA=1``;
 - ``straightforward``: the same decision written plainly in this script -- the same
   synthesis (:func:`gcac.synthesis.prepare_seed` and ``Seed.render``) and SNR
@@ -50,6 +54,8 @@ import numpy as np  # noqa: E402
 N_EVAL = 15
 VARIANTS = {
     "numba": ("gcac GT, numba (gcac[fast])", {}),
+    "threads2": ("gcac GT, numba, two threads (threads=2)",
+                 {"GCAC_BENCH_THREADS": "2", "NUMBA_NUM_THREADS": "2"}),
     "moving": ("gcac GT, numba, camera turning (every candidate rendered with its motion "
                "blur)", {"GCAC_BENCH_MOVING": "1"}),
     "opencv": ("gcac GT, OpenCV (GCAC_NO_NUMBA=1)", {"GCAC_NO_NUMBA": "1"}),
@@ -88,10 +94,13 @@ def run_gt(n_decisions: int, warmup: int) -> dict:
     # reoptimize="always": every step a decision (the default GT optimises on events only,
     # and the same frame fed again is none); a held frame is timed in gt_overheads
     ctrl = gcac.control.get("GT", curve=ResponseCurve.linear(), var_tol=0.0, settle_frames=0,
-                            reoptimize="always")
+                            reoptimize="always",
+                            threads=int(os.environ.get("GCAC_BENCH_THREADS", "1")))
     rows, first = [], None
     for i in range(warmup + n_decisions):
-        cmd = ctrl.step(frame)
+        # a new stamp each frame (33 ms apart), as from a camera: the motion estimate runs
+        cmd = ctrl.step(Frame(frame.image, frame.exposure_us, frame.gain_db,
+                              (i + 1) * 33_333_333, frame.bits, frame.meta))
         rec = ctrl.last_record
         if not rec.decided or rec.evaluations != N_EVAL:
             raise RuntimeError(f"decision {i} did not use the full budget: {rec}")
@@ -119,6 +128,9 @@ def gt_overheads(ctrl, frame) -> dict:
     from gcac.control.blur import MotionBlur
     from gcac.types import Frame
     from gcac.control.light_change import light_change_stops
+    from gcac._accel import kernels
+    lut = kernels("gcac.metrics._lut_numba")
+    threads = ctrl.threads
     seed = prepare_seed(frame.image, ctrl.curve, max_side=ctrl.synth_max_side)
     img, mask = seed.render(3000.0, 6.0, seed_exposure_us=frame.exposure_us,
                             seed_gain_db=frame.gain_db)
@@ -143,7 +155,8 @@ def gt_overheads(ctrl, frame) -> dict:
         # the reference's quantiles are kept from its decision; the frame's are new
         "light_change_ms": ms(lambda: (setattr(current, "_quantile_codes", None),
                                        light_change_stops(seed, 5000.0, current, 5000.0))),
-        "blur_update_ms": ms(lambda: blur.update(next(frames), seed, full_width=640)),
+        "blur_update_ms": ms(lambda: (blur.update(next(frames), seed, full_width=640),
+                                      blur.rate_px_s)),     # reading the rate correlates
         "blur_apply_ms": ms(lambda: _blurred(img)),
         "held_step_ms": ms(held_step),
         "prepare_seed_ms": ms(lambda: prepare_seed(frame.image, ctrl.curve,
@@ -151,6 +164,9 @@ def gt_overheads(ctrl, frame) -> dict:
         "render_ms": ms(lambda: seed.render(3000.0, 6.0, seed_exposure_us=frame.exposure_us,
                                             seed_gain_db=frame.gain_db)),
         "newg_prepared_ms": ms(lambda: newg_prepared(img, 30.0, saturated=mask)),
+        "lut_eval_ms": (ms(lambda: lut.ewg_terms_lut(seed, 0.6, seed.unknown(0.6), 32, 5, 0.05,
+                                                     16.0, 4.0, 1e-6, threads=threads))
+                        if lut is not None else float("nan")),
         "predict_snr_db_ms": ms(lambda: predict_snr_db(6.0, sensor=ctrl.sensor,
                                                        level=ctrl.snr_level)),
         "clipped_check_ms": ms(clipped_check),
@@ -320,7 +336,8 @@ def render(args, res) -> str:
                 f"{1e3 / r['total_ms']:.0f} |")
     p = PAPER
     out = ["# Control benchmark: one GT decision", "",
-           f"Machine: {machine()}; one thread (cv2.setNumThreads(1), *_NUM_THREADS=1); "
+           f"Machine: {machine()}; one thread (cv2.setNumThreads(1), *_NUM_THREADS=1; the "
+           "two-thread row: NUMBA_NUM_THREADS=2); "
            "each variant in its own subprocess, all in the same run; load average at "
            f"the end {os.getloadavg()[0]:.2f} (a shared machine inflates every row alike).",
            f"Command: `python bench/control.py --decisions {args.decisions} "
@@ -349,18 +366,22 @@ def render(args, res) -> str:
     ov_cv = cv["overheads"]
     med_num = statistics.median(num["rounds"])
     med_cv = statistics.median(cv["rounds"])
-    out += ["", f"Target (issue 6): one GT decision <= 5 ms median, i.e. >= 200 decisions/s. "
-            f"numba: {num['total_ms']:.2f} ms in the best round "
-            f"({'met' if num['total_ms'] <= 5 else 'MISSED'}), {med_num:.2f} ms as the median of "
-            f"the rounds ({'met' if med_num <= 5 else 'missed'}); OpenCV only: "
-            f"{cv['total_ms']:.2f} ms best, {med_cv:.2f} ms median of rounds "
-            f"({'met' if med_cv <= 5 else 'missed'}). The rounds differ by the load of this "
-            "shared machine, not by the code. "
+    two = res["threads2"]
+    med_two = statistics.median(two["rounds"])
+    out += ["", f"Target (issue 16): one GT decision <= 1.5 ms median on one thread, and >= 60x "
+            f"the straightforward version in the same run. numba, one thread: "
+            f"{num['total_ms']:.2f} ms in the best round "
+            f"({'met' if num['total_ms'] <= 1.5 else 'MISSED'}), {med_num:.2f} ms as the median "
+            f"of the rounds ({'met' if med_num <= 1.5 else 'missed'}); two threads: "
+            f"{two['total_ms']:.2f} ms best, {med_two:.2f} ms median of rounds; OpenCV only: "
+            f"{cv['total_ms']:.2f} ms best, {med_cv:.2f} ms median of rounds. The rounds "
+            "differ by the load of this shared machine, not by the code. "
             f"With the camera turning (every candidate rendered with its motion blur, "
-            f"1-4 px at the seed): {moving['total_ms']:.2f} ms "
-            f"({'met' if moving['total_ms'] <= 5 else 'MISSED'}). "
+            f"1-4 px at the seed): {moving['total_ms']:.2f} ms. "
             f"Speed-up over the straightforward implementation: "
-            f"{plain['total_ms'] / num['total_ms']:.0f}x (numba), "
+            f"{plain['total_ms'] / num['total_ms']:.0f}x (numba, one thread; "
+            f"{'met' if plain['total_ms'] / num['total_ms'] >= 60 else 'MISSED'}), "
+            f"{plain['total_ms'] / two['total_ms']:.0f}x (two threads), "
             f"{plain['total_ms'] / cv['total_ms']:.0f}x (OpenCV).", "",
             "## Where the time of a gcac decision goes", "",
             "Pieces timed alone in the same subprocesses (median of 200 calls):", "",
@@ -368,10 +389,14 @@ def render(args, res) -> str:
             f"| prepare_seed (640x480 -> {ov['seed_shape'][1]}x{ov['seed_shape'][0]}, "
             f"inverse response) | {ov['prepare_seed_ms']:.3f} | {ov_cv['prepare_seed_ms']:.3f} "
             "| once |",
-            f"| Seed.render (one LUT) | {ov['render_ms']:.3f} | {ov_cv['render_ms']:.3f} | "
+            f"| Seed.render (one LUT; the render path) | {ov['render_ms']:.3f} | "
+            f"{ov_cv['render_ms']:.3f} | per such evaluation |",
+            f"| newg_prepared at 160x120 (the render path: blurred candidates, no numba) | "
+            f"{ov['newg_prepared_ms']:.3f} | {ov_cv['newg_prepared_ms']:.3f} | per such "
+            "evaluation |",
+            f"| one-call LUT evaluation (table + render + NEWG's terms, numba; two threads: "
+            f"{two['overheads']['lut_eval_ms']:.3f}) | {ov['lut_eval_ms']:.3f} | - | "
             f"x{N_EVAL} |",
-            f"| newg_prepared at 160x120 | {ov['newg_prepared_ms']:.3f} | "
-            f"{ov_cv['newg_prepared_ms']:.3f} | x{N_EVAL} |",
             f"| predict_snr_db (inside GT's metric timer) | {ov['predict_snr_db_ms']:.3f} | "
             f"{ov_cv['predict_snr_db_ms']:.3f} | x{N_EVAL} |",
             f"| GT's clipped-frame check (downsample 640x480 -> 160 + 2 means; not in a "
@@ -379,14 +404,15 @@ def render(args, res) -> str:
             f"{ov_cv['clipped_check_ms']:.3f} | once |",
             f"| light change from matched quantiles (the trigger, every decision frame) | "
             f"{ov['light_change_ms']:.3f} | {ov_cv['light_change_ms']:.3f} | once |",
-            f"| image motion by phase correlation (MotionBlur.update, every decision frame) | "
+            f"| image motion by phase correlation (MotionBlur, read on every optimising frame) | "
             f"{ov['blur_update_ms']:.3f} | {ov_cv['blur_update_ms']:.3f} | once |",
             f"| a 5-px motion blur on a render (filter2D) | {ov['blur_apply_ms']:.3f} | "
             f"{ov_cv['blur_apply_ms']:.3f} | per evaluation of >= 1 px blur |",
             f"| a whole frame without an event (default GT: seed, guard, trigger, hold) | "
             f"{ov['held_step_ms']:.3f} | {ov_cv['held_step_ms']:.3f} | per frame |", "",
-            "Synthesis = `prepare_seed` + 15 renders; metric = 15 x (`predict_snr_db` + "
-            "`newg_prepared`); GP = `gcac.optimize.maximize` minus the objective calls (one "
+            "Synthesis = `prepare_seed` (+ the renders of the render path); metric = 15 x "
+            "(the SNR + the one-call LUT evaluation, which renders inside its kernel; or "
+            "`newg_prepared` on the render path); GP = `gcac.optimize.maximize` minus the objective calls (one "
             "rank-one update per evaluation, acquisitions over 507 candidates); other = the rest of "
             "`step` (frame check, the clipped-frame check, bookkeeping), median of the "
             "per-decision differences. With numba the metric is "

@@ -65,7 +65,7 @@ def dump_decisions() -> dict:
 def dump_traces(frames: int) -> dict:
     from gcac.evaluate.bench import run_controller
     out = {}
-    for scene in SCENES:
+    for scene in os.environ.get("GCAC_RESTRUCTURE_SCENES", ",".join(SCENES)).split(","):
         for ctl in ("GT", "T"):
             from gcac.cameras.simulated import SimulatedCamera  # noqa: F401 - warm import
             notes = []
@@ -154,12 +154,16 @@ def main(argv=None) -> None:
     ap.add_argument("--old-label", default="old", help="what the reference tree is (a commit)")
     ap.add_argument("--new-label", default="new", help="what the new tree is (a commit)")
     ap.add_argument("--frames", type=int, default=200)
+    ap.add_argument("--scenes", nargs="+", default=list(SCENES),
+                    help="scenes of the trace comparison (default the four procedural ones)")
+    ap.add_argument("--title", default="Restructure of GT / T / the optimizer")
     ap.add_argument("--no-tracking", dest="tracking", action="store_false",
                     help="skip the gcac bench comparison (the slow part)")
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "restructure.md"))
     args = ap.parse_args(argv)
     old, new = Path(args.old).resolve(), Path(args.new).resolve()
-    lines = [f"## Restructure of GT / T / the optimizer: before and after\n",
+    os.environ["GCAC_RESTRUCTURE_SCENES"] = ",".join(args.scenes)
+    lines = [f"## {args.title}: before and after\n",
              f"`python bench/restructure.py --old <tree of {args.old_label}> --new <tree of "
              f"{args.new_label}>` (each tree a `git archive` of the commit) on {machine()}. "
              f"Before: {args.old_label}; after: {args.new_label}.\n"]
@@ -173,7 +177,7 @@ def main(argv=None) -> None:
     print("controller traces ...", flush=True)
     a, b = run_child(old, "traces", args.frames), run_child(new, "traces", args.frames)
     same, total, diff = compare(a, b)
-    lines.append(f"- GT and T on {', '.join(SCENES)} (320x240, {args.frames} frames, noise seed 0): "
+    lines.append(f"- GT and T on {', '.join(args.scenes)} (320x240, {args.frames} frames, noise seed 0): "
                  f"{same}/{total} runs with every frame's exposure, gain and step note "
                  f"bit-identical{'' if not diff else '; differ: ' + ', '.join(diff)}.")
     stats = {"old": {"median": [], "min": []}, "new": {"median": [], "min": []}}

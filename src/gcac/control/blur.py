@@ -66,14 +66,42 @@ class MotionBlur:
 
     def reset(self) -> None:
         """Forget the previous frame and the rate."""
-        self._prev = None                 # (seed image, stamp_ns)
-        self.rate_px_s = 0.0              # seed pixels per second
-        self.angle_rad = 0.0
+        self._prev = None                 # (seed, stamp_ns) of the last frame
+        self._pending = None              # (seed, seed, dt_s): a pair not correlated yet
+        self._rate = 0.0                  # seed pixels per second
+        self._angle = 0.0
         self._kernels: dict = {}
 
+    # The correlation of a frame pair runs when the rate is first read (a decision renders
+    # its candidates): the frames GT holds on pay nothing for it (0.25 ms at 160x120,
+    # bench/results/profile_after.md). A pair whose peak is unreliable keeps the last
+    # estimate that was read.
+    @property
+    def rate_px_s(self) -> float:
+        """Image-motion rate, seed pixels per second."""
+        self._resolve()
+        return self._rate
+
+    @rate_px_s.setter
+    def rate_px_s(self, value: float) -> None:
+        self._pending = None
+        self._rate = float(value)
+
+    @property
+    def angle_rad(self) -> float:
+        """Direction of the image motion, radians (x right, y down)."""
+        self._resolve()
+        return self._angle
+
+    @angle_rad.setter
+    def angle_rad(self, value: float) -> None:
+        self._pending = None
+        self._angle = float(value)
+
     def update(self, frame, seed, *, full_width: int) -> None:
-        """Estimate the image-motion rate at ``frame`` (prepared as ``seed``; the frame's
-        own width is ``full_width`` pixels)."""
+        """Take ``frame`` (prepared as ``seed``; the frame's own width is ``full_width``
+        pixels) for the image-motion rate: from its meta at once, or correlated with the
+        previous frame when the rate is next read."""
         if not self.enabled:
             return
         scale = seed.shape[1] / float(full_width)          # seed px per frame px
@@ -81,16 +109,23 @@ class MotionBlur:
         if rate is not None:
             self.rate_px_s, self.angle_rad = rate[0] * scale, rate[1]
             return
-        img = np.asarray(seed.image, np.float32)
-        prev, self._prev = self._prev, (img, int(frame.stamp_ns))
-        if prev is None or prev[0].shape != img.shape or frame.stamp_ns <= prev[1]:
+        prev, self._prev = self._prev, (seed, int(frame.stamp_ns))
+        if prev is None or prev[0].shape != seed.shape or frame.stamp_ns <= prev[1]:
             return
-        (dx, dy), response = cv2.phaseCorrelate(prev[0], img)
-        dt_s = (frame.stamp_ns - prev[1]) * 1e-9
+        self._pending = (prev[0], seed, (frame.stamp_ns - prev[1]) * 1e-9)
+
+    def _resolve(self) -> None:
+        """Correlate the pending frame pair (cv2.phaseCorrelate of the seed images)."""
+        if self._pending is None:
+            return
+        a, b, dt_s = self._pending
+        self._pending = None
+        (dx, dy), response = cv2.phaseCorrelate(np.asarray(a.image, np.float32),
+                                                np.asarray(b.image, np.float32))
         if not (response > 0.05 and math.isfinite(dx) and math.isfinite(dy)):
             return                        # no reliable peak: keep the last estimate
-        self.rate_px_s = math.hypot(dx, dy) / dt_s
-        self.angle_rad = math.atan2(dy, dx)
+        self._rate = math.hypot(dx, dy) / dt_s
+        self._angle = math.atan2(dy, dx)
 
     def length_px(self, exposure_us: float) -> float:
         """Blur length of an exposure, seed pixels."""

@@ -1,0 +1,244 @@
+"""Issue 16's fast decision path gives the plain path's values, so the decisions stay.
+
+- the 4x / 8x uint8 downsampling equals ``cv2.resize(INTER_AREA)`` (other sizes use it);
+- the LUT kernel's table equals :meth:`Seed.table` bit for bit (``np.interp`` replayed)
+  on several response curves and ratios, incl. the saturated codes;
+- one LUT evaluation equals ``Seed.render`` + ``newg_prepared`` / ``ewg_prepared`` bit
+  for bit (unknown masks, constant and saturated seeds), on one and two threads;
+- the GP's numba insertion and the acquisitions' numba arg-max equal the NumPy code;
+- a GT decision on one and on two threads is the same decision; ``GCAC_NO_NUMBA=1``
+  takes the plain paths and decides within float round-off.
+"""
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+import pytest
+
+from gcac import _accel
+from gcac._image import downsample
+from gcac.acquisition import GPMI, MaxVariance
+from gcac.cameras.simulated import SimulatedCamera
+from gcac.control.objective import RenderedMetric
+from gcac.gp import GaussianProcess
+from gcac.metrics.ewg import ewg_prepared
+from gcac.metrics.newg import newg_prepared
+from gcac.noise import predict_snr_db
+from gcac.optimize import grid_candidates
+from gcac.response.curve import ResponseCurve
+from gcac.synthesis import prepare_seed
+
+try:
+    import numba  # noqa: F401
+    HAVE_NUMBA = True
+except ImportError:
+    HAVE_NUMBA = False
+
+needs_numba = pytest.mark.skipif(not HAVE_NUMBA, reason="numba does not import here (a "
+                                 "default dependency): only the plain paths exist")
+
+CURVES = [ResponseCurve.linear(), ResponseCurve.gamma(2.2), ResponseCurve.gamma(0.6),
+          ResponseCurve.gamma(1.7, n=300)]
+
+
+@pytest.fixture(autouse=True)
+def _numba_on(monkeypatch):
+    monkeypatch.delenv("GCAC_NO_NUMBA", raising=False)
+
+
+def _frame(scene="office", seed=1, size=(640, 480)):
+    with SimulatedCamera(scene, seed=seed, width=size[0], height=size[1]) as cam:
+        return cam.grab()
+
+
+# -- downsampling ---------------------------------------------------------------------
+
+@needs_numba
+@pytest.mark.parametrize("shape", [(480, 640), (960, 1280), (1024, 1280), (482, 640),
+                                   (240, 320), (481, 643), (1200, 1600)])
+def test_downsample_equals_opencv_area(shape):
+    img = np.random.default_rng(shape[0]).integers(0, 256, shape, dtype=np.uint8)
+    h, w = shape
+    scale = 160 / max(h, w)
+    size = (max(1, int(round(w * scale))), max(1, int(round(h * scale))))
+    ref = cv2.resize(img, size, interpolation=cv2.INTER_AREA)
+    np.testing.assert_array_equal(downsample(img, 160), ref)
+
+
+@needs_numba
+def test_downsample_rounds_half_to_even_as_opencv():
+    # blocks whose sums sit exactly halfway (sum % 16 == 8): OpenCV rounds half to even
+    img = np.zeros((8, 8), np.uint8)
+    img[0, 0], img[0, 4], img[4, 0] = 8, 24, 40          # means 0.5, 1.5, 2.5
+    out = _accel.kernels("gcac._downsample_numba").area_mean_u8(img, 4)
+    np.testing.assert_array_equal(out, cv2.resize(img, (2, 2), interpolation=cv2.INTER_AREA))
+    assert out.tolist() == [[0, 2], [2, 0]]
+
+
+# -- the LUT table and evaluation -----------------------------------------------------
+
+@needs_numba
+@pytest.mark.parametrize("curve", CURVES, ids=lambda c: c.name)
+def test_lut_table_is_seed_table_to_the_bit(curve):
+    kern = _accel.kernels("gcac.metrics._entropy_numba")
+    seed = prepare_seed(np.arange(256, dtype=np.uint8).reshape(16, 16), curve)
+    out = np.empty(256, np.float32)
+    rng = np.random.default_rng(0)
+    for k in np.concatenate([np.exp(rng.uniform(-6, 6, 400)), [1.0, 0.5, 2.0, 1e-9, 1e9]]):
+        kern.lut_table(seed.inverse_table, float(k), seed._forward_x, seed._forward_y,
+                       seed.sat_code, out)
+        np.testing.assert_array_equal(out, seed.table(float(k)))
+
+
+def _pairs():
+    """(seed, t0, g0) from scenes with and without saturation, two curves."""
+    out = []
+    for scene in ("office", "tunnel", "corridor"):
+        f = _frame(scene)
+        for curve in CURVES[:2]:
+            out.append((prepare_seed(f.image, curve, max_side=160), f.exposure_us, f.gain_db))
+    const = np.full((120, 160), 255, np.uint8)            # all saturated
+    out.append((prepare_seed(const, CURVES[0]), 5000.0, 0.0))
+    return out
+
+
+@needs_numba
+@pytest.mark.parametrize("threads", [1, 2])
+def test_one_call_evaluation_is_render_plus_metric_to_the_bit(threads):
+    rng = np.random.default_rng(3)
+    checked = unknown = 0
+    for seed, t0, g0 in _pairs():
+        for metric in ("newg", "ewg"):
+            timers = {"synthesis": 0.0, "metric": 0.0}
+            score = RenderedMetric(metric, threads=threads).scorer(seed, t0, g0, timers)
+            for _ in range(8):
+                e, g = float(rng.uniform(1000, 20000)), float(rng.uniform(0, 12))
+                img, mask = seed.render(e, g, seed_exposure_us=t0, seed_gain_db=g0)
+                ref = (newg_prepared(img, predict_snr_db(g, level=0.18), saturated=mask)
+                       if metric == "newg" else ewg_prepared(img, saturated=mask))
+                assert score(e, g) == ref
+                checked += 1
+                unknown += mask is not None
+            assert timers["synthesis"] == 0.0 and timers["metric"] > 0
+    assert checked == 112 and unknown >= 8               # darker renders of saturated seeds
+
+
+@needs_numba
+def test_blurred_candidates_take_the_render_path():
+    from gcac.control.blur import MotionBlur
+    seed, t0, g0 = _pairs()[0]
+    blur = MotionBlur()
+    blur.rate_px_s, blur.angle_rad = 400.0, 0.0           # 2 px at 5 ms, 0.4 px at 1 ms
+    timers = {"synthesis": 0.0, "metric": 0.0}
+    score = RenderedMetric("newg").scorer(seed, t0, g0, timers, blur=blur)
+    sharp = score(1000.0, 6.0)
+    assert timers["synthesis"] == 0.0                     # below 1 px: the one-call path
+    img, mask = seed.render(1000.0, 6.0, seed_exposure_us=t0, seed_gain_db=g0)
+    assert sharp == newg_prepared(img, predict_snr_db(6.0, level=0.18), saturated=mask)
+    blurred = score(5000.0, 0.0)
+    assert timers["synthesis"] > 0.0
+    img, mask = seed.render(5000.0, 0.0, seed_exposure_us=t0, seed_gain_db=g0)
+    ref = newg_prepared(blur.apply(img, 5000.0), predict_snr_db(0.0, level=0.18),
+                        saturated=mask)
+    assert blurred == ref
+
+
+def test_sixteen_bit_seeds_take_the_render_path():
+    img = (np.random.default_rng(5).random((120, 160)) * 4095).astype(np.uint16)
+    seed = prepare_seed(img, CURVES[1], bits=12)
+    timers = {"synthesis": 0.0, "metric": 0.0}
+    value = RenderedMetric("newg").scorer(seed, 5000.0, 0.0, timers)(8000.0, 3.0)
+    r, mask = seed.render(8000.0, 3.0, seed_exposure_us=5000.0, seed_gain_db=0.0)
+    assert value == newg_prepared(r, predict_snr_db(3.0, level=0.18), saturated=mask)
+    assert timers["synthesis"] > 0
+
+
+# -- the GP ---------------------------------------------------------------------------
+
+def _filled(monkeypatch, numba_on: bool, points, values, index=False):
+    if numba_on:
+        monkeypatch.delenv("GCAC_NO_NUMBA", raising=False)
+    else:
+        monkeypatch.setenv("GCAC_NO_NUMBA", "1")
+    cand = grid_candidates()
+    gp = GaussianProcess((0.1, 0.3), 1.0, 1e-3, candidates=cand, capacity=4)   # grows
+    for i, (p, y) in enumerate(zip(points, values)):
+        if index and i % 2:
+            j = int(np.argmin(((cand - p) ** 2).sum(1)))
+            gp.add(cand[j], y, index=j)
+        else:
+            gp.add(p, y)
+    return gp
+
+
+@needs_numba
+@pytest.mark.parametrize("index", [False, True])
+def test_gp_numba_insertion_equals_numpy(monkeypatch, index):
+    rng = np.random.default_rng(7)
+    points = rng.random((16, 2))
+    points[5] = points[4]                                 # a duplicate: the jitter floor
+    values = rng.normal(size=16)
+    fast = _filled(monkeypatch, True, points, values, index)
+    plain = _filled(monkeypatch, False, points, values, index)
+    assert fast._fast is not None and plain._fast is None
+    for name in ("var", "mean", "mean_std"):
+        np.testing.assert_allclose(getattr(fast, name), getattr(plain, name), rtol=1e-10,
+                                   atol=1e-12)
+    np.testing.assert_allclose(fast.X, plain.X, rtol=0, atol=0)
+    assert fast.n_jitter == plain.n_jitter
+    assert fast.max_var == pytest.approx(float(plain.var.max()), rel=1e-12)
+    np.testing.assert_allclose(fast.predict(points[:3])[1], plain.predict(points[:3])[1],
+                               rtol=1e-9, atol=1e-12)
+
+
+@needs_numba
+@pytest.mark.parametrize("acq", [MaxVariance(), GPMI(), GPMI(alpha=2.0)],
+                         ids=["max_variance", "gp_mi", "gp_mi_2"])
+def test_acquisition_argmax_equals_scores_argmax(monkeypatch, acq):
+    rng = np.random.default_rng(11)
+    gp = _filled(monkeypatch, True, rng.random((6, 2)), rng.normal(size=6))
+    taken = np.zeros(gp.var.shape[0], bool)
+    acq.reset()
+    for _ in range(30):
+        score = acq.scores(gp)
+        score[taken] = -np.inf
+        want = int(np.argmax(score))
+        got, best = acq.argmax(gp, taken)
+        assert got == want and best == float(score[want])
+        taken[got] = True
+        acq.chosen(gp, got)
+    taken[:] = True
+    assert acq.argmax(gp, taken)[1] == -math.inf
+
+
+# -- whole decisions ------------------------------------------------------------------
+
+def _decisions(threads=1, n=6, scene="office"):
+    import gcac.control
+    from gcac.types import Frame
+    f = _frame(scene)
+    ctrl = gcac.control.get("GT", curve=ResponseCurve.gamma(2.2), var_tol=0.0,
+                            settle_frames=0, reoptimize="always", threads=threads)
+    out = []
+    for i in range(n):
+        frame = Frame(f.image, f.exposure_us * (1 + 0.1 * i), f.gain_db, i * 33_000_000)
+        cmd = ctrl.step(frame)
+        out.append((cmd.exposure_us, cmd.gain_db, ctrl.last_result.value))
+    return out
+
+
+@needs_numba
+@pytest.mark.parametrize("scene", ["office", "tunnel"])
+def test_two_threads_decide_the_same(scene):
+    assert _decisions(1, scene=scene) == _decisions(2, scene=scene)
+
+
+def test_plain_paths_decide_within_round_off(monkeypatch):
+    fast = _decisions(1)
+    monkeypatch.setenv("GCAC_NO_NUMBA", "1")
+    plain = _decisions(1)
+    for (e1, g1, v1), (e2, g2, v2) in zip(fast, plain):
+        assert e1 == pytest.approx(e2, rel=1e-6) and g1 == pytest.approx(g2, abs=1e-6)
+        assert v1 == pytest.approx(v2, rel=1e-5)
