@@ -242,3 +242,51 @@ def test_plain_paths_decide_within_round_off(monkeypatch):
     for (e1, g1, v1), (e2, g2, v2) in zip(fast, plain):
         assert e1 == pytest.approx(e2, rel=1e-6) and g1 == pytest.approx(g2, abs=1e-6)
         assert v1 == pytest.approx(v2, rel=1e-5)
+
+
+# -- order statistics from the code histogram ------------------------------------------
+
+def _seeds_for_counts():
+    rng = np.random.default_rng(13)
+    out = []
+    for curve in CURVES:
+        for img in (rng.integers(0, 256, (60, 80), dtype=np.uint8),
+                    np.clip(rng.normal(240, 30, (60, 80)), 0, 255).astype(np.uint8),
+                    np.clip(rng.normal(8, 6, (60, 80)), 0, 255).astype(np.uint8)):
+            out.append(prepare_seed(img, curve))
+        out.append(prepare_seed((rng.random((40, 50)) * 4095).astype(np.uint16), curve,
+                                bits=12))
+        out.append(prepare_seed(rng.random((40, 50)).astype(np.float32), curve))
+    return out
+
+
+def test_clip_fractions_and_caps_equal_the_pixelwise_definitions():
+    from gcac.control import clip_cap
+    from gcac.control.guards import BLACK_LEVEL, _fractions
+
+    def brightening(seed, cap):                     # the pixelwise form (a sort)
+        linear = np.asarray(seed.linear).ravel()
+        n, allowed = linear.size, int(math.floor(cap * linear.size))
+        if allowed <= int(np.count_nonzero(seed.saturated)):
+            return 1.0
+        if allowed >= n:
+            return math.inf
+        v = float(np.partition(linear, n - allowed - 1)[n - allowed - 1])
+        return math.inf if v <= 0 else max(1.0, clip_cap._between(seed, seed.sat_code - 1) / v)
+
+    def darkening(seed, cap):
+        linear = np.asarray(seed.linear).ravel()
+        n, allowed = linear.size, int(math.floor(cap * linear.size))
+        l_black = clip_cap._between(seed, int(math.floor(BLACK_LEVEL * (2 ** seed.bits - 1))))
+        if allowed <= int(np.count_nonzero(linear < np.float64(l_black))):
+            return 1.0
+        if allowed >= n:
+            return 0.0
+        return min(1.0, l_black / float(np.partition(linear, allowed)[allowed]))
+
+    for seed in _seeds_for_counts():
+        assert _fractions(seed) == (float(np.mean(seed.image <= BLACK_LEVEL)),
+                                    float(np.mean(seed.saturated)))
+        for cap in (0.01, 0.1, 0.3, 0.5, 0.9, 1.0):
+            assert clip_cap.max_brightening(seed, cap) == brightening(seed, cap)
+            assert clip_cap.max_darkening(seed, cap) == darkening(seed, cap)

@@ -21,14 +21,13 @@ from gcac.types import Bounds, Command, Frame
 
 
 def fake_seed(black=0.0, white=0.0, n=1000):
-    """A seed-like object with the given fractions of black and saturated pixels."""
-    img = np.full(n, 0.5, np.float32)
-    sat = np.zeros(n, bool)
+    """A seed (25 x 40 codes, linear response) with the given fractions of black (code 0)
+    and saturated (code 255) pixels, the rest mid-grey."""
+    img = np.full(n, 128, np.uint8)
     nb, nw = int(round(black * n)), int(round(white * n))
-    img[:nb] = 0.0
-    img[n - nw:] = 1.0
-    sat[n - nw:] = True
-    return SimpleNamespace(image=img, saturated=sat)
+    img[:nb] = 0
+    img[n - nw:] = 255
+    return prepare_seed(img.reshape(25, 40), ResponseCurve.linear(), max_side=None)
 
 
 def frame(exposure_us=4000.0, gain_db=0.0, level=100, shape=(48, 64)):

@@ -2,7 +2,6 @@
 the motion blur of a candidate, the rate-limited calibration probe, the paper preset, and
 GT with them on a camera (the start-up no longer costs the tracker its tracks)."""
 import math
-from types import SimpleNamespace
 
 import cv2
 import numpy as np
@@ -52,7 +51,8 @@ def test_light_change_quantiles_are_numpys_nearest(bits, n):
     codes = np.clip(rng.normal(0.3, 0.2, n) * 2 ** bits, 0, 2 ** bits - 1)
     codes = codes.astype(np.uint8 if bits == 8 else np.uint16).reshape(1, -1)
     want = np.quantile(codes, LEVELS, method="nearest").astype(np.int64)
-    got = _quantile_codes(SimpleNamespace(codes=codes, bits=bits))
+    from gcac.synthesis import Seed
+    got = _quantile_codes(Seed(codes, bits, ResponseCurve.linear(), 2 ** bits - 1))
     np.testing.assert_array_equal(got, want)
 
 

@@ -139,6 +139,26 @@ def test_ray_failure_is_reported_and_the_others_kept(local_ray):
     assert res.failed[0]["controller"] == "nope" and "unknown controller" in res.failed[0]["error"]
 
 
+def test_ray_starts_the_costliest_tasks_first_and_returns_task_order(local_ray):
+    # one task in flight on the caller's Ray: the completion order is the start order
+    tasks = [Task(interval, {"values": [float(k), 1.0]}, {"k": k}, cost=c)
+             for k, c in enumerate((1.0, 5.0, 3.0, 5.0))]
+    seen = []
+    out = run_tasks(tasks, workers=1, address="auto", progress=False,
+                    on_result=lambda r: seen.append(r.index))
+    assert seen == [1, 3, 2, 0]                     # largest cost first, ties in list order
+    assert [r.index for r in out] == [0, 1, 2, 3] and all(r.ok for r in out)
+    bench = B.bench_tasks(scenes=["static"], variants=[("AE", {})], seeds=(0,),
+                          sizes=((64, 48), (320, 240)), frames=5)
+    assert [t.cost for t in bench] == [5 * 64 * 48, 5 * 320 * 240]
+
+
+def test_a_task_cost_must_be_positive():
+    for bad in (0, -1.0, float("nan"), float("inf"), "2"):
+        with pytest.raises(ValueError, match="cost"):
+            run_tasks([Task(square, {"x": 1}, cost=bad)], progress=False)
+
+
 def test_ray_sweep_matches_serial(local_ray):
     kw = dict(metrics=("newg",), n_exposure=4, n_gain=2, width=64, height=48)
     serial = sweep_levels("office", [100.0, 1000.0], **kw, progress=False)

@@ -135,6 +135,24 @@ class Seed:
     def mean(self) -> float:
         return float(self.image.mean())
 
+    # Order statistics and clipped fractions from one histogram of the integer codes
+    # (the trigger, the clip guard and the clip cap read them every frame): every
+    # per-pixel quantity here is a monotone function of the code, so counting codes gives
+    # the same numbers as sorting or thresholding the pixels (tested), ~10x faster.
+    @cached_property
+    def cumulative(self) -> np.ndarray:
+        """Pixels with code <= z, for every code z: int64 of shape (2**bits,)."""
+        return np.cumsum(np.bincount(self.codes.ravel(), minlength=2 ** self.bits))
+
+    def code_at(self, k):
+        """The ``k``-th smallest code (0-based; an int, or an int64 array for an array)."""
+        out = np.searchsorted(self.cumulative, k, side="right")
+        return int(out) if np.ndim(out) == 0 else out.astype(np.int64)
+
+    def count_below(self, code: int) -> int:
+        """Pixels with a code below ``code``."""
+        return int(self.cumulative[code - 1]) if code > 0 else 0
+
     @property
     def shape(self) -> tuple[int, int]:
         """``(h, w)`` of the prepared seed."""

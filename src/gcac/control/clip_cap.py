@@ -33,9 +33,15 @@ from .guards import BLACK_LEVEL
 __all__ = ["ClipCap", "max_brightening", "max_darkening"]
 
 
-def _nth(values: np.ndarray, k: int) -> float:
-    """The ``k``-th smallest (0-based) of ``values``."""
-    return float(np.partition(values, k)[k])
+def _linear_table(seed) -> np.ndarray:
+    """``seed.linear``'s value of every code (float32, non-decreasing in the code)."""
+    return seed.inverse_table.astype(np.float32)
+
+
+def _linear_at(seed, k: int) -> float:
+    """The ``k``-th smallest (0-based) of ``seed.linear``: the linear value of the
+    ``k``-th smallest code (the inverse response is non-decreasing), from the histogram."""
+    return float(_linear_table(seed)[seed.code_at(k)])
 
 
 def _between(seed, code: int) -> float:
@@ -58,15 +64,14 @@ def max_brightening(seed, cap: float) -> float:
     cap : float
         Fraction of pixels in (0, 1].
     """
-    linear = np.asarray(seed.linear).ravel()  # order and values as float32: no copy
-    n = linear.size
+    n = int(seed.cumulative[-1])
     allowed = int(math.floor(cap * n))        # pixels that may be saturated
-    if allowed <= int(np.count_nonzero(seed.saturated)):
+    if allowed <= n - seed.count_below(seed.sat_code):
         return 1.0
     if allowed >= n:
         return math.inf
     # The (allowed + 1)-th brightest pixel must stay below saturation.
-    v = _nth(linear, n - allowed - 1)
+    v = _linear_at(seed, n - allowed - 1)
     return math.inf if v <= 0 else max(1.0, _between(seed, seed.sat_code - 1) / v)
 
 
@@ -82,16 +87,17 @@ def max_darkening(seed, cap: float) -> float:
     cap : float
         Fraction of pixels in (0, 1].
     """
-    linear = np.asarray(seed.linear).ravel()  # order and values as float32: no copy
-    n = linear.size
+    n = int(seed.cumulative[-1])
     allowed = int(math.floor(cap * n))        # pixels that may be black
     l_black = _between(seed, int(math.floor(BLACK_LEVEL * (2 ** seed.bits - 1))))
-    if allowed <= int(np.count_nonzero(linear < np.float64(l_black))):
+    # pixels darker than l_black: the codes whose float32 linear value is below it
+    below = int(np.count_nonzero(_linear_table(seed) < np.float64(l_black)))
+    if allowed <= seed.count_below(below):
         return 1.0
     if allowed >= n:
         return 0.0
     # The (allowed + 1)-th darkest pixel must stay above the black level.
-    return min(1.0, l_black / _nth(linear, allowed))
+    return min(1.0, l_black / _linear_at(seed, allowed))
 
 
 class ClipCap:

@@ -9,6 +9,8 @@ looks no better and the optimizer would stay overexposed.
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from ._options import check_number
@@ -77,5 +79,17 @@ class ClipGuard:
 
 
 def _fractions(seed) -> tuple[float, float]:
-    """Fractions of ``seed``'s pixels that are black (<= BLACK_LEVEL) and saturated."""
-    return float(np.mean(seed.image <= BLACK_LEVEL)), float(np.mean(seed.saturated))
+    """Fractions of ``seed``'s pixels that are black (``image <= BLACK_LEVEL``) and
+    saturated (code >= ``sat_code``), counted from the seed's code histogram."""
+    n = int(seed.cumulative[-1])
+    dark = seed.count_below(black_codes(seed.bits))
+    return dark / n, (n - seed.count_below(seed.sat_code)) / n
+
+
+@lru_cache(maxsize=8)
+def black_codes(bits: int) -> int:
+    """How many codes ``z`` of a ``bits``-bit seed are black: ``float32(z / full) <=
+    BLACK_LEVEL``, evaluated as :class:`~gcac.synthesis.Seed` scales its codes."""
+    full = float(2 ** bits - 1)
+    image = np.arange(2 ** bits).astype(np.float32) * np.float32(1.0 / full)
+    return int(np.count_nonzero(image <= BLACK_LEVEL))

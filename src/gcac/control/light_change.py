@@ -40,11 +40,8 @@ def _quantile_codes(seed) -> np.ndarray:
     cached = getattr(seed, "_quantile_codes", None)
     if cached is not None:
         return cached
-    counts = np.bincount(np.asarray(seed.codes).ravel(), minlength=2 ** seed.bits)
-    cum = np.cumsum(counts)
     # the sorted codes' element at np.quantile's "nearest" index, read off the histogram
-    index = np.around(LEVELS * (cum[-1] - 1))
-    out = np.searchsorted(cum, index, side="right").astype(np.int64)
+    out = seed.code_at(np.around(LEVELS * (seed.cumulative[-1] - 1)))
     try:
         seed._quantile_codes = out          # a seed is compared more than once
     except AttributeError:

@@ -476,7 +476,8 @@ def bench_tasks(*, scenes, variants, seeds, sizes, frames: int) -> list:
                         params["options"] = variant_label(opts)
                     tasks.append(Task(run_controller, {
                         "scene": scene, "controller": name, "frames": frames, "width": w,
-                        "height": h, "seed": seed, "options": dict(opts)}, params))
+                        "height": h, "seed": seed, "options": dict(opts)}, params,
+                        cost=float(frames * w * h)))   # rendering and tracking scale so
     return tasks
 
 
@@ -541,7 +542,8 @@ def bench(*, quick: bool = False, scenes=None, controllers=None, frames: int | N
                         frames=frames)
     if optimizer:
         tasks.insert(0, Task(optimizer_quality, {"step": 7 if quick else 1},
-                             {"task": "optimizer quality"}))
+                             {"task": "optimizer quality"},
+                             cost=max((t.cost for t in tasks), default=1.0)))  # starts first
     t0 = time.perf_counter()
     results = run_tasks(tasks, workers=workers, address=address, progress=progress,
                         label="bench")

@@ -12,7 +12,7 @@ name it in a report (scene, controller, seed, ...). :func:`run_tasks` runs a lis
 
 Each task holds one CPU (Ray's ``num_cpus=1``; OpenCV inside a Ray task is told to use one
 thread, as Ray already does for OpenMP), and so does the in-process run: ``workers=N`` uses
-N cores, whichever engine runs it. (OpenCV's own threads gave the in-process run about 20 %
+N cores, whichever engine runs it. On Ray the tasks of largest ``cost`` start first. (OpenCV's own threads gave the in-process run about 20 %
 of the second core on the bench's 320x240 tasks: bench/results/parallel.md. That is the
 price of ``workers=1`` meaning one core; ``workers=2`` uses both.) Results stream back as tasks finish (progress bar,
 ``on_result``) and are returned in task order, so a run on Ray returns the numbers of the
@@ -52,11 +52,16 @@ class Task:
         Its keyword arguments (picklable).
     params : dict
         JSON-ready parameters naming the task in reports and error messages.
+    cost : float
+        Expected work relative to the other tasks (> 0; e.g. frames x pixels). On Ray the
+        costliest tasks start first, so that no long task is left running alone at the
+        end (longest-processing-time-first); results still come back in task order.
     """
 
     fn: Callable
     kwargs: dict = field(default_factory=dict)
     params: dict = field(default_factory=dict)
+    cost: float = 1.0
 
     def describe(self) -> str:
         """``"scene=corridor controller=GT seed=3"``."""
@@ -114,6 +119,9 @@ def _check(tasks, workers, address):
         if not isinstance(t, Task):
             raise ValueError(f"tasks must be gcac.evaluate.tasks.Task objects, got "
                              f"{type(t).__name__}")
+        if not (isinstance(t.cost, (int, float)) and t.cost > 0 and t.cost < float("inf")):
+            raise ValueError(f"task cost must be a finite number > 0, got {t.cost!r} "
+                             f"({t.describe()})")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                 or workers < 1):
         raise ValueError(f"workers must be an integer >= 1 (or None: every CPU), got "
@@ -220,7 +228,8 @@ def _run_ray(tasks, workers, address, done) -> list[TaskResult]:
             workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
         remote = ray.remote(num_cpus=1, max_retries=0)(_call)
         out: list[TaskResult | None] = [None] * len(tasks)
-        queue = list(enumerate(tasks))[::-1]
+        # costliest first (stable: equal costs keep the list order); pop() takes the last
+        queue = sorted(enumerate(tasks), key=lambda it: (-it[1].cost, it[0]))[::-1]
         flight = {}
         while queue or flight:
             while queue and len(flight) < workers:
