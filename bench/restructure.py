@@ -174,6 +174,18 @@ def main(argv=None) -> None:
     lines.append(f"- Decisions on the authors' grids ({starts} decisions: 2 grids x every start x "
                  f"2 acquisitions x with/without the corners): {same}/{total} settings "
                  f"bit-identical{'' if not diff else '; differ: ' + ', '.join(diff)}.")
+    if diff:
+        rows = [(k, i, r, q) for k in a for i, (r, q) in enumerate(zip(a[k], b[k]))]
+        same_x = [(r, q) for _, _, r, q in rows if r[0] == q[0] and r[2:] == q[2:]]
+        other = [(k, i, r, q) for k, i, r, q in rows if not (r[0] == q[0] and r[2:] == q[2:])]
+        rel = max((abs(r[1] - q[1]) / max(abs(r[1]), 1e-300) for r, q in same_x), default=0)
+        lines.append(f"  Decision by decision: {len(same_x)}/{len(rows)} with the same decided "
+                     "point, evaluation count and stop reason, their posterior means within "
+                     f"{rel:.1e} relative (float round-off)" + ("." if not other else
+                     "; the others: " + "; ".join(
+                         f"{k} start {i}: u, v {r[0][0]:.3f}, {r[0][1]:.3f} (value {r[1]:.2f}) "
+                         f"-> {q[0][0]:.3f}, {q[0][1]:.3f} ({q[1]:.2f})"
+                         for k, i, r, q in other[:5]) + "."))
     print("controller traces ...", flush=True)
     a, b = run_child(old, "traces", args.frames), run_child(new, "traces", args.frames)
     same, total, diff = compare(a, b)
