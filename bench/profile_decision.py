@@ -19,7 +19,7 @@ the code before and after a change. ``glue`` is the time of ``GTController.step`
 any stage below it (Python between the stages).
 
 One thread by default (``cv2.setNumThreads(1)``, ``NUMBA_NUM_THREADS=1``); ``--threads 2``
-profiles the two-thread configuration.
+profiles the two-thread configuration (GT ``threads=2``, ``NUMBA_NUM_THREADS=2``).
 """
 from __future__ import annotations
 
@@ -54,6 +54,8 @@ STAGES = (
     ("prepare_seed", "gcac.synthesis", "prepare_seed", "decision"),
     ("motion estimate (MotionBlur.update)", "gcac.control.blur", "MotionBlur.update",
      "decision"),
+    ("motion estimate: phase correlation", "gcac.control.blur", "MotionBlur._resolve",
+     "decision"),
     ("clip guard", "gcac.control.guards", "ClipGuard.step", "decision"),
     ("trigger", "gcac.control.trigger", "ChangeTrigger.due", "decision"),
     ("trigger: remember", "gcac.control.trigger", "ChangeTrigger.remember", "decision"),
@@ -80,6 +82,8 @@ STAGES = (
      "evaluation"),
     ("kernel: table + render + entropy map", "gcac.metrics._lut_numba", "lut_entropy",
      "evaluation"),
+    ("kernel: table + render + entropy map, two bands", "gcac.metrics._lut_numba",
+     "lut_entropy_parallel", "evaluation"),
     ("kernel: GP add_point", "gcac.gp._kernels", "add_point", "evaluation"),
     ("kernel: GP-MI argmax", "gcac.gp._kernels", "gpmi_argmax", "evaluation"),
 )
@@ -164,7 +168,8 @@ def make_controller():
     with SimulatedCamera("office", seed=0) as cam:
         frame = cam.grab()
     ctrl = gcac.control.get("GT", curve=ResponseCurve.linear(), var_tol=0.0, settle_frames=0,
-                            reoptimize="always")
+                            reoptimize="always", **({"threads": _THREADS} if _THREADS > 1
+                                                    else {}))
     return ctrl, _Frames(frame)
 
 

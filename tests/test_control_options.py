@@ -58,6 +58,7 @@ BAD = [
         ("motion_blur", (1, "yes", None)),
         ("white_guard_jumps", (0, "no", None)),
         ("threads", (0, -1, 1.5, "2", None)),
+        ("unknown_pixels", ("ignored", None, 1)),
     ]],
     ("T", "gain_db", (-1.0, 13.0, NAN)),
     # AE

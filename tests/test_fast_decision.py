@@ -290,3 +290,43 @@ def test_clip_fractions_and_caps_equal_the_pixelwise_definitions():
         for cap in (0.01, 0.1, 0.3, 0.5, 0.9, 1.0):
             assert clip_cap.max_brightening(seed, cap) == brightening(seed, cap)
             assert clip_cap.max_darkening(seed, cap) == darkening(seed, cap)
+
+
+# -- unknown pixels left out (GT's unknown_pixels="excluded") ---------------------------
+
+def _window_seed():
+    f = _frame("office")
+    return prepare_seed(f.image, CURVES[1], max_side=160), f.exposure_us, f.gain_db
+
+
+@pytest.mark.parametrize("numba_on", [True, False])
+def test_unknown_pixels_are_left_out_with_their_neighbourhood(monkeypatch, numba_on):
+    from gcac.metrics._filters import gradient_energy, local_entropy
+    from gcac.metrics.ewg import _combine, ewg_terms, known_pixels
+    if not numba_on:
+        monkeypatch.setenv("GCAC_NO_NUMBA", "1")
+    seed, t0, g0 = _window_seed()
+    assert 0.01 < seed.saturated.mean() < 0.5              # the office window
+    img, mask = seed.render(t0 / 4, g0, seed_exposure_us=t0, seed_gain_db=g0)
+    known = known_pixels(mask, 5)
+    assert not known[mask].any() and known.sum() < (~mask).sum()   # the ring goes too
+    want = _combine(gradient_energy(img)[known], local_entropy(img)[known])
+    assert ewg_terms(img, unknown=mask) == want
+    everything = np.ones_like(mask)
+    assert all(math.isnan(v) for v in ewg_terms(img, unknown=everything))
+    # the default rule scores them as saturated: another number
+    assert ewg_terms(img, saturated=mask) != want
+
+
+def test_excluded_rule_scores_darker_renders_without_the_unknown_pixels():
+    seed, t0, g0 = _window_seed()
+    timers = {"synthesis": 0.0, "metric": 0.0}
+    rule = RenderedMetric("newg", unknown_pixels="excluded")
+    score = rule.scorer(seed, t0, g0, timers)
+    dark, bright = (t0 / 4, g0), (min(2 * t0, 20000.0), g0)
+    img, mask = seed.render(*dark, seed_exposure_us=t0, seed_gain_db=g0)
+    snr = predict_snr_db(g0, level=0.18)
+    assert score(*dark) == newg_prepared(img, snr, unknown=mask)
+    assert score(*dark) != RenderedMetric("newg").scorer(seed, t0, g0, timers)(*dark)
+    img, mask = seed.render(*bright, seed_exposure_us=t0, seed_gain_db=g0)
+    assert mask is None and score(*bright) == newg_prepared(img, snr)

@@ -138,17 +138,33 @@ class MotionBlur:
     def apply(self, image: np.ndarray, exposure_us: float) -> np.ndarray:
         """``image`` (a render, seed size) blurred as an exposure of ``exposure_us`` would
         be at the current rate (unchanged below ``min_px``)."""
+        kernel = self._kernel(exposure_us, image.shape)
+        if kernel is None:
+            return image
+        return cv2.filter2D(image, -1, kernel, borderType=cv2.BORDER_REFLECT)
+
+    def spread(self, mask: np.ndarray, exposure_us: float) -> np.ndarray:
+        """The pixels a blur of ``exposure_us`` mixes ``mask`` (bool) into: ``mask``
+        widened by the blur kernel's footprint (unchanged below ``min_px``)."""
+        kernel = self._kernel(exposure_us, mask.shape)
+        if kernel is None:
+            return mask
+        return cv2.filter2D(mask.astype(np.float32), -1, (kernel > 0).astype(np.float32),
+                            borderType=cv2.BORDER_REFLECT) > 0
+
+    def _kernel(self, exposure_us: float, shape):
+        """The line kernel of an exposure (cached), or None below ``min_px``."""
         length = self.length_px(exposure_us)
         if length < self.min_px:
-            return image
-        length = min(length, float(max(image.shape)))   # a bogus rate: no giant kernel
+            return None
+        length = min(length, float(max(shape)))   # a bogus rate: no giant kernel
         key = (round(length * 2) / 2, round(self.angle_rad / (math.pi / 16)))
         kernel = self._kernels.get(key)
         if kernel is None:
             kernel = line_kernel(key[0], key[1] * math.pi / 16)
             if len(self._kernels) < 256:
                 self._kernels[key] = kernel
-        return cv2.filter2D(image, -1, kernel, borderType=cv2.BORDER_REFLECT)
+        return kernel
 
 
 def _meta_rate(meta: dict):

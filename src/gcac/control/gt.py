@@ -78,7 +78,8 @@ __all__ = ["GTController", "quantile_residual", "PRESETS"]
 PRESETS = {
     "paper": dict(acquisition="max_variance", anchors=(), hysteresis=0.0,
                   saturation_cap=None, black_cap=None, calibration="bounds",
-                  reoptimize="always", max_stops_per_step=None, motion_blur=False),
+                  reoptimize="always", max_stops_per_step=None, motion_blur=False,
+                  unknown_pixels="saturated"),
 }
 
 
@@ -192,6 +193,10 @@ class GTController(ControllerBase):
         Threads of one evaluation (>= 1; :class:`~gcac.control.objective.RenderedMetric`):
         2 uses a second core for the local entropy (same decisions,
         bench/results/control.md); default 1, the core beside SLAM left free.
+    unknown_pixels : {"saturated", "excluded"}
+        How a darker candidate scores the seed's saturated pixels, which it cannot know
+        (:class:`~gcac.control.objective.RenderedMetric`): as flat saturated patches
+        (the paper's rule), or left out with their neighbourhoods.
     **kwargs
         ControllerBase options (bounds, settle_frames, max_step_stops, max_step_db).
 
@@ -219,14 +224,15 @@ class GTController(ControllerBase):
                  white_guard_jumps: bool = True,
                  anchors=CORNERS[:3], calibration: str = "adaptive",
                  online_model: str = "gamma", probe_stops: float = 1.0, threads: int = 1,
-                 **kwargs):
+                 unknown_pixels: str = "saturated", **kwargs):
         from .. import acquisition as acquisitions
         from ..gp import HyperParams, load_hyperparams
         from ..response import ResponseCurve
         self.initial_curve = check_instance("curve", curve, ResponseCurve,
                                             "a gcac.response.ResponseCurve")
         self.objective = RenderedMetric(metric, sensor=sensor, snr=snr, snr_level=snr_level,
-                                        kappa=kappa, snr_ref=snr_ref, threads=threads)
+                                        kappa=kappa, snr_ref=snr_ref, threads=threads,
+                                        unknown_pixels=unknown_pixels)
         self.synth_max_side = check_int("synth_max_side", synth_max_side, lo=8)
         self.hyper = (load_hyperparams() if check_instance(
             "hyper", hyper, HyperParams, "a gcac.gp.HyperParams") is None else hyper)
@@ -256,9 +262,9 @@ class GTController(ControllerBase):
         return ExposureGainBox(self.bounds, log_exposure=self.log_exposure)
 
     # -- the pieces' options under their option names (read-only) -----------------------
-    metric, sensor, snr, snr_level, kappa, snr_ref, threads = (
+    metric, sensor, snr, snr_level, kappa, snr_ref, threads, unknown_pixels = (
         _option("objective", n) for n in ("metric", "sensor", "snr", "snr_level", "kappa",
-                                          "snr_ref", "threads"))
+                                          "snr_ref", "threads", "unknown_pixels"))
     clipped_fraction, clipped_factor, white_guard = (
         _option("guard", n) for n in ("clipped_fraction", "clipped_factor", "white_guard"))
     refit_tol, refit_after = (_option("monitor", n) for n in ("refit_tol", "refit_after"))

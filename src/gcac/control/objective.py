@@ -21,10 +21,12 @@ from ..noise import IMX174, SensorModel, predict_snr_db
 from ..synthesis import exposure_ratio
 from ._options import check_choice, check_instance, check_int, check_number
 
-__all__ = ["RenderedMetric", "SNR_DEFINITIONS"]
+__all__ = ["RenderedMetric", "SNR_DEFINITIONS", "UNKNOWN_PIXELS"]
 
 #: Accepted ``snr`` values (SPEC 1).
 SNR_DEFINITIONS = ("iso", "photon")
+#: Accepted ``unknown_pixels`` values.
+UNKNOWN_PIXELS = ("saturated", "excluded")
 _CACHE_SIZE = 4096
 #: ewg_terms_lut's positional EWG parameters: the SPEC 1 defaults the metrics use.
 _EWG_ARGS = (_EWG["bins"], _EWG["window"], _EWG["h_sat"], _EWG["alpha"], _EWG["tau"],
@@ -61,6 +63,12 @@ class RenderedMetric:
     threads : int
         Threads of one evaluation (>= 1): 2 runs the local entropy of an 8-bit seed's
         renders in two row bands (numba's pool; the same values). Default 1.
+    unknown_pixels : {"saturated", "excluded"}
+        What a darker render makes of the seed's saturated pixels, whose value it cannot
+        know: ``"saturated"`` scores them as flat saturated patches (local entropy 0: the
+        saturation penalty; the paper's rule), ``"excluded"`` leaves them and their
+        neighbourhoods out of the metric, which then scores the rest of the image
+        (:func:`gcac.metrics.ewg.ewg_terms`'s ``unknown``).
 
     Raises
     ------
@@ -70,7 +78,7 @@ class RenderedMetric:
 
     def __init__(self, metric: str = "newg", *, sensor=None, snr: str = "iso",
                  snr_level: float = 0.18, kappa: float = 5.0, snr_ref: float = 20.0,
-                 threads: int = 1):
+                 threads: int = 1, unknown_pixels: str = "saturated"):
         self.metric = check_choice("metric", metric, metrics.PREPARED_METRIC_METHODS)
         self._fn, self._noise_aware = metrics.PREPARED_METRIC_METHODS[metric]
         self.sensor = IMX174 if check_instance("sensor", sensor, SensorModel,
@@ -81,6 +89,7 @@ class RenderedMetric:
         self.kappa = check_number("kappa", kappa, lo=0, lo_open=True)
         self.snr_ref = check_number("snr_ref", snr_ref, lo=0, lo_open=True)
         self.threads = check_int("threads", threads, lo=1)
+        self.unknown_pixels = check_choice("unknown_pixels", unknown_pixels, UNKNOWN_PIXELS)
         self.reset()
 
     def reset(self) -> None:
@@ -106,26 +115,33 @@ class RenderedMetric:
         lut = (kernels("gcac.metrics._lut_numba") if seed.codes.dtype == np.uint8
                and self.metric in ("newg", "ewg") else None)
 
+        exclude = self.unknown_pixels == "excluded"
+
         def score(exposure_us: float, gain_db: float) -> float:
             ts = time.perf_counter()
-            if lut is not None and (blur is None or blur.sharp(exposure_us)):
-                k = _ratio(t0, g0, log_t0, exposure_us, gain_db)
-                g_t, e_bar = lut.ewg_terms_lut(seed, k, seed.unknown(k), *_EWG_ARGS,
+            k = _ratio(t0, g0, log_t0, exposure_us, gain_db)
+            unknown = seed.unknown(k)
+            sharp = blur is None or blur.sharp(exposure_us)
+            if lut is not None and sharp and not (exclude and unknown is not None):
+                g_t, e_bar = lut.ewg_terms_lut(seed, k, unknown, *_EWG_ARGS,
                                                 threads=self.threads)
                 value = g_t if not noise_aware else newg_from_terms(
                     g_t, e_bar, self._snr_db(exposure_us, gain_db, t0, g0, seed_level),
                     kappa=self.kappa, snr_ref=self.snr_ref)
                 timers["metric"] += time.perf_counter() - ts
                 return float(value)
-            img, mask = seed.render(exposure_us, gain_db, seed_exposure_us=t0, seed_gain_db=g0)
-            if blur is not None:
+            img, _ = seed.render(exposure_us, gain_db, seed_exposure_us=t0, seed_gain_db=g0)
+            if not sharp:
                 img = blur.apply(img, exposure_us)
+                if exclude and unknown is not None:
+                    unknown = blur.spread(unknown, exposure_us)
+            masks = {"unknown" if exclude else "saturated": unknown}
             tm = time.perf_counter()
             if noise_aware:
                 value = fn(img, self._snr_db(exposure_us, gain_db, t0, g0, seed_level),
-                           kappa=self.kappa, snr_ref=self.snr_ref, saturated=mask)
+                           kappa=self.kappa, snr_ref=self.snr_ref, **masks)
             else:
-                value = fn(img, saturated=mask)
+                value = fn(img, **masks)
             te = time.perf_counter()
             timers["synthesis"] += tm - ts
             timers["metric"] += te - tm

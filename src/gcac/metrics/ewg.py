@@ -25,7 +25,8 @@ __all__ = ["ewg", "ewg_prepared", "ewg_details", "ewg_terms", "DEFAULTS"]
 DEFAULTS = {"bins": 32, "window": 5, "h_sat": 0.05, "alpha": 16.0, "tau": 4.0}
 
 
-def ewg_terms(gray: np.ndarray, *, saturated: np.ndarray | None = None, bins: int = 32,
+def ewg_terms(gray: np.ndarray, *, saturated: np.ndarray | None = None,
+              unknown: np.ndarray | None = None, bins: int = 32,
               window: int = 5, h_sat: float = 0.05, alpha: float = 16.0,
               tau: float = 4.0) -> tuple[float, float]:
     """``(G_t, e_bar)`` of a prepared image: the fast path shared by EWG and NEWG.
@@ -37,6 +38,11 @@ def ewg_terms(gray: np.ndarray, *, saturated: np.ndarray | None = None, bins: in
     saturated : ndarray of shape (H, W), bool, optional
         Pixels known to be saturated or unpredictable: their ``H_i`` is forced to 0
         (so they fall into the mask ``M`` and get ``pi(0)``).
+    unknown : ndarray of shape (H, W), bool, optional
+        Pixels whose value is not known (a darker render of a seed's saturated pixels):
+        they, and every pixel whose ``window x window`` neighbourhood (which holds the
+        Sobel one) touches one, are left out of every sum, so the terms are those of the
+        rest of the image. ``(nan, nan)`` when nothing is left.
     bins, window, h_sat, alpha, tau :
         SPEC 1 parameters (:data:`DEFAULTS`).
 
@@ -45,6 +51,9 @@ def ewg_terms(gray: np.ndarray, *, saturated: np.ndarray | None = None, bins: in
     (float, float)
         ``G_t`` and the mean gradient energy ``e_bar``.
     """
+    if unknown is not None:
+        return _terms_of_known(gray, unknown, bins=bins, window=window, h_sat=h_sat,
+                               alpha=alpha, tau=tau)
     kernels = numba_kernels()
     if kernels is not None:  # fused numba kernels; same values to ~1e-7
         return kernels.ewg_terms(gray, saturated, bins, window, h_sat, alpha, tau,
@@ -52,6 +61,25 @@ def ewg_terms(gray: np.ndarray, *, saturated: np.ndarray | None = None, bins: in
     energy = gradient_energy(gray)
     entropy = local_entropy(gray, bins=bins, window=window)
     return _combine(energy, entropy, saturated=saturated, h_sat=h_sat, alpha=alpha, tau=tau)
+
+
+def known_pixels(unknown: np.ndarray, window: int) -> np.ndarray:
+    """Pixels whose ``window x window`` neighbourhood holds no ``unknown`` one (bool)."""
+    if not unknown.any():
+        return np.ones(unknown.shape, bool)
+    near = cv2.dilate(unknown.astype(np.uint8), np.ones((window, window), np.uint8),
+                      borderType=cv2.BORDER_REFLECT)
+    return near == 0
+
+
+def _terms_of_known(gray, unknown, *, bins, window, h_sat, alpha, tau):
+    """``(G_t, e_bar)`` over the pixels :func:`known_pixels` keeps (either path's maps)."""
+    known = known_pixels(np.asarray(unknown, bool), window)
+    if not known.any():
+        return float("nan"), float("nan")
+    energy = gradient_energy(gray)[known]
+    entropy = local_entropy(gray, bins=bins, window=window)[known]
+    return _combine(energy, entropy, h_sat=h_sat, alpha=alpha, tau=tau)
 
 
 def _combine(energy, entropy, *, saturated=None, h_sat=0.05, alpha=16.0, tau=4.0):
@@ -73,9 +101,9 @@ def _combine(energy, entropy, *, saturated=None, h_sat=0.05, alpha=16.0, tau=4.0
 
 
 def ewg_prepared(gray: np.ndarray, *, saturated: np.ndarray | None = None,
-                 **params) -> float:
+                 unknown: np.ndarray | None = None, **params) -> float:
     """EWG of a prepared image (fast path; see :func:`ewg_terms` for the arguments)."""
-    return ewg_terms(gray, saturated=saturated, **params)[0]
+    return ewg_terms(gray, saturated=saturated, unknown=unknown, **params)[0]
 
 
 def check_params(*, bins=32, window=5, h_sat=0.05, alpha=16.0, tau=4.0) -> dict:

@@ -24,7 +24,7 @@ __all__ = ["newg", "newg_prepared", "newg_details", "newg_from_terms"]
 
 def newg_prepared(gray: np.ndarray, snr_db: float, *, kappa: float = 5.0,
                   snr_ref: float = 20.0, saturated: np.ndarray | None = None,
-                  **params) -> float:
+                  unknown: np.ndarray | None = None, **params) -> float:
     """NEWG of a prepared image (fast path: no validation, no downsampling).
 
     Parameters
@@ -36,6 +36,9 @@ def newg_prepared(gray: np.ndarray, snr_db: float, *, kappa: float = 5.0,
         Penalty balance and reference SNR (dB).
     saturated : ndarray of shape (H, W), bool, optional
         Pixels to treat as saturated (their local entropy is forced to 0).
+    unknown : ndarray of shape (H, W), bool, optional
+        Pixels of unknown value, left out with their neighbourhood
+        (:func:`gcac.metrics.ewg.ewg_terms`); NaN when nothing is left.
     **params :
         EWG parameters (``bins``, ``window``, ``h_sat``, ``alpha``, ``tau``).
 
@@ -43,7 +46,7 @@ def newg_prepared(gray: np.ndarray, snr_db: float, *, kappa: float = 5.0,
     -------
     float
     """
-    g_t, e_bar = ewg_terms(gray, saturated=saturated, **params)
+    g_t, e_bar = ewg_terms(gray, saturated=saturated, unknown=unknown, **params)
     return newg_from_terms(g_t, e_bar, snr_db, kappa=kappa, snr_ref=snr_ref)
 
 
