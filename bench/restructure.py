@@ -103,9 +103,15 @@ def time_decisions(n: int, warmup: int) -> list:
     with SimulatedCamera("office", seed=0) as cam:
         frame = cam.grab()
     numba_kernels()
-    ctrl = gcac.control.get("GT", curve=ResponseCurve.linear(), var_tol=0.0, settle_frames=0)
+    always = os.environ.get("GCAC_RESTRUCTURE_ALWAYS") == "1"
+    ctrl = gcac.control.get("GT", curve=ResponseCurve.linear(), var_tol=0.0, settle_frames=0,
+                            **({"reoptimize": "always"} if always else {}))
+    from gcac.types import Frame
     times = []
     for i in range(warmup + n):
+        if always:       # every step a full decision, new stamps as from a camera
+            frame = Frame(frame.image, frame.exposure_us, frame.gain_db, (i + 1) * 33_333_333,
+                          frame.bits, frame.meta)
         ctrl.step(frame)
         if i >= warmup:
             times.append(ctrl.last_record.total_ms)
@@ -157,12 +163,16 @@ def main(argv=None) -> None:
     ap.add_argument("--scenes", nargs="+", default=list(SCENES),
                     help="scenes of the trace comparison (default the four procedural ones)")
     ap.add_argument("--title", default="Restructure of GT / T / the optimizer")
+    ap.add_argument("--always", action="store_true",
+                    help="time full decisions (reoptimize='always', a new stamp per frame) "
+                         "instead of GT's default steps on the same frame")
     ap.add_argument("--no-tracking", dest="tracking", action="store_false",
                     help="skip the gcac bench comparison (the slow part)")
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "restructure.md"))
     args = ap.parse_args(argv)
     old, new = Path(args.old).resolve(), Path(args.new).resolve()
     os.environ["GCAC_RESTRUCTURE_SCENES"] = ",".join(args.scenes)
+    os.environ["GCAC_RESTRUCTURE_ALWAYS"] = "1" if args.always else "0"
     lines = [f"## {args.title}: before and after\n",
              f"`python bench/restructure.py --old <tree of {args.old_label}> --new <tree of "
              f"{args.new_label}>` (each tree a `git archive` of the commit) on {machine()}. "
@@ -201,9 +211,13 @@ def main(argv=None) -> None:
             stats[label]["median"].append(statistics.median(times))
             stats[label]["min"].append(min(times))
         load.append(os.getloadavg()[0])
-    lines.append(f"- GT decision time (bench/control.py's decision: 640x480 office frame, 15 "
-                 f"evaluations, {args.decisions} decisions per round, {args.rounds} rounds "
-                 f"alternating before/after, 1-minute load {min(load):.1f}-{max(load):.1f}):")
+    what = ("full decisions (reoptimize='always', var_tol=0: 15 evaluations each, a new "
+            "stamp per frame)" if args.always else
+            "GT's default steps (var_tol=0; the same frame fed again: after the first decision "
+            "the event trigger holds, so these are frames without an event)")
+    lines.append(f"- GT step time on bench/control.py's 640x480 office frame, {what}, "
+                 f"{args.decisions} steps per round, {args.rounds} rounds "
+                 f"alternating before/after, 1-minute load {min(load):.1f}-{max(load):.1f}:")
     lines.append("")
     lines.append("| per round | before, ms (median of rounds) | after, ms | after / before, "
                  "median of rounds (range) |")

@@ -666,11 +666,8 @@ def lut_table(inverse, k, fx, fy, sat_code, out):
 
 
 @numba.njit(**_JIT)
-def lut_entropy(codes, inverse, k, fx, fy, sat_code, table, image, bins_f, bins, r, up, down,
-                t_n, scale, saturated, has_saturated, qp, cols, hist, entropy, phi, sigma_min):
-    """Table, render ``image = table[codes]``, :func:`entropy_map` of it and the exponent
-    of the Gaussian weight (:func:`gauss_exponent`) in one call; returns ``(sum H,
-    sum H^2, exp needed)``."""
+def render_codes(codes, inverse, k, fx, fy, sat_code, table, image):
+    """``table`` = :func:`lut_table`, then ``image = table[codes]``."""
     lut_table(inverse, k, fx, fy, sat_code, table)
     h, w = codes.shape
     for y in range(h):
@@ -678,6 +675,15 @@ def lut_entropy(codes, inverse, k, fx, fy, sat_code, table, image, bins_f, bins,
         dst = image[y]
         for x in range(w):
             dst[x] = table[src[x]]
+
+
+@numba.njit(**_JIT)
+def lut_entropy(codes, inverse, k, fx, fy, sat_code, table, image, bins_f, bins, r, up, down,
+                t_n, scale, saturated, has_saturated, qp, cols, hist, entropy, phi, sigma_min):
+    """Table, render ``image = table[codes]``, :func:`entropy_map` of it and the exponent
+    of the Gaussian weight (:func:`gauss_exponent`) in one call; returns ``(sum H,
+    sum H^2, exp needed)``."""
+    render_codes(codes, inverse, k, fx, fy, sat_code, table, image)
     total, total_sq = entropy_map(image, bins_f, bins, r, up, down, t_n, scale, saturated,
                                   has_saturated, qp, cols, hist, entropy)
     return total, total_sq, gauss_exponent(entropy, total, total_sq, sigma_min, phi)
@@ -691,13 +697,7 @@ def lut_entropy_parallel(codes, inverse, k, fx, fy, sat_code, table, image, bins
     (:func:`~gcac.metrics._entropy_numba.entropy_map_parallel`; the same values to the
     bit). Not itself ``parallel=True``: numba runs a parallel function called from a
     parallel one serially (measured: no speed-up)."""
-    lut_table(inverse, k, fx, fy, sat_code, table)
-    h, w = codes.shape
-    for y in range(h):
-        src = codes[y]
-        dst = image[y]
-        for x in range(w):
-            dst[x] = table[src[x]]
+    render_codes(codes, inverse, k, fx, fy, sat_code, table, image)
     total, total_sq = entropy_map_parallel(image, bins_f, bins, r, up, down, t_n, scale,
                                            saturated, has_saturated, qp, cols, hists, entropy)
     return total, total_sq, gauss_exponent(entropy, total, total_sq, sigma_min, phi)
