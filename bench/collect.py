@@ -12,8 +12,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "bench" / "results"
-ORDER = ("summary", "metrics", "synthesis", "optimizer", "optimizer_design", "camera", "control", "install",
-         "controllers", "stable_gt", "tracker_tolerance", "seeds", "real_scenes", "gt_diagnosis",
+ORDER = ("summary", "metrics", "synthesis", "optimizer", "optimizer_design", "camera", "control",
+         "profile_after", "profile_after_2threads", "profile_before", "fast_decision_check",
+         "seed_size", "install",
+         "controllers", "stable_gt", "unknown_pixels", "tracker_tolerance", "seeds", "real_scenes", "gt_diagnosis",
          "clip_cap", "guards", "restructure",
          "parallel", "parallel_3repeats", "parallel_load2", "parallel_busy", "lux_table",
          "fidelity", "tracking", "soak",

@@ -196,7 +196,9 @@ class GTController(ControllerBase):
     unknown_pixels : {"saturated", "excluded"}
         How a darker candidate scores the seed's saturated pixels, which it cannot know
         (:class:`~gcac.control.objective.RenderedMetric`): as flat saturated patches
-        (the paper's rule), or left out with their neighbourhoods.
+        (the paper's rule, the default), or left out with their neighbourhoods. On noise
+        seeds 0-1 the two gave the same saturation and failures
+        (bench/results/unknown_pixels.md): the rule is not what keeps GT brighter than AE.
     **kwargs
         ControllerBase options (bounds, settle_frames, max_step_stops, max_step_db).
 
