@@ -191,7 +191,8 @@ def main(argv=None) -> None:
         rel = max((abs(r[1] - q[1]) / max(abs(r[1]), 1e-300) for r, q in same_x), default=0)
         lines.append(f"  Decision by decision: {len(same_x)}/{len(rows)} with the same decided "
                      "point, evaluation count and stop reason, their posterior means within "
-                     f"{rel:.1e} relative (float round-off)" + ("." if not other else
+                     f"{rel:.1e} relative (the numba and NumPy updates round "
+                     "differently; median difference 0)" + ("." if not other else
                      "; the others: " + "; ".join(
                          f"{k} start {i}: u, v {r[0][0]:.3f}, {r[0][1]:.3f} (value {r[1]:.2f}) "
                          f"-> {q[0][0]:.3f}, {q[0][1]:.3f} ({q[1]:.2f})"
