@@ -13,7 +13,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "bench" / "results"
 ORDER = ("summary", "metrics", "synthesis", "optimizer", "optimizer_design", "camera", "control",
-         "profile_after", "profile_after_2threads", "profile_before", "fast_decision_check",
+         "profile_after", "profile_after_2threads", "profile_before", "profile_nonumba_after",
+         "profile_nonumba_before", "fast_decision_check",
          "seed_size", "install",
          "controllers", "stable_gt", "unknown_pixels", "tracker_tolerance", "seeds", "real_scenes", "gt_diagnosis",
          "clip_cap", "guards", "restructure",
