@@ -16,7 +16,7 @@ ORDER = ("summary", "metrics", "synthesis", "optimizer", "optimizer_design", "ca
          "profile_after", "profile_after_2threads", "profile_before", "profile_nonumba_after",
          "profile_nonumba_before", "fast_decision_check",
          "seed_size", "install",
-         "controllers", "stable_gt", "unknown_pixels", "tracker_tolerance", "seeds", "real_scenes", "gt_diagnosis",
+         "controllers", "stable_gt", "unknown_pixels", "held_frame_metric", "tracker_tolerance", "seeds", "real_scenes", "gt_diagnosis",
          "clip_cap", "guards", "restructure",
          "parallel", "parallel_3repeats", "parallel_load2", "parallel_busy", "lux_table",
          "fidelity", "tracking", "soak",

@@ -79,14 +79,24 @@ def test_downsample_rounds_half_to_even_as_opencv():
 
 # -- the LUT table and evaluation -----------------------------------------------------
 
+TABLE_CURVES = CURVES + [
+    ResponseCurve.from_log_inverse(np.log(np.linspace(0.05, 1.0, 256)), name="g"),
+    ResponseCurve([0.0, 0.3, 0.8], [0.1, 0.5, 1.0], name="short"),      # ends at 0.8
+    ResponseCurve([0.0, 0.5, 0.7, 1.0], [0.0, 0.9, 1.0, 1.0], name="flat top")]
+
+
 @needs_numba
-@pytest.mark.parametrize("curve", CURVES, ids=lambda c: c.name)
-def test_lut_table_is_seed_table_to_the_bit(curve):
+@pytest.mark.parametrize("curve", TABLE_CURVES, ids=lambda c: c.name)
+@pytest.mark.parametrize("saturation", [1.0 - 2.0 / 255.0, 1.0, 0.5, 1e-3])
+def test_lut_table_is_seed_table_to_the_bit(curve, saturation):
     kern = _accel.kernels("gcac.metrics._entropy_numba")
-    seed = prepare_seed(np.arange(256, dtype=np.uint8).reshape(16, 16), curve)
+    seed = prepare_seed(np.arange(256, dtype=np.uint8).reshape(16, 16), curve,
+                        saturation=saturation)
     out = np.empty(256, np.float32)
     rng = np.random.default_rng(0)
-    for k in np.concatenate([np.exp(rng.uniform(-6, 6, 400)), [1.0, 0.5, 2.0, 1e-9, 1e9]]):
+    for k in np.concatenate([np.exp(rng.uniform(-6, 6, 400)),
+                             [1.0, np.nextafter(1.0, 0), np.nextafter(1.0, 2), 0.5, 2.0,
+                              1e-300, 1e299]]):
         kern.lut_table(seed.inverse_table, float(k), seed._forward_x, seed._forward_y,
                        seed.sat_code, out)
         np.testing.assert_array_equal(out, seed.table(float(k)))
@@ -101,6 +111,10 @@ def _pairs():
             out.append((prepare_seed(f.image, curve, max_side=160), f.exposure_us, f.gain_db))
     const = np.full((120, 160), 255, np.uint8)            # all saturated
     out.append((prepare_seed(const, CURVES[0]), 5000.0, 0.0))
+    rng = np.random.default_rng(21)                       # bands that do not fill 8 rows
+    for shape in ((121, 160), (37, 53)):
+        img = np.clip(rng.normal(200, 60, shape), 0, 255).astype(np.uint8)
+        out.append((prepare_seed(img, CURVES[1], max_side=None), 4000.0, 3.0))
     return out
 
 
@@ -122,7 +136,7 @@ def test_one_call_evaluation_is_render_plus_metric_to_the_bit(threads):
                 checked += 1
                 unknown += mask is not None
             assert timers["synthesis"] == 0.0 and timers["metric"] > 0
-    assert checked == 112 and unknown >= 8               # darker renders of saturated seeds
+    assert checked == 144 and unknown >= 8               # darker renders of saturated seeds
 
 
 @needs_numba
@@ -157,13 +171,13 @@ def test_sixteen_bit_seeds_take_the_render_path():
 
 # -- the GP ---------------------------------------------------------------------------
 
-def _filled(monkeypatch, numba_on: bool, points, values, index=False):
+def _filled(monkeypatch, numba_on: bool, points, values, index=False, noise=1e-3):
     if numba_on:
         monkeypatch.delenv("GCAC_NO_NUMBA", raising=False)
     else:
         monkeypatch.setenv("GCAC_NO_NUMBA", "1")
     cand = grid_candidates()
-    gp = GaussianProcess((0.1, 0.3), 1.0, 1e-3, candidates=cand, capacity=4)   # grows
+    gp = GaussianProcess((0.1, 0.3), 1.0, noise, candidates=cand, capacity=4)   # grows
     for i, (p, y) in enumerate(zip(points, values)):
         if index and i % 2:
             j = int(np.argmin(((cand - p) ** 2).sum(1)))
@@ -178,14 +192,15 @@ def _filled(monkeypatch, numba_on: bool, points, values, index=False):
 def test_gp_numba_insertion_equals_numpy(monkeypatch, index):
     rng = np.random.default_rng(7)
     points = rng.random((16, 2))
-    points[5] = points[4]                                 # a duplicate: the jitter floor
+    points[6] = points[4]             # a duplicate without noise: the pivot is floored
     values = rng.normal(size=16)
-    fast = _filled(monkeypatch, True, points, values, index)
-    plain = _filled(monkeypatch, False, points, values, index)
+    fast = _filled(monkeypatch, True, points, values, index, noise=0.0)
+    plain = _filled(monkeypatch, False, points, values, index, noise=0.0)
+    assert plain.n_jitter >= 1
     assert fast._fast is not None and plain._fast is None
     for name in ("var", "mean", "mean_std"):
-        np.testing.assert_allclose(getattr(fast, name), getattr(plain, name), rtol=1e-10,
-                                   atol=1e-12)
+        np.testing.assert_allclose(getattr(fast, name), getattr(plain, name), rtol=1e-7,
+                                   atol=1e-9)          # round-off, amplified by the floor
     np.testing.assert_allclose(fast.X, plain.X, rtol=0, atol=0)
     assert fast.n_jitter == plain.n_jitter
     assert fast.max_var == pytest.approx(float(plain.var.max()), rel=1e-12)
@@ -330,3 +345,102 @@ def test_excluded_rule_scores_darker_renders_without_the_unknown_pixels():
     assert score(*dark) != RenderedMetric("newg").scorer(seed, t0, g0, timers)(*dark)
     img, mask = seed.render(*bright, seed_exposure_us=t0, seed_gain_db=g0)
     assert mask is None and score(*bright) == newg_prepared(img, snr)
+
+
+# -- what the review found (each broke once) --------------------------------------------
+
+@needs_numba
+def test_read_only_frames_give_the_same_values_without_a_new_compilation():
+    # a 160x120 camera buffer is the seed itself (nothing to downsample), read-only
+    f = _frame("office", size=(160, 120))
+    img = f.image.copy()
+    img.setflags(write=False)
+    ro = prepare_seed(img, CURVES[1], max_side=160)
+    assert not ro.codes.flags.writeable
+    rw = prepare_seed(f.image, CURVES[1], max_side=160)
+    timers = {"synthesis": 0.0, "metric": 0.0}
+    a = RenderedMetric("newg").scorer(ro, 5000.0, 0.0, timers)(3000.0, 2.0)
+    b = RenderedMetric("newg").scorer(rw, 5000.0, 0.0, timers)(3000.0, 2.0)
+    assert a == b
+    kern = _accel.kernels("gcac.metrics._entropy_numba")
+    assert len(kern.lut_entropy.signatures) == 1          # the warm-up's type only
+    big = _frame("office").image.copy()
+    big.setflags(write=False)
+    np.testing.assert_array_equal(downsample(big, 160), downsample(big.copy(), 160))
+    down = _accel.kernels("gcac._downsample_numba")
+    assert len(down._area4.signatures) == 1
+
+
+def test_numpy_scalar_settings_score_as_the_render_path():
+    seed, t0, g0 = _window_seed()
+    timers = {"synthesis": 0.0, "metric": 0.0}
+    score = RenderedMetric("newg").scorer(seed, np.float32(t0), np.float32(g0 + 0.3), timers)
+    img, mask = seed.render(4000.0, 2.0, seed_exposure_us=np.float32(t0),
+                            seed_gain_db=np.float32(g0 + 0.3))
+    assert score(4000.0, 2.0) == newg_prepared(img, predict_snr_db(2.0, level=0.18),
+                                               saturated=mask)
+
+
+def test_an_acquisition_subclass_keeps_its_own_scores(monkeypatch):
+    class Capped(GPMI):
+        def scores(self, posterior):
+            out = super().scores(posterior)
+            out[posterior.var > 0.5] = -1e9
+            return out
+    rng = np.random.default_rng(2)
+    gp = _filled(monkeypatch, True, rng.random((3, 2)), rng.normal(size=3))
+    acq = Capped()
+    i, _ = acq.argmax(gp, np.zeros(gp.var.shape[0], bool))
+    assert gp.var[i] <= 0.5
+
+
+def test_scaled_candidates_follow_a_read_only_view_whose_base_changes():
+    base = grid_candidates().copy()
+    view = base[:]
+    view.setflags(write=False)
+    GaussianProcess((0.1, 0.3), 1.0, 1e-3, candidates=view)
+    base[:, 0] *= 0.5
+    gp = GaussianProcess((0.1, 0.3), 1.0, 1e-3, candidates=view)
+    ref = GaussianProcess((0.1, 0.3), 1.0, 1e-3, candidates=view.copy())
+    for g in (gp, ref):
+        g.add((0.2, 0.5), 1.0)
+    np.testing.assert_array_equal(gp.var, ref.var)
+    base[0, 0] = np.nan
+    with pytest.raises(ValueError, match="finite"):
+        GaussianProcess((0.1, 0.3), 1.0, 1e-3, candidates=view)
+
+
+def test_unknown_mask_checks_and_combines_with_saturated():
+    from gcac.metrics.ewg import ewg_terms
+    seed, t0, g0 = _window_seed()
+    img, mask = seed.render(t0 / 4, g0, seed_exposure_us=t0, seed_gain_db=g0)
+    with pytest.raises(ValueError, match="unknown"):
+        ewg_terms(img, unknown=mask[:-1])
+    with pytest.raises(ValueError, match="unknown"):
+        ewg_terms(img, unknown=mask.astype(np.uint8))
+    none = np.zeros_like(mask)
+    assert ewg_terms(img, unknown=none) == ewg_terms(img)
+    assert ewg_terms(img, unknown=none, saturated=mask) == ewg_terms(img, saturated=mask)
+    ring = np.zeros_like(mask)
+    ring[:3] = True                                       # unknown top rows
+    assert ewg_terms(img, unknown=ring, saturated=mask) != ewg_terms(img, unknown=ring)
+
+
+def test_motion_rate_comes_from_the_newest_reliable_pair_when_read_late():
+    from gcac.control.blur import MotionBlur
+    from gcac.types import Frame
+    rng = np.random.default_rng(0)
+    base = (rng.random((120, 160)) * 255).astype(np.uint8)
+    base = cv2.GaussianBlur(base, (0, 0), 2)
+    shots = [base, np.roll(base, 2, axis=1), np.roll(base, 6, axis=1),
+             (rng.random((120, 160)) * 255).astype(np.uint8)]       # noise: no peak
+    lazy, eager = MotionBlur(), MotionBlur()
+    for i, img in enumerate(shots):
+        f = Frame(img, 1000.0, 0.0, i * 33_333_333)
+        seed = prepare_seed(img, CURVES[0], max_side=None)
+        lazy.update(f, seed, full_width=160)
+        eager.update(f, seed, full_width=160)
+        eager.rate_px_s                                   # read every frame
+        if i == 1:
+            lazy.rate_px_s                                # read once, early
+    assert lazy.rate_px_s == pytest.approx(eager.rate_px_s) == pytest.approx(120.0, rel=0.1)

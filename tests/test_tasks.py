@@ -154,9 +154,12 @@ def test_ray_starts_the_costliest_tasks_first_and_returns_task_order(local_ray):
 
 
 def test_a_task_cost_must_be_positive():
-    for bad in (0, -1.0, float("nan"), float("inf"), "2"):
+    import numpy as np
+    for bad in (0, -1.0, float("nan"), float("inf"), "2", True):
         with pytest.raises(ValueError, match="cost"):
             run_tasks([Task(square, {"x": 1}, cost=bad)], progress=False)
+    for good in (np.int64(3), np.float32(0.5), 7):
+        assert run_tasks([Task(square, {"x": 3}, cost=good)], progress=False)[0].value == 9
 
 
 def test_ray_sweep_matches_serial(local_ray):

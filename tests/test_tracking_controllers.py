@@ -117,10 +117,11 @@ def test_gt_without_the_caps_fails_no_more_than_ae_on_corridor_tuning_seed(corri
     assert off.stats.failures <= corridor["AE"][0].stats.failures
 
 
-@pytest.mark.xfail(strict=True, reason="false with issue 13's defaults: corridor seed 0, 200 "
-                   "frames: GT 3 failures, AE 2 (the GT before issue 13 with its caps off: 2); "
-                   "over seeds the verdict is bench/results/stable_gt.md's")
 def test_claim_gt_fails_no_more_than_ae_on_corridor_tuning_seed(corridor):
+    """Corridor seed 0, 200 frames: GT 1 failure, AE 2 since the trigger's frame metric
+    lost the synthetic motion blur (session 4; GT 3 before, a strict xfail then). One seed
+    is a regression check, not a verdict: over 7 seeds that change moved the corridor's
+    failures by -0.14 per run (bench/results/held_frame_metric.md)."""
     assert corridor["GT"][0].stats.failures <= corridor["AE"][0].stats.failures
 
 

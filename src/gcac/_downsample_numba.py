@@ -75,8 +75,8 @@ def area_mean_u8(image: np.ndarray, factor: int) -> np.ndarray:
     ndarray of shape (H / factor, W / factor), uint8
     """
     h, w = image.shape
-    if not image.flags.c_contiguous:
-        image = np.ascontiguousarray(image)
+    if not (image.flags.c_contiguous and image.flags.writeable):
+        image = np.array(image, order="C")  # the one compiled type: no compile in the loop
     out = np.empty((h // factor, w // factor), np.uint8)
     acc = np.empty(w, np.uint16)
     (_area4 if factor == 4 else _area8)(image, out, acc)

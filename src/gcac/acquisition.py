@@ -11,8 +11,10 @@ here only scores candidates from a posterior and keeps the state its rule needs;
 
 which :class:`gcac.gp.GaussianProcess` built with a candidate set is.
 
-One decision calls :meth:`reset`, then per step ``scores(posterior)`` and, for the chosen
-candidate ``i``, ``chosen(posterior, i)`` (before its evaluation, which may fail).
+One decision calls :meth:`reset`, then per step ``argmax(posterior, taken)`` (the first
+maximum of ``scores(posterior)`` over the candidates not taken; GP-MI and max-variance do it
+in one numba kernel, a subclass overriding ``scores`` gets the generic one) and, for the
+chosen candidate ``i``, ``chosen(posterior, i)`` (before its evaluation, which may fail).
 
 Registry: :data:`ACQUISITION_METHODS` (name -> class), :func:`get`.
 
@@ -64,10 +66,11 @@ class Acquisition:
         return f"{type(self).__name__}()"
 
 
-def _fast(posterior):
+def _fast(acquisition, base, posterior):
     """The numba kernels when ``posterior`` is a GaussianProcess with candidates (the
-    model looked them up once)."""
-    if getattr(posterior, "_Cs", None) is None:
+    model looked them up once) and ``acquisition`` scores as ``base`` does (a subclass
+    with its own :meth:`scores` takes the generic arg-max of those scores)."""
+    if type(acquisition).scores is not base.scores or getattr(posterior, "_Cs", None) is None:
         return None
     return getattr(posterior, "_fast", None)
 
@@ -81,7 +84,7 @@ class MaxVariance(Acquisition):
         return posterior.var.copy()
 
     def argmax(self, posterior, taken: np.ndarray) -> tuple[int, float]:
-        fast = _fast(posterior)
+        fast = _fast(self, MaxVariance, posterior)
         if fast is None:
             return super().argmax(posterior, taken)
         i, score = fast.max_variance_argmax(posterior.var, taken)
@@ -129,7 +132,7 @@ class GPMI(Acquisition):
         self.gamma += float(posterior.var[index])
 
     def argmax(self, posterior, taken: np.ndarray) -> tuple[int, float]:
-        fast = _fast(posterior)
+        fast = _fast(self, GPMI, posterior)
         if fast is None:
             return super().argmax(posterior, taken)
         i, score = fast.gpmi_argmax(posterior._my, posterior._m1, posterior.offset,

@@ -27,6 +27,9 @@ from ._options import check_bool, check_number
 
 __all__ = ["MotionBlur", "line_kernel"]
 
+#: Frame pairs kept for the next read of the rate (older ones are dropped).
+_PENDING = 64
+
 
 def line_kernel(length_px: float, angle_rad: float) -> np.ndarray:
     """A normalised line (box) kernel of ``length_px`` pixels along ``angle_rad``, float32
@@ -67,15 +70,16 @@ class MotionBlur:
     def reset(self) -> None:
         """Forget the previous frame and the rate."""
         self._prev = None                 # (seed, stamp_ns) of the last frame
-        self._pending = None              # (seed, seed, dt_s): a pair not correlated yet
+        self._pending = []                # (seed, seed, dt_s) pairs not correlated yet
         self._rate = 0.0                  # seed pixels per second
         self._angle = 0.0
         self._kernels: dict = {}
 
-    # The correlation of a frame pair runs when the rate is first read (a decision renders
-    # its candidates): the frames GT holds on pay nothing for it (0.25 ms at 160x120,
-    # bench/results/profile_after.md). A pair whose peak is unreliable keeps the last
-    # estimate that was read.
+    # The correlation of a frame pair runs when the rate is read (a decision renders its
+    # candidates): the frames GT holds on pay nothing for it (0.25 ms at 160x120,
+    # bench/results/profile_after.md). The pairs since the last read are kept (up to
+    # _PENDING) and correlated newest first until one has a reliable peak: the estimate
+    # of the most recent reliable pair, as when every pair was correlated at once.
     @property
     def rate_px_s(self) -> float:
         """Image-motion rate, seed pixels per second."""
@@ -84,7 +88,7 @@ class MotionBlur:
 
     @rate_px_s.setter
     def rate_px_s(self, value: float) -> None:
-        self._pending = None
+        self._pending = []
         self._rate = float(value)
 
     @property
@@ -95,7 +99,7 @@ class MotionBlur:
 
     @angle_rad.setter
     def angle_rad(self, value: float) -> None:
-        self._pending = None
+        self._pending = []
         self._angle = float(value)
 
     def update(self, frame, seed, *, full_width: int) -> None:
@@ -112,20 +116,21 @@ class MotionBlur:
         prev, self._prev = self._prev, (seed, int(frame.stamp_ns))
         if prev is None or prev[0].shape != seed.shape or frame.stamp_ns <= prev[1]:
             return
-        self._pending = (prev[0], seed, (frame.stamp_ns - prev[1]) * 1e-9)
+        self._pending.append((prev[0], seed, (frame.stamp_ns - prev[1]) * 1e-9))
+        if len(self._pending) > _PENDING:
+            del self._pending[0]
 
     def _resolve(self) -> None:
-        """Correlate the pending frame pair (cv2.phaseCorrelate of the seed images)."""
-        if self._pending is None:
-            return
-        a, b, dt_s = self._pending
-        self._pending = None
-        (dx, dy), response = cv2.phaseCorrelate(np.asarray(a.image, np.float32),
-                                                np.asarray(b.image, np.float32))
-        if not (response > 0.05 and math.isfinite(dx) and math.isfinite(dy)):
-            return                        # no reliable peak: keep the last estimate
-        self._rate = math.hypot(dx, dy) / dt_s
-        self._angle = math.atan2(dy, dx)
+        """Correlate the pending frame pairs, newest first, until one has a reliable peak
+        (cv2.phaseCorrelate of the seed images); none: keep the last estimate."""
+        pending, self._pending = self._pending, []
+        for a, b, dt_s in reversed(pending):
+            (dx, dy), response = cv2.phaseCorrelate(np.asarray(a.image, np.float32),
+                                                    np.asarray(b.image, np.float32))
+            if response > 0.05 and math.isfinite(dx) and math.isfinite(dy):
+                self._rate = math.hypot(dx, dy) / dt_s
+                self._angle = math.atan2(dy, dx)
+                return
 
     def length_px(self, exposure_us: float) -> float:
         """Blur length of an exposure, seed pixels."""

@@ -349,11 +349,13 @@ class GTController(ControllerBase):
         return command
 
     def _frame_metric(self, frame: Frame, seed, record: StepRecord) -> float:
-        """The metric of the frame itself (its seed at its own settings)."""
+        """The metric of the frame itself (its seed at its own settings). No synthetic
+        blur: the frame already holds its own motion blur, so a camera that starts moving
+        lowers it as it lowers the tracker's image (and a held frame never needs the
+        motion estimate)."""
         t0, g0 = float(frame.exposure_us), float(frame.gain_db)
         timers = {"synthesis": 0.0, "metric": 0.0}
-        record.metric = self.objective.scorer(seed, t0, g0, timers,
-                                              blur=self._blur())(t0, g0)
+        record.metric = self.objective.scorer(seed, t0, g0, timers)(t0, g0)
         record.metric_ms += timers["metric"] * 1e3
         return record.metric
 

@@ -35,7 +35,8 @@ _EWG_ARGS = (_EWG["bins"], _EWG["window"], _EWG["h_sat"], _EWG["alpha"], _EWG["t
 
 def _ratio(t0, g0, log_t0, exposure_us, gain_db) -> float:
     """:func:`gcac.synthesis.exposure_ratio` with the seed's log10 exposure precomputed
-    (the same operations, so the same bits); anything unusual goes through it."""
+    (the same operations on Python floats, so the same bits; ``log_t0`` is None unless the
+    seed's settings are Python floats); anything unusual goes through it."""
     if (log_t0 is not None and type(exposure_us) is float and type(gain_db) is float
             and exposure_us > 0 and math.isfinite(exposure_us) and math.isfinite(gain_db)
             and math.isfinite(g0)):
@@ -62,7 +63,11 @@ class RenderedMetric:
         NEWG's weights (> 0; SPEC 1).
     threads : int
         Threads of one evaluation (>= 1): 2 runs the local entropy of an 8-bit seed's
-        renders in two row bands (numba's pool; the same values). Default 1.
+        renders in two row bands (numba's thread pool, started when such a metric is
+        built; the same values). Default 1. The render path (blurred candidates, 16-bit
+        seeds, no numba) runs on one thread either way. numba's pool is process-wide:
+        with its ``workqueue`` layer (no OpenMP or TBB) two Python threads may not use it
+        at once, and a ``fork`` child of a process that started it must not use it.
     unknown_pixels : {"saturated", "excluded"}
         What a darker render makes of the seed's saturated pixels, whose value it cannot
         know: ``"saturated"`` scores them as flat saturated patches (local entropy 0: the
@@ -90,6 +95,10 @@ class RenderedMetric:
         self.snr_ref = check_number("snr_ref", snr_ref, lo=0, lo_open=True)
         self.threads = check_int("threads", threads, lo=1)
         self.unknown_pixels = check_choice("unknown_pixels", unknown_pixels, UNKNOWN_PIXELS)
+        if self.threads > 1:
+            lut = kernels("gcac.metrics._lut_numba")
+            if lut is not None:
+                lut.warmup_parallel()         # here, not in the first decision
         self.reset()
 
     def reset(self) -> None:
@@ -110,8 +119,8 @@ class RenderedMetric:
         if self._noise_aware and self.snr == "photon":
             seed_level = float(np.mean(seed.linear))
         fn, noise_aware = self._fn, self._noise_aware
-        log_t0 = math.log10(t0) if (isinstance(t0, float) and math.isfinite(t0)
-                                    and t0 > 0) else None
+        log_t0 = math.log10(t0) if (type(t0) is float and type(g0) is float
+                                    and math.isfinite(t0) and t0 > 0) else None
         lut = (kernels("gcac.metrics._lut_numba") if seed.codes.dtype == np.uint8
                and self.metric in ("newg", "ewg") else None)
 

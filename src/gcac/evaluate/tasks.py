@@ -25,6 +25,7 @@ cluster, schedules by CPU, and reports a dead worker as an error instead of hang
 """
 from __future__ import annotations
 
+import numbers
 import os
 import time
 import traceback
@@ -119,7 +120,8 @@ def _check(tasks, workers, address):
         if not isinstance(t, Task):
             raise ValueError(f"tasks must be gcac.evaluate.tasks.Task objects, got "
                              f"{type(t).__name__}")
-        if not (isinstance(t.cost, (int, float)) and t.cost > 0 and t.cost < float("inf")):
+        if isinstance(t.cost, bool) or not (isinstance(t.cost, numbers.Real)
+                                            and 0 < t.cost < float("inf")):
             raise ValueError(f"task cost must be a finite number > 0, got {t.cost!r} "
                              f"({t.describe()})")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)

@@ -139,12 +139,14 @@ _SCALED: dict = {}
 
 def _scaled_candidates(cand: np.ndarray, length_scales: np.ndarray, signal_var: float):
     """``(C / l, log s_f^2 - |C / l|^2 / 2)`` of a candidate set (validated), kept for a
-    read-only set (GT's grid: every decision builds a model over the same one)."""
+    read-only set while its values stay the same (GT's grid: every decision builds a
+    model over the same one)."""
     key = None
     if not cand.flags.writeable:
         key = (id(cand), tuple(length_scales), signal_var)
         hit = _SCALED.get(key)
-        if hit is not None and hit[0] is cand:
+        # a read-only view may still change through its base: the content must match too
+        if hit is not None and hit[0] is cand and np.array_equal(hit[3], cand):
             return hit[1], hit[2]
     if cand.ndim != 2 or cand.shape[1] != 2 or cand.shape[0] < 1:
         raise ValueError(f"candidates must have shape (c, 2) with c >= 1, got {cand.shape}")
@@ -156,8 +158,9 @@ def _scaled_candidates(cand: np.ndarray, length_scales: np.ndarray, signal_var: 
     if key is not None:
         if len(_SCALED) >= 16:
             _SCALED.clear()
-        _SCALED[key] = (cand, cs, kc0)          # the reference keeps the id valid (never
-        # modified: the model only reads them; writeable, as numba's kernels are compiled)
+        # the reference keeps the id valid; the copy is what it held. cs and kc0 are only
+        # read (writeable, as numba's kernels are compiled)
+        _SCALED[key] = (cand, cs, kc0, cand.copy())
     return cs, kc0
 
 

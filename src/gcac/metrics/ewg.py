@@ -42,7 +42,8 @@ def ewg_terms(gray: np.ndarray, *, saturated: np.ndarray | None = None,
         Pixels whose value is not known (a darker render of a seed's saturated pixels):
         they, and every pixel whose ``window x window`` neighbourhood (which holds the
         Sobel one) touches one, are left out of every sum, so the terms are those of the
-        rest of the image. ``(nan, nan)`` when nothing is left.
+        rest of the image (an all-False mask is no mask). ``(nan, nan)`` when nothing is
+        left. ValueError unless a bool mask of the image's shape.
     bins, window, h_sat, alpha, tau :
         SPEC 1 parameters (:data:`DEFAULTS`).
 
@@ -52,8 +53,13 @@ def ewg_terms(gray: np.ndarray, *, saturated: np.ndarray | None = None,
         ``G_t`` and the mean gradient energy ``e_bar``.
     """
     if unknown is not None:
-        return _terms_of_known(gray, unknown, bins=bins, window=window, h_sat=h_sat,
-                               alpha=alpha, tau=tau)
+        unknown = np.asarray(unknown)
+        if unknown.shape != gray.shape or unknown.dtype != np.bool_:
+            raise ValueError(f"unknown must be a bool mask of the image's shape {gray.shape}, "
+                             f"got {unknown.dtype} {unknown.shape}")
+        if unknown.any():
+            return _terms_of_known(gray, unknown, saturated, bins=bins, window=window,
+                                   h_sat=h_sat, alpha=alpha, tau=tau)
     kernels = numba_kernels()
     if kernels is not None:  # fused numba kernels; same values to ~1e-7
         return kernels.ewg_terms(gray, saturated, bins, window, h_sat, alpha, tau,
@@ -72,14 +78,17 @@ def known_pixels(unknown: np.ndarray, window: int) -> np.ndarray:
     return near == 0
 
 
-def _terms_of_known(gray, unknown, *, bins, window, h_sat, alpha, tau):
-    """``(G_t, e_bar)`` over the pixels :func:`known_pixels` keeps (either path's maps)."""
-    known = known_pixels(np.asarray(unknown, bool), window)
+def _terms_of_known(gray, unknown, saturated, *, bins, window, h_sat, alpha, tau):
+    """``(G_t, e_bar)`` over the pixels :func:`known_pixels` keeps (either path's maps;
+    ``saturated`` pixels among them get ``H = 0`` as usual)."""
+    known = known_pixels(unknown, window)
     if not known.any():
         return float("nan"), float("nan")
-    energy = gradient_energy(gray)[known]
-    entropy = local_entropy(gray, bins=bins, window=window)[known]
-    return _combine(energy, entropy, h_sat=h_sat, alpha=alpha, tau=tau)
+    entropy = local_entropy(gray, bins=bins, window=window)
+    if saturated is not None:
+        entropy[saturated] = 0.0
+    return _combine(gradient_energy(gray)[known], entropy[known], h_sat=h_sat, alpha=alpha,
+                    tau=tau)
 
 
 def _combine(energy, entropy, *, saturated=None, h_sat=0.05, alpha=16.0, tau=4.0):
