@@ -15,7 +15,7 @@ RESULTS = ROOT / "bench" / "results"
 ORDER = ("summary", "metrics", "synthesis", "optimizer", "optimizer_design", "camera", "control",
          "profile_after", "profile_after_2threads", "profile_before", "profile_nonumba_after",
          "profile_nonumba_before", "fast_decision_check",
-         "seed_size", "install",
+         "seed_size", "held_frames", "install",
          "controllers", "stable_gt", "unknown_pixels", "held_frame_metric", "tracker_tolerance", "seeds", "real_scenes", "gt_diagnosis",
          "clip_cap", "guards", "restructure",
          "parallel", "parallel_3repeats", "parallel_load2", "parallel_busy", "lux_table",
