@@ -25,6 +25,9 @@ def test_run_writes_trace_plots_and_summary(tmp_path, capsys):
     assert all(1000 <= float(r["command_exposure_us"]) <= 20000 for r in gt)
     assert all(0 <= float(r["command_gain_db"]) <= 12 for r in gt)
     assert any(float(r["synthesis_ms"]) > 0 for r in gt)
+    # the per-frame cost is the mean of every step's time, decisions and the rest
+    mean_ms = sum(float(r["total_ms"]) for r in gt) / len(gt)
+    assert summary["controllers"][0]["mean_step_ms"] == pytest.approx(mean_ms, rel=1e-6)
 
 
 def test_run_rejects_bad_options(tmp_path, capsys):

@@ -99,6 +99,8 @@ def summarize(trace) -> dict:
         "usable_fraction": float(usable.mean()) if mean.size else 0.0,
         "median_decision_ms": float(np.median(total[decided])) if decided.any() else None,
         "decisions": int(decided.sum()),
+        # what the controller costs a frame on average, decisions and the rest together
+        "mean_step_ms": float(np.mean(total[np.isfinite(total)])) if total.size else None,
         "final_exposure_us": last.exposure_us if last else None,
         "final_gain_db": last.gain_db if last else None,
         "out_of_bounds_commands": trace.out_of_bounds,
@@ -176,9 +178,10 @@ def run(args) -> int:
         print(f"wrote {out}/trace.csv, summary.json" + ("" if args.no_plots else
                                                          ", trace.png, frames.png"))
         for s in summary["controllers"]:
-            med = s["median_decision_ms"]
+            med, step = s["median_decision_ms"], s["mean_step_ms"]
+            per_frame = "" if step is None else f" (per frame {step:.2f} ms)"
             print(f"  {s['controller']:>9}: usable {100 * s['usable_fraction']:5.1f} % of frames, "
                   f"mean NEWG {s['mean_newg'] if s['mean_newg'] is None else round(s['mean_newg'], 5)}, "
-                  f"decision {'-' if med is None else f'{med:.2f} ms'}, "
+                  f"decision {'-' if med is None else f'{med:.2f} ms'}{per_frame}, "
                   f"out-of-bounds {s['out_of_bounds_commands']}")
     return 0
