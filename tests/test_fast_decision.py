@@ -356,7 +356,7 @@ def test_read_only_frames_give_the_same_values_without_a_new_compilation():
     img = f.image.copy()
     img.setflags(write=False)
     ro = prepare_seed(img, CURVES[1], max_side=160)
-    assert not ro.codes.flags.writeable
+    assert ro.codes.flags.writeable and not np.shares_memory(ro.codes, img)  # Seed copied
     rw = prepare_seed(f.image, CURVES[1], max_side=160)
     timers = {"synthesis": 0.0, "metric": 0.0}
     a = RenderedMetric("newg").scorer(ro, 5000.0, 0.0, timers)(3000.0, 2.0)

@@ -109,14 +109,16 @@ class Seed:
     """
 
     def __init__(self, codes, bits, curve, sat_code):
-        self.codes = codes
+        # C-contiguous, writeable arrays: the one type the numba kernels are compiled for,
+        # so a read-only camera buffer does not make numba compile inside the control loop
+        self.codes = _plain(codes, codes.dtype)
         self.bits = bits
         self.curve = curve
         self.sat_code = int(sat_code)
         full = float(2 ** bits - 1)
         self.inverse_table = curve.lut(bits)
-        self._forward_x = curve.exposure
-        self._forward_y = curve.intensity
+        self._forward_x = _plain(curve.exposure, np.float64)
+        self._forward_y = _plain(curve.intensity, np.float64)
         self._full = full
         self.saturated = codes >= self.sat_code
         self._any_saturated = bool(self.saturated.any())
@@ -240,6 +242,14 @@ class Seed:
         return out
 
 
+def _plain(a, dtype) -> np.ndarray:
+    """``a`` if it is a C-contiguous writeable ``dtype`` array, else such a copy."""
+    a = np.asarray(a)
+    if a.dtype == dtype and a.flags.c_contiguous and a.flags.writeable:
+        return a
+    return np.array(a, dtype=dtype, order="C")
+
+
 def prepare_seed(image, curve: ResponseCurve, *, bits: int | None = None,
                  max_side: int | None = 160, saturation: float = SATURATION,
                  white_level: float | None = None) -> Seed:
@@ -309,7 +319,7 @@ def prepare_seed(image, curve: ResponseCurve, *, bits: int | None = None,
         if not (math.isfinite(white_level) and white_level > 0):
             raise ValueError(f"white_level must be a positive number of codes, got {white_level!r}")
         sat_code = min(sat_code, math.ceil(white_level))
-    return Seed(np.ascontiguousarray(codes), nbits, curve, sat_code)
+    return Seed(codes, nbits, curve, sat_code)
 
 
 def render(seed, seed_exposure_us, seed_gain_db, exposure_us, gain_db, curve: ResponseCurve, *,

@@ -35,18 +35,9 @@ def _usable(seed, q_codes: np.ndarray) -> np.ndarray:
 
 def _quantile_codes(seed) -> np.ndarray:
     """The codes at :data:`LEVELS`, as ``np.quantile(codes, LEVELS, method="nearest")``
-    (tested equal), from one histogram of the integer codes instead of a sort (~0.05 ms
-    against ~0.4 ms at 160x120)."""
-    cached = getattr(seed, "_quantile_codes", None)
-    if cached is not None:
-        return cached
-    # the sorted codes' element at np.quantile's "nearest" index, read off the histogram
-    out = seed.code_at(np.around(LEVELS * (seed.cumulative[-1] - 1)))
-    try:
-        seed._quantile_codes = out          # a seed is compared more than once
-    except AttributeError:
-        pass
-    return out
+    (tested equal): the sorted codes' element at that index, read off the seed's code
+    histogram instead of a sort (~0.05 ms against ~0.4 ms at 160x120)."""
+    return seed.code_at(np.around(LEVELS * (seed.cumulative[-1] - 1)))
 
 
 def light_change_stops(ref, ref_amount_us: float, seed, amount_us: float):

@@ -7,7 +7,6 @@ photon SNR from the candidate's exposure and the seed's level.
 """
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -31,19 +30,6 @@ _CACHE_SIZE = 4096
 #: ewg_terms_lut's positional EWG parameters: the SPEC 1 defaults the metrics use.
 _EWG_ARGS = (_EWG["bins"], _EWG["window"], _EWG["h_sat"], _EWG["alpha"], _EWG["tau"],
              SIGMA_H_MIN)
-
-
-def _ratio(t0, g0, log_t0, exposure_us, gain_db) -> float:
-    """:func:`gcac.synthesis.exposure_ratio` with the seed's log10 exposure precomputed
-    (the same operations on Python floats, so the same bits; ``log_t0`` is None unless the
-    seed's settings are Python floats); anything unusual goes through it."""
-    if (log_t0 is not None and type(exposure_us) is float and type(gain_db) is float
-            and exposure_us > 0 and math.isfinite(exposure_us) and math.isfinite(gain_db)
-            and math.isfinite(g0)):
-        log10_k = math.log10(exposure_us) - log_t0 + (gain_db - g0) / 20.0
-        if -300.0 < log10_k < 300.0:
-            return 10.0 ** log10_k
-    return exposure_ratio(t0, g0, exposure_us, gain_db)
 
 
 class RenderedMetric:
@@ -119,8 +105,6 @@ class RenderedMetric:
         if self._noise_aware and self.snr == "photon":
             seed_level = float(np.mean(seed.linear))
         fn, noise_aware = self._fn, self._noise_aware
-        log_t0 = math.log10(t0) if (type(t0) is float and type(g0) is float
-                                    and math.isfinite(t0) and t0 > 0) else None
         lut = (kernels("gcac.metrics._lut_numba") if seed.codes.dtype == np.uint8
                and self.metric in ("newg", "ewg") else None)
 
@@ -128,7 +112,7 @@ class RenderedMetric:
 
         def score(exposure_us: float, gain_db: float) -> float:
             ts = time.perf_counter()
-            k = _ratio(t0, g0, log_t0, exposure_us, gain_db)
+            k = exposure_ratio(t0, g0, exposure_us, gain_db)
             unknown = seed.unknown(k)
             sharp = blur is None or blur.sharp(exposure_us)
             if lut is not None and sharp and not (exclude and unknown is not None):

@@ -134,36 +134,6 @@ def se_kernel(a: np.ndarray, b: np.ndarray, length_scales, signal_var: float) ->
     return signal_var * np.exp(-0.5 * d2)
 
 
-_SCALED: dict = {}
-
-
-def _scaled_candidates(cand: np.ndarray, length_scales: np.ndarray, signal_var: float):
-    """``(C / l, log s_f^2 - |C / l|^2 / 2)`` of a candidate set (validated), kept for a
-    read-only set while its values stay the same (GT's grid: every decision builds a
-    model over the same one)."""
-    key = None
-    if not cand.flags.writeable:
-        key = (id(cand), tuple(length_scales), signal_var)
-        hit = _SCALED.get(key)
-        # a read-only view may still change through its base: the content must match too
-        if hit is not None and hit[0] is cand and np.array_equal(hit[3], cand):
-            return hit[1], hit[2]
-    if cand.ndim != 2 or cand.shape[1] != 2 or cand.shape[0] < 1:
-        raise ValueError(f"candidates must have shape (c, 2) with c >= 1, got {cand.shape}")
-    if not np.all(np.isfinite(cand)):
-        raise ValueError("candidates must be finite")
-    cs = cand / length_scales
-    # k(C, x) = exp(C.x + log s_f^2 - |C|^2 / 2 - |x|^2 / 2): one mat-vec per point
-    kc0 = math.log(signal_var) - 0.5 * (cs * cs).sum(axis=1)
-    if key is not None:
-        if len(_SCALED) >= 16:
-            _SCALED.clear()
-        # the reference keeps the id valid; the copy is what it held. cs and kc0 are only
-        # read (writeable, as numba's kernels are compiled)
-        _SCALED[key] = (cand, cs, kc0, cand.copy())
-    return cs, kc0
-
-
 class GaussianProcess:
     """Fixed-hyper-parameter GP on the unit square with O(n^2) point insertion.
 
@@ -221,7 +191,13 @@ class GaussianProcess:
             self._Cs = None
         else:
             cand = np.asarray(candidates, dtype=float)
-            self._Cs, self._kc0 = _scaled_candidates(cand, self.length_scales, self.signal_var)
+            if cand.ndim != 2 or cand.shape[1] != 2 or cand.shape[0] < 1:
+                raise ValueError(f"candidates must have shape (c, 2) with c >= 1, got {cand.shape}")
+            if not np.all(np.isfinite(cand)):
+                raise ValueError("candidates must be finite")
+            self._Cs = cand / self.length_scales
+            # k(C, x) = exp(C.x + log s_f^2 - |C|^2 / 2 - |x|^2 / 2): one mat-vec per point
+            self._kc0 = math.log(self.signal_var) - 0.5 * (self._Cs * self._Cs).sum(axis=1)
             c = cand.shape[0]
             self._V = np.empty((cap, c))     # L^-1 K(X, C)
             self._var = np.full(c, self.signal_var)

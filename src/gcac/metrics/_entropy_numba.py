@@ -34,8 +34,9 @@ import cv2
 import numba
 import numpy as np
 
-__all__ = ["local_entropy", "ewg_terms", "warmup", "entropy_map", "entropy_map_parallel",
-           "combine", "tables", "lut_table", "lut_entropy", "lut_entropy_parallel", "SHIFT"]
+__all__ = ["local_entropy", "ewg_terms", "weighted_terms", "bool_mask", "warmup",
+           "entropy_map", "entropy_map_parallel", "combine", "tables", "lut_table",
+           "lut_entropy", "lut_entropy_parallel", "gauss_exponent", "SHIFT"]
 
 #: Fixed-point scale of ``c log2 c`` in :func:`entropy_map`: 2^SHIFT.
 SHIFT = 32
@@ -125,29 +126,37 @@ def ewg_terms(gray: np.ndarray, saturated, bins: int, window: int, h_sat: float,
     """``(G_t, e_bar)`` of :func:`gcac.metrics.ewg.ewg_terms`, in two kernel passes.
 
     Pass 1 (:func:`entropy_map`): quantize, local entropy, ``saturated`` forced to 0,
-    ``sum H`` and ``sum H^2``. Then ``phi = exp(-(H - mu)^2 / (2 sigma^2))`` by OpenCV
-    (SIMD exp), as the OpenCV path. Pass 2 (:func:`combine`): gradient energy and all
-    the sums. ``saturated`` is (H, W) bool or None.
+    ``sum H`` and ``sum H^2``; the Gaussian weight's exponent (:func:`gauss_exponent`).
+    Then :func:`weighted_terms`: ``phi = exp(...)`` by OpenCV (SIMD exp) and pass 2
+    (:func:`combine`): gradient energy and all the sums. ``saturated`` is (H, W) bool or
+    None.
     """
     gray = _as_gray(gray)
     h, w = gray.shape
-    n = h * w
     _, _, _, entropy, phi = _workspace(h, w, int(window) // 2)
-    if saturated is not None and (saturated.dtype != np.bool_ or not saturated.flags.c_contiguous
-                                  or not saturated.flags.writeable):
-        saturated = np.array(saturated, dtype=np.bool_, order="C")
-    total, total_sq = _entropy_into(gray, int(bins), int(window), saturated, entropy)
-    mu = total / n
-    sigma = math.sqrt(max(total_sq / n - mu * mu, 0.0))  # as cv2.meanStdDev
-    if sigma < sigma_min:
-        phi.fill(1.0)
-    else:
-        np.subtract(entropy, np.float32(mu), out=phi)
-        cv2.multiply(phi, phi, dst=phi, scale=-0.5 / (sigma * sigma))
-        cv2.exp(phi, dst=phi)
-    sum_e, sum_p, sum_pe, penalty = combine(gray, entropy, phi, float(h_sat), float(alpha),
+    total, total_sq = _entropy_into(gray, int(bins), int(window), bool_mask(saturated),
+                                    entropy)
+    weighted = gauss_exponent(entropy, total, total_sq, float(sigma_min), phi)
+    return weighted_terms(gray, entropy, phi, weighted, h_sat, alpha, tau)
+
+
+def bool_mask(mask):
+    """``mask`` as the C-contiguous writeable bool array the kernels take (None stays)."""
+    if mask is not None and (mask.dtype != np.bool_ or not mask.flags.c_contiguous
+                             or not mask.flags.writeable):
+        mask = np.array(mask, dtype=np.bool_, order="C")
+    return mask
+
+
+def weighted_terms(image, entropy, phi, weighted: bool, h_sat: float, alpha: float,
+                   tau: float) -> tuple[float, float]:
+    """``(G_t, e_bar)`` from the entropy map and the weight's exponent ``phi`` (taken
+    in place when ``weighted``; else ``phi`` is already 1): :func:`combine`'s sums."""
+    if weighted:
+        cv2.exp(phi, dst=phi)         # OpenCV's SIMD exp (numba has none without SVML)
+    sum_e, sum_p, sum_pe, penalty = combine(image, entropy, phi, float(h_sat), float(alpha),
                                             float(tau))
-    e_bar = sum_e / n
+    e_bar = sum_e / image.size
     return sum_pe / sum_p + penalty / sum_p * e_bar, e_bar
 
 
@@ -705,9 +714,10 @@ def lut_entropy_parallel(codes, inverse, k, fx, fy, sat_code, table, image, bins
 
 @numba.njit(**_JIT)
 def gauss_exponent(entropy, total, total_sq, sigma_min, phi):
-    """``phi = -(H - mu)^2 / (2 sigma^2)`` in float32 as :func:`ewg_terms` computes it
-    with NumPy and ``cv2.multiply`` (``(scale * z) * z``: the same bits); ``phi = 1`` and
-    False (no exponential to take) when ``sigma < sigma_min``."""
+    """``phi = -(H - mu)^2 / (2 sigma^2)`` in float32, with ``mu`` and ``sigma`` from the
+    sums as ``cv2.meanStdDev`` (the OpenCV path's NumPy subtract and ``cv2.multiply``
+    with its scale, ``(scale * z) * z``, give the same bits); ``phi = 1`` and False (no
+    exponential to take) when ``sigma < sigma_min``."""
     h, w = entropy.shape
     n = h * w
     mu = total / n

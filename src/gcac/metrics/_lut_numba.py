@@ -15,11 +15,10 @@ from __future__ import annotations
 
 import threading
 
-import cv2
 import numpy as np
 
-from ._entropy_numba import (_workspace, combine, lut_entropy, lut_entropy_parallel,
-                             tables)
+from ._entropy_numba import (_workspace, bool_mask, lut_entropy, lut_entropy_parallel,
+                             tables, weighted_terms)
 
 __all__ = ["ewg_terms_lut", "warmup", "warmup_parallel"]
 
@@ -35,46 +34,23 @@ def ewg_terms_lut(seed, k: float, saturated, bins: int, window: int, h_sat: floa
     is forced to 0 (the render's unknown mask). ``threads >= 2`` runs the rows in that
     many parallel bands (numba's thread pool; the same values)."""
     up, down, t_n, scale = tables(bins, window)
-    codes, inverse, fx, fy = _plain_arrays(seed)
+    codes = seed.codes
     h, w = codes.shape
     r = window // 2
     qp, cols, hist, entropy, phi = _workspace(h, w, r)
     image, table, hists = _render_buffers(h, w, threads)
+    saturated = bool_mask(saturated)
     has = saturated is not None
-    if has and not (saturated.dtype == np.bool_ and saturated.flags.c_contiguous
-                    and saturated.flags.writeable):
-        saturated = np.array(saturated, dtype=np.bool_, order="C")
-    args = (codes, inverse, float(k), fx, fy, seed.sat_code, table, image, np.float32(bins),
-            bins, r, up, down, t_n, scale, saturated if has else _NO_SATURATED, has, qp, cols)
+    args = (codes, seed.inverse_table, float(k), seed._forward_x, seed._forward_y,
+            seed.sat_code, table, image, np.float32(bins), bins, r, up, down, t_n, scale,
+            saturated if has else _NO_SATURATED, has, qp, cols)
     if threads > 1:
-        total, total_sq, weighted = lut_entropy_parallel(*args, hists, entropy, phi,
-                                                         float(sigma_min))
+        _, _, weighted = lut_entropy_parallel(*args, hists, entropy, phi, float(sigma_min))
     else:
-        total, total_sq, weighted = lut_entropy(*args, hist, entropy, phi, float(sigma_min))
-    if weighted:
-        cv2.exp(phi, dst=phi)         # OpenCV's SIMD exp (numba has none without SVML)
+        _, _, weighted = lut_entropy(*args, hist, entropy, phi, float(sigma_min))
     # the sums stay on one thread: in two bands they took 26.5 us against 27.8 (the
     # parallel region's start-up eats the gain at 160x120)
-    sum_e, sum_p, sum_pe, penalty = combine(image, entropy, phi, float(h_sat), float(alpha),
-                                            float(tau))
-    e_bar = sum_e / (h * w)
-    return sum_pe / sum_p + penalty / sum_p * e_bar, e_bar
-
-
-def _plain_arrays(seed):
-    """The seed's codes, inverse table and forward curve as writeable C-contiguous arrays
-    (kept on the seed): the one array type the kernels are compiled for, so that a
-    read-only frame (a camera buffer) does not make numba compile a new version in the
-    control loop (measured: 1.3 s for the first evaluation)."""
-    cached = getattr(seed, "_lut_arrays", None)
-    if cached is None:
-        cached = tuple(a if (a.dtype == dt and a.flags.c_contiguous and a.flags.writeable)
-                       else np.array(a, dtype=dt, order="C")
-                       for a, dt in ((seed.codes, np.uint8), (seed.inverse_table, np.float64),
-                                     (np.asarray(seed._forward_x), np.float64),
-                                     (np.asarray(seed._forward_y), np.float64)))
-        seed._lut_arrays = cached
-    return cached
+    return weighted_terms(image, entropy, phi, weighted, h_sat, alpha, tau)
 
 
 _LOCAL = threading.local()
@@ -92,12 +68,16 @@ def _render_buffers(h: int, w: int, threads: int):
     return cached[1]
 
 
-def warmup() -> None:
-    """Compile (or load from the cache) the kernels for the types the callers pass."""
+def _tiny_seed():
     from ..response.curve import ResponseCurve
     from ..synthesis import prepare_seed
-    seed = prepare_seed(np.arange(42, dtype=np.uint8).reshape(6, 7) * 6,
+    return prepare_seed(np.arange(42, dtype=np.uint8).reshape(6, 7) * 6,
                         ResponseCurve.linear())
+
+
+def warmup() -> None:
+    """Compile (or load from the cache) the kernels for the types the callers pass."""
+    seed = _tiny_seed()
     ewg_terms_lut(seed, 1.5, None, 32, 5, 0.05, 16.0, 4.0, 1e-6)
     ewg_terms_lut(seed, 0.5, seed.saturated, 32, 3, 0.05, 16.0, 4.0, 1e-6)
 
@@ -107,9 +87,6 @@ def warmup_parallel() -> None:
     built, not by :func:`warmup`, so that one-thread use never starts numba's thread
     pool (an OpenMP pool in this process makes a later ``fork`` child that uses it
     abort)."""
-    from ..response.curve import ResponseCurve
-    from ..synthesis import prepare_seed
-    seed = prepare_seed(np.arange(42, dtype=np.uint8).reshape(6, 7) * 6,
-                        ResponseCurve.linear())
+    seed = _tiny_seed()
     ewg_terms_lut(seed, 1.5, None, 32, 5, 0.05, 16.0, 4.0, 1e-6, threads=2)
     ewg_terms_lut(seed, 0.5, seed.saturated, 32, 5, 0.05, 16.0, 4.0, 1e-6, threads=2)
