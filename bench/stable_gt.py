@@ -136,7 +136,21 @@ against AE (10 failures over both seeds: 4 / 6):
   white_guard 0.6 10 / 4. Lower saturation cost tracking on every cap tried.
 - Light steps of >= 0.5 stop jump (jump_stops: the tracker tolerance's 0.6-0.7 median
   survival) and the probe of the calibration is 1 stop (was 2), reached in steps: neither
-  was tuned on the bench."""
+  was tuned on the bench.
+- **Black lift on (session 5; `GT:black_lift=False` is GT without it):** a frame with more
+  than `black_cap` of its pixels black is lifted towards the amount where no more than that
+  is predicted black (at most a stop a decision, never past the saturation cap), because
+  the synthesis cannot see into crushed shadows and NEWG asks for ~3 stops darker at night
+  (bench/results/oracle.md: the trackers' best night frame is ~3 stops brighter than GT's).
+  On seeds 0-1 it changed the night runs only (the other 9 scenes' runs identical): inliers
+  445 -> 475 (AE 587), failures 0 / 0 both. With `black_cap=0.05` (a stronger lift) 487
+  inliers at night but one failure more on lights: 0.1 kept.
+- **Tried in session 5 and lost (seeds 0-1, before the lift, so shown with
+  `black_lift=False`):** the oracle says the trackers' best frames are brighter than GT's on
+  8 of 11 scenes, so four ways to let GT go brighter: `kappa=10` (a weaker SNR term) 7 / 6
+  failures against GT's 5 / 5, `saturation_cap=0.4` 7 / 6 (KLT below 0.9x AE on 5 scenes
+  against 3), `white_guard=0.5` 9 / 5, both of the first two 9 / 8. None raised the mean
+  inliers (0.99-1.00x AE against 1.01x)."""
 
 
 def report(decision: str = DECISION) -> str:

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from gcac import control
-from gcac.control.clip_cap import ClipCap, max_brightening, max_darkening
+from gcac.control.clip_cap import (LIFT_MAX_RATIO, ClipCap, max_brightening, max_darkening,
+                                    min_brightening)
 from gcac.control.guards import BLACK_LEVEL
 from gcac.control.space import ExposureGainBox, GainLine
 from gcac.response import ResponseCurve
@@ -185,3 +186,93 @@ def test_gt_has_the_caps_by_default_t_and_the_paper_switch_do_not():
     assert (t.saturation_cap, t.black_cap) == (None, None)
     paper = control.get("GT", saturation_cap=None, black_cap=None)
     assert (paper.saturation_cap, paper.black_cap) == (None, None)
+
+
+def _dark_seed(black_fraction=0.4, seed=11):
+    """A dim frame with ``black_fraction`` of its pixels at codes 1-2 (black, but with a
+    linear value: a brighter render lifts them) and the rest dim but above black."""
+    rng = np.random.default_rng(seed)
+    image = rng.integers(8, 60, size=(60, 80)).astype(np.uint8)
+    mask = rng.random(image.shape) < black_fraction
+    image[mask] = rng.integers(1, 3, size=int(mask.sum()))
+    return seed_of(image)
+
+
+@pytest.mark.parametrize("cap", [0.1, 0.2])
+def test_min_brightening_is_where_the_render_leaves_the_cap(cap):
+    """Just above the predicted ratio the render has at most ``cap`` black, just below it
+    more (the synthesis itself)."""
+    seed = _dark_seed()
+    r = min_brightening(seed, cap)
+    assert 1 < r < math.inf
+    assert rendered_black(seed, r * 1.02) <= cap
+    assert rendered_black(seed, r * 0.95) > cap
+
+
+def test_min_brightening_edges():
+    assert min_brightening(_dark_seed(0.05), 0.1) == 1.0          # within the cap
+    zeros = np.full((40, 40), 30, np.uint8)
+    zeros[:, :20] = 0                                              # code 0: linear 0
+    assert min_brightening(seed_of(zeros), 0.1) == math.inf
+    assert min_brightening(_dark_seed(), 1.0) == 1.0
+
+
+def test_black_lift_raises_a_keep_or_darker_decision_at_most_a_stop():
+    seed = _dark_seed()
+    need = min_brightening(seed, 0.1)
+    assert need > LIFT_MAX_RATIO                     # this seed needs more than a stop
+    lift = ClipCap(black_cap=0.1, black_lift=True)
+    for decided in (4000.0, 1000.0, 5000.0):          # keep, darker, a little brighter
+        amount, note = lift.limit(seed, 4000.0, decided)
+        assert amount == pytest.approx(4000.0 * LIFT_MAX_RATIO) and "black lift" in note
+    assert lift.limit(seed, 4000.0, 4000.0 * 3)[0] is None      # brighter than the lift
+    assert ClipCap(black_cap=0.1).limit(seed, 4000.0, 4000.0)[0] is None        # off
+    assert ClipCap(black_lift=True).limit(seed, 4000.0, 4000.0)[0] is None      # no cap
+    small = ClipCap(black_cap=0.35, black_lift=True)  # needs less than a stop
+    r = min_brightening(seed, 0.35)
+    assert 1 < r < LIFT_MAX_RATIO
+    assert small.limit(seed, 4000.0, 4000.0)[0] == pytest.approx(4000.0 * r)
+
+
+def test_black_lift_never_passes_the_saturation_cap():
+    rng = np.random.default_rng(12)
+    image = rng.integers(1, 3, size=(60, 80)).astype(np.uint8)   # black half
+    image[:, 40:] = rng.integers(200, 240, size=(60, 40))        # bright half
+    seed = seed_of(image)
+    sat = max_brightening(seed, 0.3)
+    assert 1 < sat < min(min_brightening(seed, 0.1), LIFT_MAX_RATIO)
+    amount, _ = ClipCap(saturation_cap=0.3, black_cap=0.1, black_lift=True).limit(
+        seed, 4000.0, 4000.0)
+    assert amount == pytest.approx(4000.0 * sat)
+
+
+def test_gt_black_lift_option():
+    gt = control.get("GT", bounds=BOUNDS)
+    assert gt.black_lift is True and gt.cap.black_lift is True          # the default
+    assert control.get("GT", bounds=BOUNDS, black_lift=False).cap.black_lift is False
+    paper = control.get("GT", preset="paper", bounds=BOUNDS)
+    assert paper.black_cap is None and paper.black_lift is False
+    with pytest.raises(ValueError, match="black_lift"):
+        control.get("GT", bounds=BOUNDS, black_lift="yes")
+
+
+def test_gt_black_lift_brightens_the_night_that_newg_would_keep_dark():
+    """The real night map: NEWG asks for ~3 stops darker than the calibration's frame and
+    the black cap only stops the dive (the frame keeps ~18 % of its pixels black); the lift
+    brings the black fraction down to about the cap (bench/results/oracle.md: the
+    trackers' best frames here are 3 stops brighter still)."""
+    from conftest import data_path
+    from gcac.evaluate.bench import run_controller
+    from gcac.evaluate.tracking import to_uint8
+    data_path("hdri", "moonless_golf_1k.hdr")
+
+    def run(lift):
+        r, frames = run_controller("night", "GT", frames=70, width=160, height=120, seed=0,
+                                   score=False, keep_frames=True,
+                                   options={"black_lift": lift})
+        black = [np.mean(to_uint8(f.image, bits=f.bits) <= 2) for f in frames[50:]]
+        amount = r.exposure_us * 10 ** (r.gain_db / 20)
+        return float(np.median(amount[50:])), float(np.median(black))
+    (a_off, b_off), (a_on, b_on) = run(False), run(True)
+    assert b_off > 0.18 and b_on < 0.15
+    assert a_on > 1.2 * a_off

@@ -45,6 +45,7 @@ BAD = [
         ("hysteresis", (-0.1, 1, 2)),
         ("saturation_cap", (0, -0.3, 1.5, NAN, "0.3", True)),
         ("black_cap", (0, -0.3, 1.5, INF, "0.3", False)),
+        ("black_lift", (1, "yes", None)),
         ("anchors", (((2.0, 0.0),), ((0.5,),), 5)),
         ("calibration", ("nope", None)),
         ("online_model", ("nope", "emor", None)),

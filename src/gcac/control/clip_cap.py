@@ -27,10 +27,13 @@ import math
 
 import numpy as np
 
-from ._options import check_number
+from ._options import check_bool, check_number
 from .guards import BLACK_LEVEL
 
-__all__ = ["ClipCap", "max_brightening", "max_darkening"]
+__all__ = ["ClipCap", "max_brightening", "max_darkening", "min_brightening"]
+
+#: Largest lift of one decision (:func:`min_brightening`): one stop.
+LIFT_MAX_RATIO = 2.0
 
 
 def _linear_table(seed) -> np.ndarray:
@@ -89,15 +92,45 @@ def max_darkening(seed, cap: float) -> float:
     """
     n = int(seed.cumulative[-1])
     allowed = int(math.floor(cap * n))        # pixels that may be black
-    l_black = _between(seed, int(math.floor(BLACK_LEVEL * (2 ** seed.bits - 1))))
     # pixels darker than l_black: the codes whose float32 linear value is below it
-    below = int(np.count_nonzero(_linear_table(seed) < np.float64(l_black)))
+    l_black, below = _black_threshold(seed)
     if allowed <= seed.count_below(below):
         return 1.0
     if allowed >= n:
         return 0.0
     # The (allowed + 1)-th darkest pixel must stay above the black level.
     return min(1.0, l_black / _linear_at(seed, allowed))
+
+
+def _black_threshold(seed) -> tuple[float, int]:
+    """``(l_black, below)``: the linear exposure a render must reach to leave the black
+    level, and how many of the seed's codes lie below it."""
+    l_black = _between(seed, int(math.floor(BLACK_LEVEL * (2 ** seed.bits - 1))))
+    below = int(np.count_nonzero(_linear_table(seed) < np.float64(l_black)))
+    return l_black, below
+
+
+def min_brightening(seed, cap: float) -> float:
+    """Smallest exposure-amount ratio ``r >= 1`` at which the render of ``seed`` is
+    predicted to have at most ``cap`` of its pixels black (1 when the seed has no more
+    than that; ``inf`` when the pixel that must leave the black level has linear value 0:
+    no ratio lifts it).
+
+    Parameters
+    ----------
+    seed : Seed
+        As :func:`max_darkening`.
+    cap : float
+        Fraction of pixels in (0, 1].
+    """
+    n = int(seed.cumulative[-1])
+    allowed = int(math.floor(cap * n))        # pixels that may stay black
+    l_black, below = _black_threshold(seed)
+    if seed.count_below(below) <= allowed or allowed >= n:
+        return 1.0
+    # The (allowed + 1)-th darkest pixel must reach the black level.
+    v = _linear_at(seed, allowed)
+    return math.inf if v <= 0 else max(1.0, l_black / v)
 
 
 class ClipCap:
@@ -111,6 +144,10 @@ class ClipCap:
     black_cap : float or None
         Largest predicted fraction of black pixels, in (0, 1], a decision that darkens the
         image may reach; None: no cap.
+    black_lift : bool
+        Lift a frame with more than ``black_cap`` of its pixels black towards the ratio
+        where no more than that is predicted black (at most :data:`LIFT_MAX_RATIO` a
+        decision, never past ``saturation_cap``'s ratio), whatever the decision.
 
     Raises
     ------
@@ -119,11 +156,12 @@ class ClipCap:
     """
 
     def __init__(self, *, saturation_cap: float | None = None,
-                 black_cap: float | None = None):
+                 black_cap: float | None = None, black_lift: bool = False):
         self.saturation_cap = check_number("saturation_cap", saturation_cap, lo=0, hi=1,
                                            lo_open=True, none_ok=True)
         self.black_cap = check_number("black_cap", black_cap, lo=0, hi=1, lo_open=True,
                                       none_ok=True)
+        self.black_lift = check_bool("black_lift", black_lift)
 
     def reset(self) -> None:
         """Stateless: nothing to forget."""
@@ -142,6 +180,9 @@ class ClipCap:
         """
         if not here > 0:
             return None, ""
+        lifted = self._lift(seed, here, amount)
+        if lifted is not None:
+            return lifted
         if self.saturation_cap is not None and amount > here:
             ratio, cap, what = max_brightening(seed, self.saturation_cap), \
                 self.saturation_cap, "saturated"
@@ -156,3 +197,15 @@ class ClipCap:
         note = (f"clip cap: amount x{amount / here:.2f} -> x{ratio:.2f} "
                 f"(predicted {what} <= {100 * cap:.0f} %)")
         return here * ratio, note
+
+    def _lift(self, seed, here: float, amount: float) -> tuple[float, str] | None:
+        """The black lift's ``(amount, note)``, or None when it does not apply."""
+        if not self.black_lift or self.black_cap is None:
+            return None
+        ratio = min(min_brightening(seed, self.black_cap), LIFT_MAX_RATIO)
+        if self.saturation_cap is not None:
+            ratio = min(ratio, max_brightening(seed, self.saturation_cap))
+        if not (ratio > 1.0 and amount < here * ratio * (1 - 1e-9)):
+            return None
+        return here * ratio, (f"clip cap: amount x{amount / here:.2f} -> x{ratio:.2f} "
+                              f"(black lift: predicted black <= {100 * self.black_cap:.0f} %)")

@@ -77,7 +77,7 @@ __all__ = ["GTController", "quantile_residual", "PRESETS"]
 #: black frame has nothing to optimise over; SPEC 4's safe fallback).
 PRESETS = {
     "paper": dict(acquisition="max_variance", anchors=(), hysteresis=0.0,
-                  saturation_cap=None, black_cap=None, calibration="bounds",
+                  saturation_cap=None, black_cap=None, black_lift=False, calibration="bounds",
                   reoptimize="always", max_stops_per_step=None, motion_blur=False,
                   unknown_pixels="saturated"),
 }
@@ -147,6 +147,14 @@ class GTController(ControllerBase):
         0.3 / 0.1, chosen on noise seeds 0-1 and measured on 2-4
         (bench/results/clip_cap.md); ``saturation_cap=None, black_cap=None`` is the
         paper's GT (and this package's before issue 13).
+    black_lift : bool
+        A frame with more than ``black_cap`` of its pixels black is lifted towards the
+        amount where no more than that is predicted black (at most one stop a decision,
+        never past ``saturation_cap``), whatever NEWG decides: the synthesis cannot see
+        into crushed shadows (:class:`~gcac.control.clip_cap.ClipCap`). Default on: on
+        noise seeds 0-1 it changed only the night scene (inliers +7 %, no failure more);
+        on seeds 2-6 the same (inliers 446 -> 475, AE 587; failures +0.4 +- 0.7 per run,
+        motion-error ones at ~480 inliers) (bench/results/black_lift.md).
     reoptimize : {"event", "always"}
         ``"event"``: a decision frame optimises only when the scene changed
         (:class:`~gcac.control.trigger.ChangeTrigger`); ``"always"``: every one (the paper).
@@ -219,7 +227,8 @@ class GTController(ControllerBase):
                  clipped_fraction: float = 0.9, clipped_factor: float = 4.0,
                  white_guard: float = 0.4, hysteresis: float = 0.0,
                  saturation_cap: float | None = 0.3,
-                 black_cap: float | None = 0.1, reoptimize: str = "event",
+                 black_cap: float | None = 0.1, black_lift: bool = True,
+                 reoptimize: str = "event",
                  light_tol_stops: float = 0.25, metric_tol: float = 0.5,
                  max_interval: int = 30, max_stops_per_step: float | None = 0.05,
                  jump_stops: float = 0.5, motion_blur: bool = True,
@@ -250,7 +259,8 @@ class GTController(ControllerBase):
                                white_guard=white_guard)
         self.monitor = PredictionMonitor(refit_tol=refit_tol, refit_after=refit_after)
         self.hold = HoldRule(hysteresis=hysteresis)
-        self.cap = ClipCap(saturation_cap=saturation_cap, black_cap=black_cap)
+        self.cap = ClipCap(saturation_cap=saturation_cap, black_cap=black_cap,
+                           black_lift=black_lift)
         self.trigger = ChangeTrigger(reoptimize=reoptimize, light_tol_stops=light_tol_stops,
                                      metric_tol=metric_tol, max_interval=max_interval)
         self.rate = RateLimit(max_stops_per_step=max_stops_per_step, jump_stops=jump_stops)
@@ -273,7 +283,8 @@ class GTController(ControllerBase):
     calibration, online_model, probe_stops = (
         _option("calibrator", n) for n in ("calibration", "online_model", "probe_stops"))
     hysteresis = _option("hold", "hysteresis")
-    saturation_cap, black_cap = (_option("cap", n) for n in ("saturation_cap", "black_cap"))
+    saturation_cap, black_cap, black_lift = (_option("cap", n) for n in (
+        "saturation_cap", "black_cap", "black_lift"))
     reoptimize, light_tol_stops, metric_tol, max_interval = (
         _option("trigger", n) for n in ("reoptimize", "light_tol_stops", "metric_tol",
                                         "max_interval"))
