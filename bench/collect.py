@@ -16,8 +16,8 @@ ORDER = ("summary", "metrics", "synthesis", "optimizer", "optimizer_design", "ca
          "profile_after", "profile_after_2threads", "profile_before", "profile_nonumba_after",
          "profile_nonumba_before", "fast_decision_check",
          "seed_size", "held_frames", "install",
-         "controllers", "stable_gt", "unknown_pixels", "held_frame_metric", "tracker_tolerance", "seeds", "real_scenes", "gt_diagnosis",
-         "clip_cap", "guards", "restructure",
+         "controllers", "stable_gt", "oracle", "unknown_pixels", "held_frame_metric", "tracker_tolerance", "seeds", "real_scenes", "gt_diagnosis",
+         "clip_cap", "guards", "restructure", "restructure_session5",
          "parallel", "parallel_3repeats", "parallel_load2", "parallel_busy", "lux_table",
          "fidelity", "tracking", "soak",
          "soak_rates")

@@ -165,7 +165,9 @@ def to_markdown(summary: dict, meta: dict) -> str:
              f"settings; {meta['size'][0]}x{meta['size'][1]}, {meta['frames']} frames, seeds "
              f"{meta['seeds']}; load at the end `{meta['uptime']}`"
              + (f"; {meta['reused']} fixed / AE runs reused from the previous JSON, the "
-                "time is the rest's" if meta.get("reused") else "") + ").", "",
+                "time is the rest's" if meta.get("reused") else "") + ")"
+             + (f"; the reused runs were measured by `{meta['first']['command']}` "
+                f"({meta['first']['seconds']} s)" if meta.get("first") else "") + ".", "",
              "| scene | inliers AE | GT | oracle | oracle / AE | held-out pick / AE "
              "| best constant | failures AE | GT | oracle |",
              "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
@@ -232,7 +234,7 @@ def main(argv=None) -> int:
     a = p.parse_args(argv)
     todo = tasks(a.scenes, a.seeds, tuple(a.size), a.frames)
     t0 = time.perf_counter()
-    rows = []
+    rows, first = [], None
     old = Path(a.out).with_suffix(".json.gz")
     if a.reuse and old.exists():
         with gzip.open(old, "rt") as f:
@@ -242,6 +244,7 @@ def main(argv=None) -> int:
                     if r["label"] != "GT"}
             rows = [have[(t[0], t[1], t[2])] for t in todo if (t[0], t[1], t[2]) in have]
             todo = [t for t in todo if (t[0], t[1], t[2]) not in have]
+            first = prev["meta"].get("first") or prev["meta"]
     with Progress(total=len(todo), label="oracle") as bar, \
             ProcessPoolExecutor(max_workers=a.workers) as pool:
         for r in pool.map(_task, todo):
@@ -252,6 +255,7 @@ def main(argv=None) -> int:
             "seconds": round(time.perf_counter() - t0), "settings": len(grid()),
             "size": list(a.size), "frames": a.frames, "seeds": a.seeds,
             "reused": len(rows) - len(todo) if a.reuse else 0,
+            **({"first": first} if a.reuse and rows else {}),
             "uptime": subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()}
     summary = summarise(rows)
     out = Path(a.out)

@@ -150,7 +150,17 @@ against AE (10 failures over both seeds: 4 / 6):
   8 of 11 scenes, so four ways to let GT go brighter: `kappa=10` (a weaker SNR term) 7 / 6
   failures against GT's 5 / 5, `saturation_cap=0.4` 7 / 6 (KLT below 0.9x AE on 5 scenes
   against 3), `white_guard=0.5` 9 / 5, both of the first two 9 / 8. None raised the mean
-  inliers (0.99-1.00x AE against 1.01x)."""
+  inliers (0.99-1.00x AE against 1.01x).
+- **Capped probe on (session 5; `GT:cap_probe=False` is GT without it):** the calibration's
+  brightening probe stops where a decision would (past `saturation_cap` of the pixels
+  saturated), at least 0.25 stop from the first frame, and the fit takes the frame it
+  reached. On 'lights' the probe used to take the frame from 26 % to 41 % saturated and the
+  white guard then jumped a stop back, a tracking failure at frame 25 (seeds 2 and 3,
+  bench/results/oracle.json.gz). On seeds 0-1 it changed lights and sunrise only: failures
+  0 / 3 -> 1 / 2 and 1 / 0 -> 1 / 0, KLT tracks 34 -> 52 and 18 -> 22 frames, lights'
+  inliers 495 -> 481.
+- The runs below were relabelled where a default changed after them (each command line
+  says so): a run's options are what it ran with."""
 
 
 def report(decision: str = DECISION) -> str:

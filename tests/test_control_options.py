@@ -58,6 +58,7 @@ BAD = [
         ("jump_stops", (0, -0.5, NAN, None)),
         ("motion_blur", (1, "yes", None)),
         ("white_guard_jumps", (0, "no", None)),
+        ("cap_probe", (0, "no", None)),
         ("threads", (0, -1, 1.5, "2", None)),
         ("unknown_pixels", ("ignored", None, 1)),
     ]],

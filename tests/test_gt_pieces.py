@@ -170,6 +170,49 @@ def test_calibration_collects_two_frames_then_fits_and_starts_over():
     assert again.curve is None and "frame 2/2" in again.note     # a fresh calibration
 
 
+def test_a_probe_stopped_short_is_taken_when_it_is_a_quarter_stop_up():
+    """``far_enough``: the frame on the way to a brightening probe stands for it once it is
+    >= 0.25 stop above the first frame; not before, and never for a darkening probe."""
+    rng = np.random.default_rng(2)
+
+    def brighter(f, t):
+        img = np.clip(f.image.astype(float) * t / f.exposure_us
+                      + rng.normal(0, 1, f.image.shape), 0, 255).astype(np.uint8)
+        return Frame(img, t, 0.0)
+    b = Bounds()
+    cal = OnlineCalibration()
+    first = frame(4000.0, level=30)
+    assert cal.step(first, first.image, None, bounds=b, gain_db=0.0,
+                    settle_frames=1).command == Command(8000.0, 0.0)
+    early = brighter(first, 4000.0 * 2 ** 0.2)              # < 0.25 stop: not yet
+    step = cal.step(early, early.image, None, bounds=b, gain_db=0.0, settle_frames=1,
+                    approaching=True, far_enough=True)
+    assert step.curve is None and step.command == Command(8000.0, 0.0)
+    there = brighter(first, 4000.0 * 2 ** 0.3)
+    step = cal.step(there, there.image, None, bounds=b, gain_db=0.0, settle_frames=1,
+                    approaching=True, far_enough=True)
+    assert step.command is None and isinstance(step.curve, ResponseCurve)
+    assert "probe stopped short at 4925 us" in step.note
+    x = np.linspace(0.1, 0.9, 9)        # the frames are linear: the fit says so
+    np.testing.assert_allclose(step.curve.f(x), x, atol=0.08)
+    down = OnlineCalibration()
+    bright = frame(4000.0, level=220)                        # probes down to 2000 us
+    assert down.step(bright, bright.image, None, bounds=b, gain_db=0.0,
+                     settle_frames=1).command == Command(2000.0, 0.0)
+    on_way = brighter(bright, 4000.0 * 2 ** -0.5)
+    step = down.step(on_way, on_way.image, None, bounds=b, gain_db=0.0, settle_frames=1,
+                     approaching=True, far_enough=True)
+    assert step.curve is None                                 # darkening: not stopped
+    wrong_way = brighter(bright, 4000.0 * 2 ** 0.5)
+    step = down.step(wrong_way, wrong_way.image, None, bounds=b, gain_db=0.0,
+                     settle_frames=1, approaching=True, far_enough=True)
+    assert step.curve is None                                 # nor by a brighter frame
+    off = OnlineCalibration()
+    off.step(first, first.image, None, bounds=b, gain_db=0.0, settle_frames=1)
+    assert off.step(there, there.image, None, bounds=b, gain_db=0.0, settle_frames=1,
+                    approaching=True).curve is None            # not far_enough: on
+
+
 def test_calibration_gives_up_when_the_camera_ignores_it():
     cal, b = OnlineCalibration(), Bounds()
     f = frame(4000.0, level=30)

@@ -373,3 +373,29 @@ def test_calibration_on_a_camera_with_coarse_increments_does_not_give_up():
     notes = [r.note for r in trace.rows]
     assert not any("did not apply" in n for n in notes), notes
     assert any(n.startswith("response fitted online") for n in notes), notes
+
+
+def test_capped_probe_does_not_saturate_the_frame_into_the_guard():
+    """The real 'lights' map: the frame starts 26 % saturated and darker than mid-grey, so
+    the probe brightens; at 1 stop it is 41 % saturated and the white guard jumps a stop
+    back (a tracking failure at frame 25 on seeds 2 and 3). Stopped where a decision
+    would stop (the saturation cap), the fit takes the frame it reached and no step is one
+    the tracker loses."""
+    from conftest import data_path
+    from gcac.evaluate.bench import run_controller
+    data_path("hdri", "peppermint_powerplant_1k.hdr")
+
+    def run(cap_probe):
+        rows = []
+        r = run_controller("lights", "GT", frames=40, width=320, height=240, seed=0,
+                           score=False, on_frame=rows.append,
+                           options={"cap_probe": cap_probe})
+        stops = np.log2(r.exposure_us * 10 ** (r.gain_db / 20))
+        return [row.note for row in rows], np.max(np.abs(np.diff(stops)))
+    notes_off, step_off = run(False)
+    notes_on, step_on = run(True)
+    assert any("fallback" in n and "white" in n for n in notes_off)
+    assert step_off >= 0.9                                  # the guard's halving
+    assert any("probe stopped short" in n for n in notes_on)
+    assert not any("fallback" in n for n in notes_on)
+    assert step_on <= 0.05 + 0.02

@@ -8,7 +8,10 @@ usable levels); by default (``"adaptive"``) the current frame is paired with one
 the camera's increments (what it will really be sent). A fit that fails, or a camera that
 does not apply the calibration exposures within ``settle_frames + 4`` frames (not counting
 the frames a rate-limited controller is still stepping towards them), falls back to a
-linear response: the controller never locks up waiting.
+linear response: the controller never locks up waiting. A controller may stop a brightening
+probe short (``far_enough``: GT does when the approach reaches its saturation cap, the
+brightening limit of its own decisions): the frame under way is then the probe, if it is
+at least :data:`MIN_PROBE_STOPS` from the first.
 """
 from __future__ import annotations
 
@@ -16,11 +19,13 @@ from dataclasses import dataclass
 
 from .._image import downsample, to_float, to_gray
 from ..response.online import MODELS
-from ..types import Command
+from ..types import Command, exposure_amount_us
 from ._options import check_choice, check_number
 
 __all__ = ["OnlineCalibration", "CalibrationStep", "CALIBRATIONS", "ONLINE_MODELS"]
 
+#: The shortest probe a fit is taken from, stops (``probe_stops``'s lower bound).
+MIN_PROBE_STOPS = 0.25
 #: Accepted ``calibration`` values.
 CALIBRATIONS = ("adaptive", "bounds")
 #: The models of :func:`gcac.response.fit_online` that need no EMoR basis (the
@@ -60,7 +65,7 @@ class OnlineCalibration:
     def __init__(self, *, calibration: str = "adaptive", online_model: str = "gamma",
                  probe_stops: float = 1.0):
         self.calibration = check_choice("calibration", calibration, CALIBRATIONS)
-        self.probe_stops = check_number("probe_stops", probe_stops, lo=0.25, hi=4)
+        self.probe_stops = check_number("probe_stops", probe_stops, lo=MIN_PROBE_STOPS, hi=4)
         self.online_model = check_choice("online_model", online_model, ONLINE_MODELS)
         self.reset()
 
@@ -93,8 +98,21 @@ class OnlineCalibration:
             second = up if up / t0 >= t0 / down else down
         return t0, second
 
+    def _probe_far_enough(self, frame, want: float) -> bool:
+        """``frame`` may stand for the brightening probe ``want``: the second frame is due,
+        the probe brightens, and the frame is at least MIN_PROBE_STOPS above the first."""
+        if len(self._frames) != 1:
+            return False
+        _, t_first, g_first, _ = self._frames[0]
+        if not want > t_first:
+            return False
+        first = exposure_amount_us(t_first, g_first)
+        here = exposure_amount_us(float(frame.exposure_us), float(frame.gain_db))
+        return first > 0 and here >= first * 2.0 ** MIN_PROBE_STOPS
+
     def step(self, frame, image, bits, *, bounds, gain_db: float,
-             settle_frames: int, approaching: bool = False) -> CalibrationStep:
+             settle_frames: int, approaching: bool = False,
+             far_enough: bool = False) -> CalibrationStep:
         """Take ``frame`` if it is at the exposure wanted; fit once two are in.
 
         Parameters
@@ -113,12 +131,16 @@ class OnlineCalibration:
             The controller is still stepping towards the probe (a rate limit): frames
             off target do not count then (on a camera with coarse increments its
             exposure moves only every few steps).
+        far_enough : bool
+            A brightening probe may go no further: ``frame``, on the way, is the probe when
+            its exposure amount is at least :data:`MIN_PROBE_STOPS` above the first frame's.
         """
         from ..response import ResponseCurve, fit_online
         if not self._targets:
             self._targets = self.targets(frame, image, bits, bounds)
         want = self._targets[len(self._frames)]
-        if abs(frame.exposure_us - want) <= 0.02 * want + 1.0:
+        short = far_enough and self._probe_far_enough(frame, want)
+        if abs(frame.exposure_us - want) <= 0.02 * want + 1.0 or short:
             self._frames.append((image, float(frame.exposure_us), float(frame.gain_db), bits))
             self._wait = 0
         elif not approaching:
@@ -129,7 +151,9 @@ class OnlineCalibration:
             try:
                 curve = fit_online(ia, ta, ib, tb, gain_a_db=ga, gain_b_db=gb,
                                    bits=bits_a or 8, model=self.online_model)
-                return CalibrationStep(None, curve, f"response fitted online ({curve.name})")
+                how = f"; probe stopped short at {tb:.0f} us" if short else ""
+                return CalibrationStep(None, curve,
+                                       f"response fitted online ({curve.name}){how}")
             except Exception as exc:  # noqa: BLE001 - any failed fit falls back, never locks up
                 return CalibrationStep(None, ResponseCurve.linear(),
                                        f"fallback: online response fit failed ({exc}); using linear")

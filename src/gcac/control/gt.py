@@ -59,7 +59,7 @@ from ._options import check_bool, check_instance, check_int, check_number
 from .base import ControllerBase, StepRecord
 from .blur import MotionBlur
 from .calibration import OnlineCalibration
-from .guards import ClipGuard
+from .guards import ClipGuard, white_fraction
 from .hold import HoldRule
 from .clip_cap import ClipCap
 from .monitor import PredictionMonitor, quantile_residual
@@ -77,7 +77,8 @@ __all__ = ["GTController", "quantile_residual", "PRESETS"]
 #: black frame has nothing to optimise over; SPEC 4's safe fallback).
 PRESETS = {
     "paper": dict(acquisition="max_variance", anchors=(), hysteresis=0.0,
-                  saturation_cap=None, black_cap=None, black_lift=False, calibration="bounds",
+                  saturation_cap=None, black_cap=None, black_lift=False, cap_probe=False,
+                  calibration="bounds",
                   reoptimize="always", max_stops_per_step=None, motion_blur=False,
                   unknown_pixels="saturated"),
 }
@@ -197,6 +198,16 @@ class GTController(ControllerBase):
         Curve model of :func:`gcac.response.fit_online`.
     probe_stops : float
         Distance of the adaptive calibration's probe frame, stops (default 1).
+    cap_probe : bool
+        A brightening probe stops where a decision would (past ``saturation_cap`` of the
+        pixels saturated, else ``white_guard``), at least 0.25 stop from the first frame,
+        and the fit takes the frame it stopped at: the probe no longer saturates the frame
+        into the white guard, whose halving jumps back. Default on: on noise seeds 0-1 it
+        changed lights and sunrise only (KLT tracks 34 -> 52 / 18 -> 22 frames, failures
+        3 -> 3 / 1 -> 1); on 2-6 the same two (lights failures 9 -> 6, AE 7; KLT 29 -> 63,
+        AE 25; inliers 490 -> 480); at 640x480 no failure fewer (lights 20 -> 22, AE 28;
+        sunrise 75 -> 76, AE 64) but the same longer tracks (38 -> 73, 20 -> 22)
+        (bench/results/stable_gt.md).
     threads : int
         Threads of one evaluation (>= 1; :class:`~gcac.control.objective.RenderedMetric`):
         2 uses a second core for the local entropy (same decisions,
@@ -234,7 +245,8 @@ class GTController(ControllerBase):
                  jump_stops: float = 0.5, motion_blur: bool = True,
                  white_guard_jumps: bool = True,
                  anchors=CORNERS[:3], calibration: str = "adaptive",
-                 online_model: str = "gamma", probe_stops: float = 1.0, threads: int = 1,
+                 online_model: str = "gamma", probe_stops: float = 1.0,
+                 cap_probe: bool = True, threads: int = 1,
                  unknown_pixels: str = "saturated", **kwargs):
         from .. import acquisition as acquisitions
         from ..gp import HyperParams, load_hyperparams
@@ -266,6 +278,7 @@ class GTController(ControllerBase):
         self.rate = RateLimit(max_stops_per_step=max_stops_per_step, jump_stops=jump_stops)
         self.blur = MotionBlur(enabled=motion_blur)
         self.white_guard_jumps = check_bool("white_guard_jumps", white_guard_jumps)
+        self.cap_probe = check_bool("cap_probe", cap_probe)
         super().__init__(**kwargs)
         self.space = self._make_space()
 
@@ -378,7 +391,8 @@ class GTController(ControllerBase):
         step = self.calibrator.step(frame, image, bits, bounds=self.bounds,
                                      gain_db=self.space.calibration_gain_db(frame),
                                      settle_frames=self.settle_frames,
-                                     approaching=self.rate.pending)
+                                     approaching=self.rate.pending,
+                                     far_enough=self._probe_capped(image, bits))
         record.note = step.note
         if step.curve is None:
             # the probe is reached in steps the tracker survives
@@ -386,6 +400,14 @@ class GTController(ControllerBase):
         self.curve = step.curve
         self.rate.clear()
         return self._optimize(frame, image, bits, record)
+
+    def _probe_capped(self, image, bits) -> bool:
+        """A brightening probe goes no further than a decision may: past the saturation
+        cap (else the white guard) it would saturate what the guard then jumps back from."""
+        if not self.cap_probe:
+            return False
+        limit = self.saturation_cap if self.saturation_cap is not None else self.white_guard
+        return white_fraction(image, bits, self.synth_max_side) > limit
 
     def _optimize(self, frame: Frame, image, bits, record: StepRecord, *, seed=None,
                   prep_s: float = 0.0) -> Command:

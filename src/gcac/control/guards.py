@@ -15,7 +15,7 @@ import numpy as np
 
 from ._options import check_number
 
-__all__ = ["ClipGuard"]
+__all__ = ["ClipGuard", "white_fraction"]
 
 #: A seed pixel at or below this level counts as black.
 BLACK_LEVEL = 2.0 / 255.0
@@ -93,3 +93,13 @@ def black_codes(bits: int) -> int:
     full = float(2 ** bits - 1)
     image = np.arange(2 ** bits).astype(np.float32) * np.float32(1.0 / full)
     return int(np.count_nonzero(image <= BLACK_LEVEL))
+
+
+def white_fraction(image, bits, max_side: int | None) -> float:
+    """Fraction of ``image``'s pixels at or above the synthesis' saturation level, on the
+    seed's grid (area-downsampled to ``max_side``): what the guard and the cap count, for a
+    frame that has no seed yet (no response curve)."""
+    from .._image import downsample, to_float, to_gray
+    from ..synthesis import SATURATION
+    gray = to_float(downsample(to_gray(image), max_side), bits)
+    return float(np.mean(gray >= np.float32(SATURATION)))
