@@ -11,9 +11,11 @@ consecutive frames ``(k-1, k)``:
 
 - the **oracle** takes the most ORB/RANSAC inliers any grid setting gives that pair (both
   frames at that setting: a controller that changes settings between the two frames gets a
-  brightness step on top, so this bounds what any controller in the box can get);
+  brightness step on top, so this bounds what a controller in the box can get, up to
+  the grid's half-stop spacing; the maximum over noisy runs errs high, and the held-out
+  pick below measures by how much);
 - an oracle **failure** is a pair that fails (the bench's rule: < 30 inliers or motion
-  error > 5 px) at every grid setting: no controller in the box avoids it.
+  error > 5 px) at every grid setting.
 
 Reported per scene (mean over seeds, min-max): AE's, GT's and the oracle's mean inliers and
 failures, the oracle / AE inlier ratio (issue 13 asks GT >= 1.2x AE on the light-change
@@ -211,7 +213,7 @@ def against_targets(summary: dict) -> list:
     out = ["Against issue 13's targets:", "",
            f"- *ORB inliers >= 1.2x AE on the light-change scenes*: the best setting of every "
            f"pair reaches it on {len(reach)} of {len(light)} ({', '.join(reach) or 'none'}); "
-           f"on the others no controller in the box can ({', '.join(short) or 'none'}; "
+           f"on the others no setting of the grid does ({', '.join(short) or 'none'}; "
            "oracle / AE).",
            f"- *saturated pixels <= AE + 2 points on the window / sun scenes*: the frames "
            f"that give the trackers the most inliers saturate, in points over AE's: "

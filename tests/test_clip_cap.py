@@ -221,14 +221,14 @@ def test_black_lift_raises_a_keep_or_darker_decision_at_most_a_stop():
     seed = _dark_seed()
     need = min_brightening(seed, 0.1)
     assert need > LIFT_MAX_RATIO                     # this seed needs more than a stop
-    lift = ClipCap(black_cap=0.1, black_lift=True)
+    lift = ClipCap(saturation_cap=1.0, black_cap=0.1, black_lift=True)   # a dim seed
     for decided in (4000.0, 1000.0, 5000.0):          # keep, darker, a little brighter
         amount, note = lift.limit(seed, 4000.0, decided)
         assert amount == pytest.approx(4000.0 * LIFT_MAX_RATIO) and "black lift" in note
     assert lift.limit(seed, 4000.0, 4000.0 * 3)[0] is None      # brighter than the lift
     assert ClipCap(black_cap=0.1).limit(seed, 4000.0, 4000.0)[0] is None        # off
     assert ClipCap(black_lift=True).limit(seed, 4000.0, 4000.0)[0] is None      # no cap
-    small = ClipCap(black_cap=0.35, black_lift=True)  # needs less than a stop
+    small = ClipCap(saturation_cap=1.0, black_cap=0.35, black_lift=True)  # < a stop
     r = min_brightening(seed, 0.35)
     assert 1 < r < LIFT_MAX_RATIO
     assert small.limit(seed, 4000.0, 4000.0)[0] == pytest.approx(4000.0 * r)
@@ -276,3 +276,68 @@ def test_gt_black_lift_brightens_the_night_that_newg_would_keep_dark():
     (a_off, b_off), (a_on, b_on) = run(False), run(True)
     assert b_off > 0.18 and b_on < 0.15
     assert a_on > 1.2 * a_off
+
+
+@pytest.mark.parametrize("bits", [8, 12, 16])
+@pytest.mark.parametrize("trial", range(6))
+def test_min_brightening_is_exact_at_the_boundary(bits, trial):
+    """A linear camera: at r (1 + 1e-6) the render has at most ``cap`` black pixels (the
+    synthesis' own rounding), at r (1 - 1e-6) more: the ratio is the boundary, not near
+    it. (With a gamma curve the threshold is the linear midpoint between two codes while
+    the render rounds at the code midpoint: the ratio is then a few per cent high, the
+    caps' approximation, which the 2-5 % margins of the tests above allow.)"""
+    rng = np.random.default_rng(100 + trial)
+    full = 2 ** bits - 1
+    dtype = np.uint8 if bits == 8 else np.uint16
+    black_code = math.floor(BLACK_LEVEL * full)
+    image = rng.integers(4 * black_code, 40 * black_code, size=(20, 25))
+    mask = rng.random(image.shape) < 0.3
+    k = int(mask.sum())
+    # 16 bits: every black pixel its own code, so the pixel at the boundary is one pixel
+    image[mask] = (rng.choice(np.arange(1, black_code + 1), size=k, replace=False)
+                   if bits == 16 else rng.integers(1, black_code + 1, size=k))
+    seed = prepare_seed(image.astype(dtype), ResponseCurve.linear(),
+                        bits=bits if bits != 8 else None, max_side=None)
+    cap = 0.1 + 0.02 * trial
+    r = min_brightening(seed, cap)
+    assert 1 < r < math.inf
+
+    def black(ratio):
+        img, _ = seed.render(4000.0 * ratio, 0.0, seed_exposure_us=4000.0, seed_gain_db=0.0)
+        return float(np.mean(np.rint(img * full) <= math.floor(BLACK_LEVEL * full)))
+    assert black(r * (1 + 1e-6)) <= cap < black(r * (1 - 1e-6))
+
+
+def test_no_lift_where_no_amount_lifts_the_black_pixels_or_nothing_bounds_it():
+    """Code-0 pixels (linear 0: an unlit corner) stay black at every ratio: the lift does
+    not brighten for them; nor does it without a saturation cap to bound it."""
+    rng = np.random.default_rng(13)
+    image = rng.integers(20, 120, size=(60, 80)).astype(np.uint8)
+    image[:, :20] = 0                                       # 25 % unlit
+    seed = seed_of(image, gamma=1.0)
+    assert min_brightening(seed, 0.1) == math.inf
+    assert ClipCap(saturation_cap=0.3, black_cap=0.1, black_lift=True).limit(
+        seed, 4000.0, 4000.0) == (None, "")
+    dark = _dark_seed()                                     # liftable, but no bound
+    assert ClipCap(black_cap=0.1, black_lift=True).limit(dark, 4000.0, 4000.0) == (None, "")
+    assert ClipCap(saturation_cap=1.0, black_cap=0.1, black_lift=True).limit(
+        dark, 4000.0, 4000.0)[0] == pytest.approx(4000.0 * LIFT_MAX_RATIO)
+
+
+def test_a_flat_toe_counts_its_zero_codes_black_and_does_not_divide_by_zero():
+    """A curve whose inverse is 0 for the lowest codes (a fitted black level): those
+    codes are black at every ratio, so the darkening cap holds the frame (it used to
+    divide by zero) and the lift does not try."""
+    x = np.linspace(0.0, 1.0, 1024)
+    toe = ResponseCurve(x, 0.02 + 0.98 * x ** (1 / 2.2), name="black 0.02")   # f(0) = 0.02
+    rng = np.random.default_rng(14)
+    image = rng.integers(20, 200, size=(40, 40)).astype(np.uint8)
+    image[:, :20] = rng.integers(0, 3, size=(40, 20))
+    seed = prepare_seed(image, toe, max_side=None)
+    assert seed.inverse_table[3] == 0.0
+    assert max_darkening(seed, 0.1) == 1.0
+    assert min_brightening(seed, 0.1) == math.inf
+    cap = ClipCap(saturation_cap=0.3, black_cap=0.1, black_lift=True)
+    amount, note = cap.limit(seed, 4000.0, 1000.0)
+    assert amount == 4000.0 and "black" in note            # no darker, and no error
+    assert cap.limit(seed, 4000.0, 4000.0) == (None, "")     # no lift either

@@ -283,3 +283,53 @@ def test_t_clipped_frame_step_at_the_box_edge_is_not_a_decision_outside_it():
         ctl.step(Frame(black, 20_000.0, 0.0, 0))
         rec = ctl.last_record
         assert "fallback" in rec.note and not rec.clipped, (name, rec.note)
+
+
+@pytest.mark.parametrize("dtype, bits, codes", [
+    (np.uint8, None, (252, 253, 254)),
+    (np.uint16, 12, (4061, 4062, 4063)),
+    (np.uint16, None, (65020, 65021, 65022)),
+    (np.float32, None, (0.99194, 0.99207, 0.9922)),     # around 12-bit code 4062.5
+])
+def test_white_fraction_counts_what_the_guard_counts(dtype, bits, codes):
+    """The probe's stop (white_fraction, no response curve yet) and the guard (the seed's
+    saturated code) count the same pixels, at the saturation boundary of every format."""
+    from gcac.control.guards import _fractions, white_fraction
+    from gcac.response import ResponseCurve
+    from gcac.synthesis import prepare_seed
+    rng = np.random.default_rng(3)
+    image = np.asarray(rng.choice(np.asarray(codes, dtype=dtype), size=(30, 40)))
+    for max_side in (None, 16):
+        seed = prepare_seed(image, ResponseCurve.linear(), bits=bits, max_side=max_side)
+        assert white_fraction(image, bits, max_side) == pytest.approx(_fractions(seed)[1])
+    assert 0 < white_fraction(image, bits, None) < 1
+
+
+def test_a_short_probe_is_measured_in_exposure_amount_not_exposure_time():
+    """The first frame at 6 dB, the probe commanded at the calibration gain (0 dB): a
+    frame at 1.3x the exposure but 0 dB is 0.62 stop *darker* in amount, not a probe."""
+    rng = np.random.default_rng(4)
+    b = Bounds()
+    cal = OnlineCalibration()
+    first = Frame(np.clip(30 + 40 * rng.standard_normal((48, 64)), 0, 255).astype(np.uint8),
+                  4000.0, 6.0)
+    assert cal.step(first, first.image, None, bounds=b, gain_db=0.0,
+                    settle_frames=1).command == Command(8000.0, 0.0)
+    darker = Frame(first.image, 5200.0, 0.0)
+    step = cal.step(darker, darker.image, None, bounds=b, gain_db=0.0, settle_frames=1,
+                    approaching=True, far_enough=True)
+    assert step.curve is None                          # exposure up, amount down: wait
+
+
+def test_a_probe_on_target_is_not_reported_short():
+    rng = np.random.default_rng(5)
+    b = Bounds()
+    cal = OnlineCalibration()
+    first = frame(4000.0, level=30)
+    cal.step(first, first.image, None, bounds=b, gain_db=0.0, settle_frames=1)
+    img = np.clip(first.image.astype(float) * 2 + rng.normal(0, 1, first.image.shape),
+                  0, 255).astype(np.uint8)
+    there = Frame(img, 8000.0, 0.0)
+    step = cal.step(there, there.image, None, bounds=b, gain_db=0.0, settle_frames=1,
+                    approaching=True, far_enough=True)
+    assert step.curve is not None and "short" not in step.note

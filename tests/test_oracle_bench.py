@@ -22,8 +22,19 @@ def test_grid_spans_the_box_in_half_stops():
     assert np.all(steps <= 0.5 + 1e-4) and np.all(steps > 0)
     for e, db in g:
         assert 1000.0 - 1e-9 <= e <= 20000.0 + 1e-9 and -1e-9 <= db <= 12.0 + 1e-9
-    # every amount above 1 ms is also spent gain-first (shortest exposure)
-    assert sum(1 for e, db in g if math.isclose(db, 12.0) or e == pytest.approx(1000.0)) > 5
+    # every amount but the least (1 ms: one way to spend it) and the box's top (20 ms at
+    # 12 dB) is spent twice: exposure first, and gain first at the shortest exposure
+    by_amount = {}
+    for e, db in g:
+        by_amount.setdefault(round(e * 10 ** (db / 20.0), 1), []).append((e, db))
+    for amount, ways in by_amount.items():
+        if amount in (amounts[0], amounts[-1]):
+            assert len(ways) == 1
+            continue
+        assert len(ways) == 2, (amount, ways)
+        (e1, g1), (e2, g2) = sorted(ways, key=lambda w: -w[0])
+        assert e1 == pytest.approx(min(amount, 20000.0), rel=1e-4)
+        assert e2 == pytest.approx(max(1000.0, amount / 10 ** 0.6), rel=1e-4)
 
 
 def _run(label, inliers, failed, amount):

@@ -42,7 +42,7 @@ from ._registry import validate_method
 from .response.curve import ResponseCurve
 
 __all__ = ["Seed", "prepare_seed", "render", "exposure_ratio", "METHODS", "SYNTHESIS_METHODS",
-           "SATURATION"]
+           "SATURATION", "seed_codes"]
 
 #: name -> the :class:`Seed` method that renders with it.
 SYNTHESIS_METHODS = {"lut": "_render_lut", "kim2020": "_render_kim2020",
@@ -302,7 +302,39 @@ def prepare_seed(image, curve: ResponseCurve, *, bits: int | None = None,
     if not (0.0 < saturation <= 1.0):
         raise ValueError(f"saturation must be in (0, 1], got {saturation!r}")
     img = check_image(image, bits=bits, name="seed")
-    gray = downsample(to_gray(img), max_side)
+    codes, nbits, sat_code = seed_codes(img, bits=bits, max_side=max_side,
+                                        saturation=saturation)
+    if white_level is not None:
+        if not (math.isfinite(white_level) and white_level > 0):
+            raise ValueError(f"white_level must be a positive number of codes, got {white_level!r}")
+        sat_code = min(sat_code, math.ceil(white_level))
+    return Seed(codes, nbits, curve, sat_code)
+
+
+def seed_codes(image: np.ndarray, *, bits: int | None = None, max_side: int | None = 160,
+               saturation: float = SATURATION) -> tuple:
+    """The codes a seed of ``image`` holds, their bit depth and its saturated code.
+
+    Parameters
+    ----------
+    image : ndarray of shape (H, W) or (H, W, 3)
+        A checked image (:func:`gcac._image.check_image`): uint8, uint16 holding ``bits``
+        bits, or float in [0, 1] (quantised to 12-bit codes).
+    bits : int, optional
+        Significant bits of uint16 data (default 16).
+    max_side : int or None
+        Area-downsampled so the longer side is at most this (None: full size).
+    saturation : float
+        Fraction of full scale in (0, 1] at and above which a code is saturated.
+
+    Returns
+    -------
+    codes : ndarray of shape (h, w), uint8 or uint16
+    nbits : int
+    sat_code : int
+        Codes ``>= sat_code`` are saturated.
+    """
+    gray = downsample(to_gray(image), max_side)
     if gray.dtype == np.uint8:
         nbits = 8
         codes = gray
@@ -314,12 +346,7 @@ def prepare_seed(image, curve: ResponseCurve, *, bits: int | None = None,
         top = 2 ** nbits - 1
         codes = np.rint(np.clip(gray, 0.0, 1.0) * top).astype(np.uint16)
     full = full_scale(codes.dtype, nbits)
-    sat_code = math.ceil(saturation * full - 1e-9)
-    if white_level is not None:
-        if not (math.isfinite(white_level) and white_level > 0):
-            raise ValueError(f"white_level must be a positive number of codes, got {white_level!r}")
-        sat_code = min(sat_code, math.ceil(white_level))
-    return Seed(codes, nbits, curve, sat_code)
+    return codes, nbits, math.ceil(saturation * full - 1e-9)
 
 
 def render(seed, seed_exposure_us, seed_gain_db, exposure_us, gain_db, curve: ResponseCurve, *,

@@ -139,8 +139,9 @@ class OnlineCalibration:
         if not self._targets:
             self._targets = self.targets(frame, image, bits, bounds)
         want = self._targets[len(self._frames)]
-        short = far_enough and self._probe_far_enough(frame, want)
-        if abs(frame.exposure_us - want) <= 0.02 * want + 1.0 or short:
+        on_target = abs(frame.exposure_us - want) <= 0.02 * want + 1.0
+        short = not on_target and far_enough and self._probe_far_enough(frame, want)
+        if on_target or short:
             self._frames.append((image, float(frame.exposure_us), float(frame.gain_db), bits))
             self._wait = 0
         elif not approaching:

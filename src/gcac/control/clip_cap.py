@@ -17,9 +17,22 @@ pixel of linear exposure ``L`` saturates at ratio ``r`` when ``r L`` reaches the
 code's ``L``, and turns black when ``r L`` falls to the black level's (``BLACK_LEVEL`` of
 the clip guard). A decision that brightens past the ratio at which ``saturation_cap`` of
 the pixels are predicted saturated, or darkens past the ratio at which ``black_cap`` are
-predicted black, is moved back to that ratio (the search space splits the amount). It never
-moves a decision further than the current frame: pushing a frame that is already too
-clipped back into range is the guard's job.
+predicted black, is moved back to that ratio (the search space splits the amount). The caps
+never move a decision further than the current frame: pushing a frame that is already too
+clipped back into range is the guard's job, and the black lift's.
+
+**Black lift** (``black_lift``; issue 13, bench/results/oracle.md): on a decision frame, a
+frame that already has more than ``black_cap`` of its pixels black is lifted towards the
+ratio at which no more than that is predicted black, even when the decision would keep or
+darken it. The synthesis cannot see into crushed shadows any more than into clipped
+highlights (a code-0 pixel renders 0 at every ratio), so from such a seed brighter
+candidates look no better than they are and NEWG stays in the dark (night: 18 % of the
+pixels black, NEWG asks for 3 stops darker, the trackers' best frame is 3 stops brighter).
+The lift is at most one stop a decision (the next decision sees the brighter frame; the
+white guard's halving is its mirror) and never past the saturation cap's ratio; there is
+no lift without a saturation cap, nor when the pixels that must leave black have linear
+value 0 (a code on the curve's flat toe, an unlit corner: no amount lifts them, so none is
+tried).
 """
 from __future__ import annotations
 
@@ -98,15 +111,23 @@ def max_darkening(seed, cap: float) -> float:
         return 1.0
     if allowed >= n:
         return 0.0
-    # The (allowed + 1)-th darkest pixel must stay above the black level.
-    return min(1.0, l_black / _linear_at(seed, allowed))
+    # The (allowed + 1)-th darkest pixel must stay above the black level (linear 0: more
+    # than the cap is black at every ratio already).
+    v = _linear_at(seed, allowed)
+    return min(1.0, l_black / v) if v > 0 else 1.0
 
 
 def _black_threshold(seed) -> tuple[float, int]:
     """``(l_black, below)``: the linear exposure a render must reach to leave the black
-    level, and how many of the seed's codes lie below it."""
+    level, and how many of the seed's codes lie below it. On a curve whose toe is flat
+    (the black codes and the next one all linear 0) the least positive linear value is the
+    threshold, so the codes at 0 count as black."""
+    table = _linear_table(seed)
     l_black = _between(seed, int(math.floor(BLACK_LEVEL * (2 ** seed.bits - 1))))
-    below = int(np.count_nonzero(_linear_table(seed) < np.float64(l_black)))
+    if not l_black > 0:
+        positive = table[table > 0]
+        l_black = float(positive[0]) if positive.size else 0.0
+    below = int(np.count_nonzero(table < np.float64(l_black)))
     return l_black, below
 
 
@@ -147,7 +168,8 @@ class ClipCap:
     black_lift : bool
         Lift a frame with more than ``black_cap`` of its pixels black towards the ratio
         where no more than that is predicted black (at most :data:`LIFT_MAX_RATIO` a
-        decision, never past ``saturation_cap``'s ratio), whatever the decision.
+        decision, never past ``saturation_cap``'s ratio), whatever the decision; not
+        without a saturation cap, nor when no ratio lifts them (module docstring).
 
     Raises
     ------
@@ -168,7 +190,9 @@ class ClipCap:
 
     def limit(self, seed, here: float, amount: float) -> tuple[float | None, str]:
         """``(capped amount, note)`` when the decided exposure ``amount`` moves the seed
-        (captured at exposure amount ``here``) past a cap, else ``(None, "")``.
+        (captured at exposure amount ``here``) past a cap, or leaves a frame that is more
+        black than ``black_cap`` there (the black lift, which may raise the amount above
+        ``here``), else ``(None, "")``.
 
         Parameters
         ----------
@@ -202,9 +226,12 @@ class ClipCap:
         """The black lift's ``(amount, note)``, or None when it does not apply."""
         if not self.black_lift or self.black_cap is None:
             return None
-        ratio = min(min_brightening(seed, self.black_cap), LIFT_MAX_RATIO)
-        if self.saturation_cap is not None:
-            ratio = min(ratio, max_brightening(seed, self.saturation_cap))
+        if self.saturation_cap is None:
+            return None                     # nothing would bound the lift
+        need = min_brightening(seed, self.black_cap)
+        if not math.isfinite(need):
+            return None                     # no amount lifts those pixels
+        ratio = min(need, LIFT_MAX_RATIO, max_brightening(seed, self.saturation_cap))
         if not (ratio > 1.0 and amount < here * ratio * (1 - 1e-9)):
             return None
         return here * ratio, (f"clip cap: amount x{amount / here:.2f} -> x{ratio:.2f} "

@@ -149,13 +149,14 @@ class GTController(ControllerBase):
         (bench/results/clip_cap.md); ``saturation_cap=None, black_cap=None`` is the
         paper's GT (and this package's before issue 13).
     black_lift : bool
-        A frame with more than ``black_cap`` of its pixels black is lifted towards the
-        amount where no more than that is predicted black (at most one stop a decision,
-        never past ``saturation_cap``), whatever NEWG decides: the synthesis cannot see
-        into crushed shadows (:class:`~gcac.control.clip_cap.ClipCap`). Default on: on
+        On a decision frame, a frame with more than ``black_cap`` of its pixels black is
+        lifted towards the amount where no more than that is predicted black (at most one
+        stop a decision, never past ``saturation_cap``, not when no amount lifts them),
+        whatever NEWG decides: the synthesis cannot see into crushed shadows
+        (:class:`~gcac.control.clip_cap.ClipCap`). Default on: on
         noise seeds 0-1 it changed only the night scene (inliers +7 %, no failure more);
         on seeds 2-6 the same (inliers 446 -> 475, AE 587; failures +0.4 +- 0.7 per run,
-        motion-error ones at ~480 inliers) (bench/results/black_lift.md).
+        motion-error ones at ~480 inliers) (bench/results/stable_gt.md).
     reoptimize : {"event", "always"}
         ``"event"``: a decision frame optimises only when the scene changed
         (:class:`~gcac.control.trigger.ChangeTrigger`); ``"always"``: every one (the paper).

@@ -96,10 +96,23 @@ def black_codes(bits: int) -> int:
 
 
 def white_fraction(image, bits, max_side: int | None) -> float:
-    """Fraction of ``image``'s pixels at or above the synthesis' saturation level, on the
-    seed's grid (area-downsampled to ``max_side``): what the guard and the cap count, for a
-    frame that has no seed yet (no response curve)."""
-    from .._image import downsample, to_float, to_gray
-    from ..synthesis import SATURATION
-    gray = to_float(downsample(to_gray(image), max_side), bits)
-    return float(np.mean(gray >= np.float32(SATURATION)))
+    """Fraction of a frame's pixels that its seed would hold saturated, for a frame that has
+    no seed yet (no response curve): the guard's and the cap's count.
+
+    Parameters
+    ----------
+    image : ndarray of shape (H, W) or (H, W, 3)
+        A checked frame image (uint8, uint16 of ``bits`` bits, or float in [0, 1]).
+    bits : int or None
+        Significant bits of a uint16 image.
+    max_side : int or None
+        The seed's longer side (:func:`gcac.synthesis.prepare_seed`'s ``max_side``).
+
+    Returns
+    -------
+    float
+        In [0, 1].
+    """
+    from ..synthesis import seed_codes
+    codes, _, sat_code = seed_codes(image, bits=bits, max_side=max_side)
+    return float(np.count_nonzero(codes >= sat_code)) / codes.size
