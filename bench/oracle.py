@@ -221,6 +221,43 @@ def against_targets(summary: dict) -> list:
     return out
 
 
+def plot(rows: list, path: Path, *, scenes=("night", "lights", "sunset", "tunnel"),
+         seed=None) -> None:
+    """Exposure amount per frame of AE, GT and the oracle's pick (one seed), and each
+    pair's inliers, for ``scenes``: where the trackers' best frames lie over time."""
+    from gcac.evaluate.plots import _pyplot
+    plt = _pyplot()
+    scenes = [sc for sc in scenes if any(r["scene"] == sc for r in rows)]
+    if not scenes:
+        return
+    seed = min(r["seed"] for r in rows) if seed is None else seed
+    fig, axes = plt.subplots(2, len(scenes), figsize=(4.2 * len(scenes), 6.0), sharex=True,
+                             squeeze=False)
+    for j, sc in enumerate(scenes):
+        runs = [r for r in rows if r["scene"] == sc and r["seed"] == seed]
+        o = oracle(runs)
+        ctl = {r["label"]: r for r in runs if r["label"] in ("AE", "GT")}
+        k = np.arange(1, len(o["amount_us"]) + 1)
+        top, bottom = axes[0, j], axes[1, j]
+        top.plot(k, o["amount_us"] / 1000, ".", ms=3, color="0.6", label="oracle's pick")
+        for name, color in (("AE", "tab:blue"), ("GT", "tab:red")):
+            if name in ctl:
+                top.plot(np.asarray(ctl[name]["amount_us"]) / 1000, color=color, label=name)
+                bottom.plot(k, ctl[name]["inliers"], color=color, lw=0.8, label=name)
+        bottom.plot(k, o["inliers"], color="0.4", lw=0.8, label="oracle")
+        top.set_yscale("log")
+        top.set_title(f"{sc} (seed {seed})")
+        bottom.set_xlabel("frame")
+        if j == 0:
+            top.set_ylabel("exposure amount, ms at 0 dB")
+            bottom.set_ylabel("ORB / RANSAC inliers")
+            top.legend(fontsize=7)
+            bottom.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--size", type=int, nargs=2, default=(320, 240))
@@ -264,7 +301,11 @@ def main(argv=None) -> int:
     with gzip.open(out.with_suffix(".json.gz"), "wt") as f:
         json.dump({"meta": meta, "summary": summary, "runs": rows}, f, default=float,
                   separators=(",", ":"))
-    out.write_text(to_markdown(summary, meta))
+    plot(rows, out.with_name(out.stem + "_traces.png"))
+    out.write_text(to_markdown(summary, meta)
+                   + f"\n![traces]({out.stem}_traces.png)\n\nExposure amount per frame "
+                   "(top; grey dots: the grid setting the oracle picks for the pair that "
+                   "ends there) and inliers per pair (bottom), first seed.\n")
     print(out.read_text())
     return 0
 
