@@ -111,15 +111,18 @@ def oracle(runs: list) -> dict:
             "amount_us": amount[best, cols]}
 
 
-def held_out_pick(runs_a: list, runs_b: list) -> float:
-    """Mean inliers of seed b's runs at the setting seed a's runs pick per pair: the oracle
-    without the optimism of taking a maximum over noisy values."""
+def held_out_pick(runs_a: list, runs_b: list) -> tuple[float, int]:
+    """Mean inliers and failures of seed b's runs at the setting seed a's runs pick per
+    pair: the oracle without the optimism of a maximum over noisy values (a controller
+    that knew the best setting of every pair, on a camera with other noise)."""
     labels = [r["label"] for r in runs_a if r["label"].startswith("fixed")]
     a = {r["label"]: r["inliers"] for r in runs_a}
-    b = {r["label"]: r["inliers"] for r in runs_b}
+    b = {r["label"]: r for r in runs_b}
     ia = np.array([a[lab] for lab in labels], float)
-    ib = np.array([b[lab] for lab in labels], float)
-    return float(ib[np.argmax(ia, axis=0), np.arange(ia.shape[1])].mean())
+    ib = np.array([b[lab]["inliers"] for lab in labels], float)
+    fb = np.array([b[lab]["failed"] for lab in labels], bool)
+    pick, cols = np.argmax(ia, axis=0), np.arange(ia.shape[1])
+    return float(ib[pick, cols].mean()), int(fb[pick, cols].sum())
 
 
 def summarise(rows: list) -> dict:
@@ -147,8 +150,9 @@ def summarise(rows: list) -> dict:
             per.append(d)
         order = sorted(seeds)
         for d, other in zip(per, order[1:] + order[:1]):
-            d["held_out"] = (held_out_pick(seeds[other], seeds[d["seed"]])
-                             if other != d["seed"] else float("nan"))
+            d["held_out"], d["held_out_failures"] = (
+                held_out_pick(seeds[other], seeds[d["seed"]]) if other != d["seed"]
+                else (float("nan"), float("nan")))
         out[scene] = per
     return out
 
@@ -171,8 +175,8 @@ def to_markdown(summary: dict, meta: dict) -> str:
              + (f"; the reused runs were measured by `{meta['first']['command']}` "
                 f"({meta['first']['seconds']} s)" if meta.get("first") else "") + ".", "",
              "| scene | inliers AE | GT | oracle | oracle / AE | held-out pick / AE "
-             "| best constant | failures AE | GT | oracle |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "| best constant | failures AE | GT | oracle | held-out pick |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for scene, per in summary.items():
         col = lambda k: [d[k] for d in per]  # noqa: E731
         ratio = [d["oracle_inliers"] / d["AE_inliers"] for d in per]
@@ -182,7 +186,8 @@ def to_markdown(summary: dict, meta: dict) -> str:
                      f"{_mm(held, '{:.2f}')} | "
                      f"{_mm(col('constant'))} | {_mm(col('AE_failures'), '{:.1f}')} | "
                      f"{_mm(col('GT_failures'), '{:.1f}')} | "
-                     f"{_mm(col('oracle_failures'), '{:.1f}')} |")
+                     f"{_mm(col('oracle_failures'), '{:.1f}')} | "
+                     f"{_mm(col('held_out_failures'), '{:.1f}')} |")
     lines += ["", "Where the trackers' preference lies (median over pairs; stops: the "
               "controller's exposure amount over the oracle's, + = brighter):", "",
               "| scene | saturated % AE | GT | oracle | mean AE | GT | oracle | stops AE "
@@ -207,6 +212,10 @@ def against_targets(summary: dict) -> list:
              if mean(summary[s], "oracle_inliers") >= 1.2 * mean(summary[s], "AE_inliers")]
     short = [f"{s} {mean(summary[s], 'oracle_inliers') / mean(summary[s], 'AE_inliers'):.2f}"
              for s in light if s not in reach]
+    tot_held = sum(mean(per, "held_out_failures") for per in summary.values())
+    tot_ae = sum(mean(per, "AE_failures") for per in summary.values())
+    worse_held = [s for s, per in summary.items()
+                  if mean(per, "held_out_failures") > mean(per, "AE_failures")]
     win = [s for s in summary if s in WINDOW_SUN]
     over = [f"{s} {100 * (mean(summary[s], 'oracle_saturated') - mean(summary[s], 'AE_saturated')):+.1f}"
             for s in win]
@@ -215,6 +224,12 @@ def against_targets(summary: dict) -> list:
            f"pair reaches it on {len(reach)} of {len(light)} ({', '.join(reach) or 'none'}); "
            f"on the others no setting of the grid does ({', '.join(short) or 'none'}; "
            "oracle / AE).",
+           f"- *failures GT <= AE on every scene*: a controller that knew the best setting of "
+           f"every pair (the held-out pick) fails {tot_held:.1f} times per seed over these "
+           f"scenes against AE's {tot_ae:.1f}, and more than AE on "
+           f"{', '.join(worse_held) or 'no scene'}: what is left are failures no exposure "
+           "choice avoids for sure (RANSAC motion-error failures at hundreds of inliers), so "
+           "a scene's mean over a few seeds can go either way.",
            f"- *saturated pixels <= AE + 2 points on the window / sun scenes*: the frames "
            f"that give the trackers the most inliers saturate, in points over AE's: "
            f"{', '.join(over) or 'none'} (median over pairs)."]

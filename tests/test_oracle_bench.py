@@ -54,3 +54,15 @@ def test_oracle_is_the_per_pair_best_and_fails_only_where_all_fail():
     assert list(o["amount_us"]) == [4000.0, 1000.0, 4000.0]
     assert o["constant"] == pytest.approx(max(80 / 3, 70 / 3))
     assert o["constant_label"] == "fixed a"
+
+
+def test_held_out_pick_scores_one_seeds_choice_on_the_other():
+    a = [_run("fixed a", [10, 50, 20], [False, False, False], 1000.0),
+         _run("fixed b", [40, 5, 25], [False, False, False], 4000.0)]
+    b = [_run("fixed a", [11, 60, 9], [True, False, True], 1000.0),
+         _run("fixed b", [30, 70, 35], [False, False, False], 4000.0)]
+    inliers, failures = oracle.held_out_pick(a, b)
+    assert inliers == pytest.approx((30 + 60 + 35) / 3)     # a picks b, a, b
+    assert failures == 0
+    inliers, failures = oracle.held_out_pick(b, a)           # b picks b, b, b
+    assert inliers == pytest.approx((40 + 5 + 25) / 3) and failures == 0
