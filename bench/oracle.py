@@ -45,12 +45,11 @@ one_thread()
 import numpy as np  # noqa: E402
 
 from gcac._progress import Progress  # noqa: E402
-from gcac.evaluate.bench import LIGHT_CHANGES, SCENES, run_controller  # noqa: E402
+from gcac.evaluate.bench import _PAPER_BOX as BOX  # noqa: E402  (the bench's box)
+from gcac.evaluate.bench import LIGHT_CHANGES, SCENES, WINDOW_SUN, run_controller  # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results"
-#: Issue 13's window / sun scenes (its saturation target), as bench/stable_gt.py's.
-WINDOW_SUN = ("office", "sunset", "sunrise", "entrance")
-BOX = (1_000.0, 20_000.0, 0.0, 12.0)          # the bench's controller box (_PAPER_BOX)
+
 
 
 def grid(box=BOX) -> list:

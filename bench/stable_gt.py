@@ -28,7 +28,7 @@ from clip_cap import PROCEDURAL, RESULTS, machine, phase_tables  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from gcac.evaluate.bench import LIGHT_CHANGES, REAL_SCENES  # noqa: E402
+from gcac.evaluate.bench import LIGHT_CHANGES, REAL_SCENES, WINDOW_SUN  # noqa: E402
 
 STEM = "stable_gt"
 #: GT before issue 13's trigger / rate limit / short probe (the clip caps stay).
@@ -43,9 +43,6 @@ def parse_variant(text: str):
     return _PARSE(ALIASES.get(text, text))
 
 
-#: The window / sun scenes (issue 13's saturation target); the light-change scenes (its
-#: ">= 1.2x AE inliers" set) are gcac.evaluate.bench.LIGHT_CHANGES.
-WINDOW_SUN = ("office", "sunset", "sunrise", "entrance")
 
 
 def _per_seed(rs, variant, scene, key):

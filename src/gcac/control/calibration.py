@@ -98,14 +98,17 @@ class OnlineCalibration:
             second = up if up / t0 >= t0 / down else down
         return t0, second
 
-    def _probe_far_enough(self, frame, want: float) -> bool:
-        """``frame`` may stand for the brightening probe ``want``: the second frame is due,
-        the probe brightens, and the frame is at least MIN_PROBE_STOPS above the first."""
-        if len(self._frames) != 1:
+    @property
+    def probing_brighter(self) -> bool:
+        """The first frame is in and the probe still to come is brighter than it."""
+        return len(self._frames) == 1 and self._targets[1] > self._frames[0][1]
+
+    def _probe_far_enough(self, frame) -> bool:
+        """``frame`` may stand for the brightening probe: it is due, and the frame is at
+        least MIN_PROBE_STOPS above the first in exposure amount."""
+        if not self.probing_brighter:
             return False
         _, t_first, g_first, _ = self._frames[0]
-        if not want > t_first:
-            return False
         first = exposure_amount_us(t_first, g_first)
         here = exposure_amount_us(float(frame.exposure_us), float(frame.gain_db))
         return first > 0 and here >= first * 2.0 ** MIN_PROBE_STOPS
@@ -140,7 +143,7 @@ class OnlineCalibration:
             self._targets = self.targets(frame, image, bits, bounds)
         want = self._targets[len(self._frames)]
         on_target = abs(frame.exposure_us - want) <= 0.02 * want + 1.0
-        short = not on_target and far_enough and self._probe_far_enough(frame, want)
+        short = not on_target and far_enough and self._probe_far_enough(frame)
         if on_target or short:
             self._frames.append((image, float(frame.exposure_us), float(frame.gain_db), bits))
             self._wait = 0

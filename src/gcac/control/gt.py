@@ -404,8 +404,9 @@ class GTController(ControllerBase):
 
     def _probe_capped(self, image, bits) -> bool:
         """A brightening probe goes no further than a decision may: past the saturation
-        cap (else the white guard) it would saturate what the guard then jumps back from."""
-        if not self.cap_probe:
+        cap (else the white guard) it would saturate what the guard then jumps back from.
+        Counted only while a brightening probe is under way."""
+        if not (self.cap_probe and self.calibrator.probing_brighter):
             return False
         limit = self.saturation_cap if self.saturation_cap is not None else self.white_guard
         return white_fraction(image, bits, self.synth_max_side) > limit
