@@ -161,6 +161,10 @@ def instrument(prof: Profiler) -> list[str]:
     return present
 
 
+#: GT options beyond the decision's own (``--gt KEY=VALUE``), e.g. ``synth_max_side=80``.
+GT_OPTIONS: dict = {}
+
+
 def make_controller():
     import gcac.control
     from gcac.cameras.simulated import SimulatedCamera
@@ -169,8 +173,20 @@ def make_controller():
         frame = cam.grab()
     ctrl = gcac.control.get("GT", curve=ResponseCurve.linear(), var_tol=0.0, settle_frames=0,
                             reoptimize="always", **({"threads": _THREADS} if _THREADS > 1
-                                                    else {}))
+                                                    else {}), **GT_OPTIONS)
     return ctrl, _Frames(frame)
+
+
+def _gt_option(text: str):
+    """``KEY=VALUE`` -> (key, value), the value read as a Python literal."""
+    import ast
+    key, sep, value = text.partition("=")
+    if not sep or not key.isidentifier():
+        raise argparse.ArgumentTypeError(f"--gt takes KEY=VALUE, got {text!r}")
+    try:
+        return key, ast.literal_eval(value)
+    except (ValueError, SyntaxError):
+        raise argparse.ArgumentTypeError(f"--gt {key}: {value!r} is not a literal") from None
 
 
 class _Frames:
@@ -217,7 +233,7 @@ def profile(n: int) -> dict:
         ctrl.step(frame)
         totals.append(time.perf_counter() - t0)
         rec = ctrl.last_record
-        if not rec.decided or rec.evaluations != 15:
+        if not rec.decided or rec.evaluations != ctrl.n_max:
             raise RuntimeError(f"not a full decision: {rec}")
     rows = []
     per = {name: p for name, _, _, p in STAGES}
@@ -239,7 +255,11 @@ def write_md(result: dict, label: str, out: Path, command: str) -> None:
              f"{'on' if result['numba'] else 'off'}.",
              f"Command: `{command}`.",
              "Decision: `bench/control.py`'s (640x480 office frame, 15 evaluations on the "
-             "160x120 seed, warm-started, linear response). Self time of each stage (inner "
+             "160x120 seed, warm-started, linear response"
+             + (", GT options " + ", ".join(f"{k}={v!r}" for k, v in
+                                            result.get("gt_options", {}).items())
+                if result.get("gt_options") else "")
+             + "). Self time of each stage (inner "
              f"stages subtracted), mean over {result['decisions']} decisions; 'step' is "
              "the glue of `GTController.step` not inside any stage below it.", "",
              "| stage | ms / decision | calls / decision | us / call | share |",
@@ -260,12 +280,16 @@ def main(argv=None) -> int:
     ap.add_argument("--decisions", type=int, default=200)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--label", default="HEAD")
+    ap.add_argument("--gt", type=_gt_option, action="append", default=[],
+                    metavar="KEY=VALUE", help="a GT option (e.g. synth_max_side=80); repeatable")
     ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("--json", type=Path, default=None)
     args = ap.parse_args(argv)
     import cv2
     cv2.setNumThreads(args.threads)
+    GT_OPTIONS.update(dict(args.gt))
     result = profile(args.decisions)
+    result["gt_options"] = GT_OPTIONS
     result["label"] = args.label
     command = "python bench/profile_decision.py " + " ".join(sys.argv[1:])
     out = args.out or ROOT / "bench" / "results" / f"profile_{args.label}.md"

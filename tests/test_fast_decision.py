@@ -171,13 +171,16 @@ def test_sixteen_bit_seeds_take_the_render_path():
 
 # -- the GP ---------------------------------------------------------------------------
 
-def _filled(monkeypatch, numba_on: bool, points, values, index=False, noise=1e-3):
+def _filled(monkeypatch, numba_on: bool, points, values, index=False, noise=1e-3,
+            no_matrix=False):
     if numba_on:
         monkeypatch.delenv("GCAC_NO_NUMBA", raising=False)
     else:
         monkeypatch.setenv("GCAC_NO_NUMBA", "1")
     cand = grid_candidates()
     gp = GaussianProcess((0.1, 0.3), 1.0, noise, candidates=cand, capacity=4)   # grows
+    if no_matrix:
+        gp._K = None                  # every point computes its exponentials
     for i, (p, y) in enumerate(zip(points, values)):
         if index and i % 2:
             j = int(np.argmin(((cand - p) ** 2).sum(1)))
@@ -206,6 +209,37 @@ def test_gp_numba_insertion_equals_numpy(monkeypatch, index):
     assert fast.max_var == pytest.approx(float(plain.var.max()), rel=1e-12)
     np.testing.assert_allclose(fast.predict(points[:3])[1], plain.predict(points[:3])[1],
                                rtol=1e-9, atol=1e-12)
+
+
+@needs_numba
+def test_gp_candidate_kernel_rows_are_the_exponentials_to_the_bit(monkeypatch):
+    """A point that is a candidate takes its row of the kept k(C, C) instead of 507
+    exponentials: the same bits as computing them (a model with the matrix taken away)."""
+    rng = np.random.default_rng(5)
+    points = rng.random((12, 2))
+    values = rng.normal(size=12)
+    with_k = _filled(monkeypatch, True, points, values, index=True)
+    without = _filled(monkeypatch, True, points, values, index=True, no_matrix=True)
+    assert with_k._K is not None and with_k._K.shape == (507, 507) and without._K is None
+    for name in ("var", "mean"):
+        np.testing.assert_array_equal(getattr(with_k, name), getattr(without, name))
+    assert with_k.max_var == without.max_var
+
+
+@needs_numba
+def test_gp_point_as_float_tuple_is_the_array_path_to_the_bit():
+    """The decision loop adds (u, v) tuples of floats by a shorter path: the same model."""
+    rng = np.random.default_rng(9)
+    points, values = rng.random((10, 2)), rng.normal(size=10)
+    a = GaussianProcess((0.1, 0.3), 1.0, 1e-3, candidates=grid_candidates(), capacity=4)
+    b = GaussianProcess((0.1, 0.3), 1.0, 1e-3, candidates=grid_candidates(), capacity=4)
+    for p, y in zip(points, values):
+        a.add(np.array(p), y)
+        b.add((float(p[0]), float(p[1])), y)
+    for name in ("var", "mean", "X", "y"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    with pytest.raises(ValueError, match="finite"):
+        b.add((float("nan"), 0.5), 1.0)
 
 
 @needs_numba

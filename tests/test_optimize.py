@@ -246,3 +246,26 @@ def test_result_type_and_default_hyper():
     r = maximize(lambda u, v: -abs(u - 0.5), n_max=3)
     assert isinstance(r, OptimizeResult) and r.n_evaluations == 3
     assert default_hyperparams().length_scales[0] < default_hyperparams().length_scales[1]
+
+
+def test_read_only_candidates_are_checked_once_per_box():
+    """A controller's read-only grid is checked on its first decision, not every one; a
+    new array, or the same one against another box, is checked again."""
+    from gcac import optimize as opt
+    grid = opt.grid_candidates(5, 3)
+    assert not grid.flags.writeable
+    opt.maximize(lambda u, v: u - v, candidates=grid, n_max=3)
+    assert opt._ACCEPTED[0][0] is grid
+    outside = np.array(grid)
+    outside[0, 0] = 1.5
+    outside.setflags(write=False)
+    with pytest.raises(ValueError, match="inside bounds"):
+        opt.maximize(lambda u, v: u - v, candidates=outside, n_max=3)
+    with pytest.raises(ValueError, match="inside bounds"):
+        opt.maximize(lambda u, v: u - v, candidates=grid, n_max=3,
+                     bounds=((0.0, 0.5), (0.0, 1.0)))
+    writable = np.array(grid)
+    opt.maximize(lambda u, v: u - v, candidates=writable, n_max=3)
+    writable[1, 1] = np.nan
+    with pytest.raises(ValueError, match="finite"):
+        opt.maximize(lambda u, v: u - v, candidates=writable, n_max=3)

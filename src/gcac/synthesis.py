@@ -41,8 +41,8 @@ from ._image import check_image, downsample, full_scale, to_gray
 from ._registry import validate_method
 from .response.curve import ResponseCurve
 
-__all__ = ["Seed", "prepare_seed", "render", "exposure_ratio", "METHODS", "SYNTHESIS_METHODS",
-           "SATURATION", "seed_codes"]
+__all__ = ["Seed", "prepare_seed", "render", "exposure_ratio", "exposure_ratio_from", "METHODS",
+           "SYNTHESIS_METHODS", "SATURATION", "seed_codes"]
 
 #: name -> the :class:`Seed` method that renders with it.
 SYNTHESIS_METHODS = {"lut": "_render_lut", "kim2020": "_render_kim2020",
@@ -81,6 +81,33 @@ def exposure_ratio(seed_exposure_us, seed_gain_db, exposure_us, gain_db) -> floa
                          f"{seed_gain_db} dB) and the target ({exposure_us} us, {gain_db} dB) "
                          "is out of range")
     return 10.0 ** log10_k
+
+
+_NUMBER = (int, float, np.integer, np.floating)
+
+
+def exposure_ratio_from(seed_exposure_us, seed_gain_db):
+    """``ratio(exposure_us, gain_db) -> k``: :func:`exposure_ratio` from one seed's
+    settings, checked (and their logarithm taken) once for the many candidates of a
+    decision. The same value to the bit and the same errors.
+
+    Raises
+    ------
+    ValueError
+        The seed's settings are not valid (as :func:`exposure_ratio`).
+    """
+    exposure_ratio(seed_exposure_us, seed_gain_db, seed_exposure_us, seed_gain_db)
+    log_t0 = math.log10(float(seed_exposure_us))
+    g0 = float(seed_gain_db)
+
+    def ratio(exposure_us, gain_db) -> float:
+        if isinstance(exposure_us, _NUMBER) and isinstance(gain_db, _NUMBER) \
+                and exposure_us > 0 and math.isfinite(exposure_us) and math.isfinite(gain_db):
+            log10_k = math.log10(float(exposure_us)) - log_t0 + (float(gain_db) - g0) / 20.0
+            if -300.0 < log10_k < 300.0:
+                return 10.0 ** log10_k
+        return exposure_ratio(seed_exposure_us, seed_gain_db, exposure_us, gain_db)  # raises
+    return ratio
 
 
 class Seed:

@@ -145,6 +145,13 @@ class Bounds:
 
         Raises ValueError for non-finite settings (or exposures <= 0 with
         ``log_exposure``): a NaN must not reach the optimizer."""
+        if type(exposure_us) is float and type(gain_db) is float and not log_exposure:
+            # a controller's scalar call (each decision): the same IEEE arithmetic as below
+            u = (exposure_us - self.exposure_us_min) / (self.exposure_us_max
+                                                        - self.exposure_us_min)
+            v = (gain_db - self.gain_db_min) / (self.gain_db_max - self.gain_db_min)
+            if math.isfinite(u) and math.isfinite(v):
+                return u, v
         e, g = np.asarray(exposure_us, dtype=float), np.asarray(gain_db, dtype=float)
         if not (np.all(np.isfinite(e)) and np.all(np.isfinite(g))) or (
                 log_exposure and np.any(e <= 0)):

@@ -17,7 +17,7 @@ from ..metrics._filters import SIGMA_H_MIN
 from ..metrics.ewg import DEFAULTS as _EWG
 from ..metrics.newg import newg_from_terms
 from ..noise import IMX174, SensorModel, predict_snr_db
-from ..synthesis import exposure_ratio
+from ..synthesis import exposure_ratio_from
 from ._options import check_choice, check_instance, check_int, check_number
 
 __all__ = ["RenderedMetric", "SNR_DEFINITIONS", "UNKNOWN_PIXELS"]
@@ -109,15 +109,19 @@ class RenderedMetric:
                and self.metric in ("newg", "ewg") else None)
 
         exclude = self.unknown_pixels == "excluded"
+        # the kernel's arguments gathered once for the decision's renders of this seed
+        terms = lut.LutTerms(seed, *_EWG_ARGS, threads=self.threads) if lut is not None \
+            else None
+
+        ratio = exposure_ratio_from(t0, g0)
 
         def score(exposure_us: float, gain_db: float) -> float:
             ts = time.perf_counter()
-            k = exposure_ratio(t0, g0, exposure_us, gain_db)
+            k = ratio(exposure_us, gain_db)
             unknown = seed.unknown(k)
             sharp = blur is None or blur.sharp(exposure_us)
-            if lut is not None and sharp and not (exclude and unknown is not None):
-                g_t, e_bar = lut.ewg_terms_lut(seed, k, unknown, *_EWG_ARGS,
-                                                threads=self.threads)
+            if terms is not None and sharp and not (exclude and unknown is not None):
+                g_t, e_bar = terms(k, unknown)
                 value = g_t if not noise_aware else newg_from_terms(
                     g_t, e_bar, self._snr_db(exposure_us, gain_db, t0, g0, seed_level),
                     kappa=self.kappa, snr_ref=self.snr_ref)

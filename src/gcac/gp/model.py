@@ -43,6 +43,36 @@ __all__ = ["HyperParams", "GaussianProcess", "se_kernel"]
 #: Stand-ins for the candidate arrays of a model without candidates (numba's add_point).
 _NO_CANDIDATES = (np.zeros((1, 1)), np.zeros((1, 2)), np.zeros(1), np.zeros(1), np.zeros(1),
                   np.zeros(1))
+_NO_K = np.zeros((1, 1))
+#: Largest candidate set whose candidate-candidate kernel is kept (1024^2 float64: 8 MiB).
+K_MAX_CANDIDATES = 1024
+_CANDIDATE_SETS: dict = {}
+_CANDIDATE_SETS_MAX = 8
+
+
+def _candidate_set(cand: np.ndarray, length_scales: np.ndarray, signal_var: float, fast):
+    """``(C / l, kc0, K)`` of a candidate set, computed once per process and kept (the
+    last few sets): ``k(C, x) = exp(C.x + kc0 - |x|^2 / 2)`` (one mat-vec per point, kc0
+    = log s_f^2 - |C|^2 / 2), and with numba, for sets of at most
+    :data:`K_MAX_CANDIDATES`, ``K = k(C, C)`` by :func:`gcac.gp._kernels.candidate_kernel`
+    (a point that is a candidate takes its row: no exponentials per point), else None.
+    Private arrays: a decision builds a model on the same grid every time."""
+    key = (cand.shape, cand.tobytes(), length_scales.tobytes(), float(signal_var),
+           fast is not None)
+    hit = _CANDIDATE_SETS.get(key)
+    if hit is None:
+        if not np.all(np.isfinite(cand)):
+            raise ValueError("candidates must be finite")
+        cs = cand / length_scales
+        kc0 = math.log(signal_var) - 0.5 * (cs * cs).sum(axis=1)
+        k = None
+        if fast is not None and cs.shape[0] <= K_MAX_CANDIDATES:
+            k = np.empty((cs.shape[0], cs.shape[0]))
+            fast.candidate_kernel(cs, kc0, k)
+        if len(_CANDIDATE_SETS) >= _CANDIDATE_SETS_MAX:
+            _CANDIDATE_SETS.pop(next(iter(_CANDIDATE_SETS)))
+        _CANDIDATE_SETS[key] = hit = (cs, kc0, k)
+    return hit
 
 
 def _check_positive(name: str, value) -> float:
@@ -173,6 +203,7 @@ class GaussianProcess:
                  capacity: int = 16, y_offset=None, y_scale=None, min_pivot: float = 1e-6):
         hp = HyperParams(length_scales, signal_var, noise_var)
         self.length_scales = np.asarray(hp.length_scales)
+        self._ls = tuple(map(float, self.length_scales))
         self.signal_var = hp.signal_var
         self.noise_var = hp.noise_var
         self._min_pivot = float(min_pivot) * hp.signal_var
@@ -187,17 +218,15 @@ class GaussianProcess:
         self._Linv = np.zeros((cap, cap))
         self._w = np.empty(cap)              # L^-1 y
         self._w1 = np.empty(cap)             # L^-1 1
+        self._fast = kernels("gcac.gp._kernels")   # looked up once per model
         if candidates is None:
-            self._Cs = None
+            self._Cs = self._K = None
         else:
             cand = np.asarray(candidates, dtype=float)
             if cand.ndim != 2 or cand.shape[1] != 2 or cand.shape[0] < 1:
                 raise ValueError(f"candidates must have shape (c, 2) with c >= 1, got {cand.shape}")
-            if not np.all(np.isfinite(cand)):
-                raise ValueError("candidates must be finite")
-            self._Cs = cand / self.length_scales
-            # k(C, x) = exp(C.x + log s_f^2 - |C|^2 / 2 - |x|^2 / 2): one mat-vec per point
-            self._kc0 = math.log(self.signal_var) - 0.5 * (self._Cs * self._Cs).sum(axis=1)
+            self._Cs, self._kc0, self._K = _candidate_set(cand, self.length_scales,
+                                                          self.signal_var, self._fast)
             c = cand.shape[0]
             self._V = np.empty((cap, c))     # L^-1 K(X, C)
             self._var = np.full(c, self.signal_var)
@@ -206,7 +235,6 @@ class GaussianProcess:
         self._sum = 0.0
         self._sumsq = 0.0
         self._max_var = None                 # max of _var, when known (numba's add)
-        self._fast = kernels("gcac.gp._kernels")   # looked up once per model
 
     # -- state ---------------------------------------------------------------------
     @property
@@ -310,6 +338,16 @@ class GaussianProcess:
         y = float(y)
         if not math.isfinite(y):
             raise ValueError(f"GP observation must be finite, got {y}")
+        fast = self._fast
+        if fast is not None and self.n < self._y.shape[0]:      # the decision loop's calls
+            if index is not None and self._Cs is not None and 0 <= index < self._Cs.shape[0]:
+                self._add_fast(fast, self.n, self._Cs[index], y, int(index))
+                return
+            if index is None and type(x) is tuple and len(x) == 2 and type(x[0]) is float \
+                    and type(x[1]) is float and math.isfinite(x[0]) and math.isfinite(x[1]):
+                ls = self._ls
+                self._add_fast(fast, self.n, (x[0] / ls[0], x[1] / ls[1]), y, None)
+                return
         if index is not None:
             self._need_candidates()
             if not 0 <= index < self._Cs.shape[0]:
@@ -371,10 +409,12 @@ class GaussianProcess:
         has = self._Cs is not None
         cand = (self._V, self._Cs, self._kc0, self._var, self._my, self._m1) if has else \
             _NO_CANDIDATES
+        K = self._K
         jitter, top = fast.add_point(self._Xs, self._L, self._Linv, self._w, self._w1, n,
                                      float(xs[0]), float(xs[1]), y, self.signal_var,
                                      self.noise_var, self._min_pivot, *cand,
-                                     -1 if index is None else int(index), has)
+                                     -1 if index is None else int(index), has,
+                                     _NO_K if K is None else K, K is not None)
         if jitter:
             self.n_jitter += 1
         if has:

@@ -20,7 +20,7 @@ import numpy as np
 from ._entropy_numba import (_workspace, bool_mask, lut_entropy, lut_entropy_parallel,
                              tables, weighted_terms)
 
-__all__ = ["ewg_terms_lut", "warmup", "warmup_parallel"]
+__all__ = ["ewg_terms_lut", "LutTerms", "warmup", "warmup_parallel"]
 
 
 _NO_SATURATED = np.zeros((1, 1), np.bool_)
@@ -33,24 +33,48 @@ def ewg_terms_lut(seed, k: float, saturated, bins: int, window: int, h_sat: floa
     exposure ratio ``k`` (> 0); ``saturated`` (H, W) bool or None: pixels whose entropy
     is forced to 0 (the render's unknown mask). ``threads >= 2`` runs the rows in that
     many parallel bands (numba's thread pool; the same values)."""
-    up, down, t_n, scale = tables(bins, window)
-    codes = seed.codes
-    h, w = codes.shape
-    r = window // 2
-    qp, cols, hist, entropy, phi = _workspace(h, w, r)
-    image, table, hists = _render_buffers(h, w, threads)
-    saturated = bool_mask(saturated)
-    has = saturated is not None
-    args = (codes, seed.inverse_table, float(k), seed._forward_x, seed._forward_y,
-            seed.sat_code, table, image, np.float32(bins), bins, r, up, down, t_n, scale,
-            saturated if has else _NO_SATURATED, has, qp, cols)
-    if threads > 1:
-        _, _, weighted = lut_entropy_parallel(*args, hists, entropy, phi, float(sigma_min))
-    else:
-        _, _, weighted = lut_entropy(*args, hist, entropy, phi, float(sigma_min))
-    # the sums stay on one thread: in two bands they took 26.5 us against 27.8 (the
-    # parallel region's start-up eats the gain at 160x120)
-    return weighted_terms(image, entropy, phi, weighted, h_sat, alpha, tau)
+    return LutTerms(seed, bins, window, h_sat, alpha, tau, sigma_min, threads)(k, saturated)
+
+
+class LutTerms:
+    """:func:`ewg_terms_lut` of one seed, its arguments gathered once: a decision scores
+    15 renders of the same seed, so the per-call Python is the kernel calls alone.
+
+    Calling it, ``terms(k, saturated) -> (G_t, e_bar)``, is :func:`ewg_terms_lut` with
+    the parameters given here. The scratch buffers are the calling thread's (taken at
+    construction): use one instance from one thread."""
+
+    __slots__ = ("_head", "_tail", "_parallel", "_sums", "_image", "_entropy", "_phi")
+
+    def __init__(self, seed, bins: int, window: int, h_sat: float, alpha: float, tau: float,
+                 sigma_min: float, threads: int = 1):
+        up, down, t_n, scale = tables(bins, window)
+        codes = seed.codes
+        h, w = codes.shape
+        r = window // 2
+        qp, cols, hist, entropy, phi = _workspace(h, w, r)
+        image, table, hists = _render_buffers(h, w, threads)
+        self._parallel = threads > 1
+        self._head = (codes, seed.inverse_table, seed._forward_x, seed._forward_y,
+                      seed.sat_code, table, image, np.float32(bins), bins, r, up, down,
+                      t_n, scale)
+        self._tail = (qp, cols, hists if self._parallel else hist, entropy, phi,
+                      float(sigma_min))
+        self._sums = (h_sat, alpha, tau)
+        self._image, self._entropy, self._phi = image, entropy, phi
+
+    def __call__(self, k: float, saturated) -> tuple[float, float]:
+        (codes, inverse, fx, fy, sat_code, table, image, bins_f, bins, r, up, down, t_n,
+         scale) = self._head
+        saturated = bool_mask(saturated)
+        has = saturated is not None
+        kernel = lut_entropy_parallel if self._parallel else lut_entropy
+        _, _, weighted = kernel(codes, inverse, float(k), fx, fy, sat_code, table, image,
+                                bins_f, bins, r, up, down, t_n, scale,
+                                saturated if has else _NO_SATURATED, has, *self._tail)
+        # the sums stay on one thread: in two bands they took 26.5 us against 27.8 (the
+        # parallel region's start-up eats the gain at 160x120)
+        return weighted_terms(image, self._entropy, self._phi, weighted, *self._sums)
 
 
 _LOCAL = threading.local()
