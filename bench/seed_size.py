@@ -1,7 +1,10 @@
 """What a smaller seed buys and costs: GT's ``synth_max_side`` against decision time and quality.
 
-    python bench/seed_size.py [--sizes 160 128 112 96 80] [--decisions 60] [--rounds 3]
+    python bench/seed_size.py [--sizes 160 128 112 96 80 80:12] [--decisions 60] [--rounds 3]
         [--seeds 2 3 4] [--frames 200] [--workers 2] [--out bench/results/seed_size.md]
+
+A size is ``SIDE`` or ``SIDE:N_MAX`` (also a smaller evaluation budget ``n_max``, GT's
+default 15); the first one listed is the reference the others are compared with.
 
 SPEC fixes the seed GT renders its candidates from at 160 px on the longer side; the local
 entropy of 15 renders of it is most of a decision (bench/results/profile_after.md). A
@@ -20,7 +23,8 @@ robot on a slower CPU may rather give up pixels than frames. Three measurements 
    ``--frames`` frames: failures, ORB inliers and KLT track length, paired by scene and
    seed against 160 px (mean and t 95 % interval of the differences).
 
-Nothing here changes a default; it gives the numbers to choose ``synth_max_side`` by.
+Nothing here changes a default; it gives the numbers to choose ``synth_max_side`` (and
+``n_max``) by.
 """
 from __future__ import annotations
 
@@ -40,10 +44,24 @@ one_thread()
 import numpy as np  # noqa: E402
 
 
-def _controller(side: int, curve, **kw):
+def _config(text: str) -> str:
+    """``SIDE`` or ``SIDE:N_MAX`` (argparse type): checked, returned as given."""
+    side, _, n_max = text.partition(":")
+    if not side.isdigit() or (n_max and not n_max.isdigit()):
+        raise argparse.ArgumentTypeError(f"a size is SIDE or SIDE:N_MAX, got {text!r}")
+    return text
+
+
+def _options(size: str) -> dict:
+    """GT options of a size: ``synth_max_side`` and, when given, ``n_max``."""
+    side, _, n_max = str(size).partition(":")
+    return {"synth_max_side": int(side), **({"n_max": int(n_max)} if n_max else {})}
+
+
+def _controller(size: str, curve, **kw):
     import gcac.control
     return gcac.control.get("GT", curve=curve, settle_frames=0, reoptimize="always",
-                            synth_max_side=side, **kw)
+                            **_options(size), **kw)
 
 
 def time_sizes(sizes, n: int, rounds: int) -> dict:
@@ -96,7 +114,7 @@ def decisions(sizes) -> dict:
 def tracking(sizes, seeds, frames: int, workers: int) -> list:
     from gcac.evaluate.bench import SCENES, bench
     scenes = [s for s in SCENES if not s.startswith("bracketed:")]
-    res = bench(scenes=scenes, variants=[("GT", {"synth_max_side": s}) for s in sizes],
+    res = bench(scenes=scenes, variants=[("GT", _options(s)) for s in sizes],
                 seeds=seeds, frames=frames, width=320, height=240, optimizer=False,
                 progress=True, workers=workers)
     if res.failed:
@@ -118,19 +136,20 @@ def render(args, times, dec, runs) -> str:
              f"bench/seed_size.py {' '.join(sys.argv[1:])}`.", "",
              f"## Decision time (bench/control.py's decision, {args.decisions} decisions per "
              f"round, {args.rounds} rounds interleaved)", "",
-             "| synth_max_side | seed | median ms (of round medians) | rounds | x 160's |",
+             f"| synth_max_side[:n_max] | seed | median ms (of round medians) | rounds | "
+             f"x {ref}'s |",
              "|---:|---|---:|---|---:|"]
     base = statistics.median(times[ref])
     for s in sizes:
         m = statistics.median(times[s])
-        h = round(s * 3 / 4)
-        lines.append(f"| {s} | {s}x{h} | {m:.2f} | {', '.join(f'{t:.2f}' for t in times[s])} "
+        side = _options(s)["synth_max_side"]
+        lines.append(f"| {s} | {side}x{round(side * 3 / 4)} | {m:.2f} | {', '.join(f'{t:.2f}' for t in times[s])} "
                      f"| {m / base:.2f} |")
     clipped = sum(a[2] is None for a in dec[ref])
     lines += ["", f"## The same decision? ({len(dec[ref])} frames: 11 scenes x frames 0, 60, "
               f"120, each decided once at every size; {clipped} clipped frames, where the guard "
               "steps instead, left out)", "",
-              "| synth_max_side | median abs. difference, stops of amount | 90th pct | "
+              "| synth_max_side[:n_max] | median abs. difference, stops of amount | 90th pct | "
               "median abs. difference, gain dB | 90th pct | within 0.15 stop and 1 dB |",
               "|---:|---:|---:|---:|---:|---:|"]
     for s in ["next", *sizes[1:]]:
@@ -145,12 +164,11 @@ def render(args, times, dec, runs) -> str:
                      f"{ok}/{len(da)} |")
     if runs:
         key = lambda r: (r["scene"], r["seed"])  # noqa: E731
-        by = {s: {key(r): r for r in runs if r["options"].get("synth_max_side") == s}
-              for s in sizes}
+        by = {s: {key(r): r for r in runs if r["options"] == _options(s)} for s in sizes}
         lines += ["", f"## Tracking (gcac bench, GT only, 320x240, {args.frames} frames, "
                   f"seeds {', '.join(map(str, args.seeds))}, 11 scenes; differences paired by "
-                  "scene and seed against 160 px, mean +- t 95 %)", "",
-                  "| synth_max_side | failures per run | d failures | mean ORB inliers | "
+                  f"scene and seed against {ref}, mean +- t 95 %)", "",
+                  "| synth_max_side[:n_max] | failures per run | d failures | mean ORB inliers | "
                   "d inliers | KLT track length | d track length |",
                   "|---:|---:|---:|---:|---:|---:|---:|"]
         for s in sizes:
@@ -173,7 +191,8 @@ def render(args, times, dec, runs) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--sizes", type=int, nargs="+", default=[160, 128, 112, 96, 80])
+    ap.add_argument("--sizes", type=_config, nargs="+",
+                    default=["160", "128", "112", "96", "80"])
     ap.add_argument("--decisions", type=int, default=60)
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--seeds", type=int, nargs="+", default=[2, 3, 4])

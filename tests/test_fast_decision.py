@@ -140,6 +140,27 @@ def test_one_call_evaluation_is_render_plus_metric_to_the_bit(threads):
 
 
 @needs_numba
+def test_one_scorer_shared_by_threads_gives_each_call_its_value():
+    """A scorer (its kernel arguments gathered on the building thread) called from two
+    worker threads at once, while the building thread scores another seed of the same
+    size: every value is the one a lone call gives."""
+    from concurrent.futures import ThreadPoolExecutor
+    (seed, t0, g0), (other, t1, g1) = list(_pairs())[:2]
+    assert seed.shape == other.shape
+    timers = {"synthesis": 0.0, "metric": 0.0}
+    score = RenderedMetric("newg").scorer(seed, t0, g0, timers)
+    own = RenderedMetric("newg").scorer(other, t1, g1, dict(timers))
+    settings = [(1000.0 + 190.0 * i, (i % 13) * 1.0) for i in range(100)]
+    want = [score(e, g) for e, g in settings]
+    want_own = [own(e, g) for e, g in settings]
+    with ThreadPoolExecutor(2) as pool:
+        futures = [pool.submit(score, e, g) for e, g in settings * 3]
+        mine = [own(e, g) for e, g in settings * 3]
+        got = [f.result() for f in futures]
+    assert got == want * 3 and mine == want_own * 3
+
+
+@needs_numba
 def test_blurred_candidates_take_the_render_path():
     from gcac.control.blur import MotionBlur
     seed, t0, g0 = _pairs()[0]
@@ -211,19 +232,43 @@ def test_gp_numba_insertion_equals_numpy(monkeypatch, index):
                                rtol=1e-9, atol=1e-12)
 
 
+def _fresh_candidate_sets():
+    from gcac.gp import model
+    model._LOCAL.sets = {}
+
+
 @needs_numba
 def test_gp_candidate_kernel_rows_are_the_exponentials_to_the_bit(monkeypatch):
-    """A point that is a candidate takes its row of the kept k(C, C) instead of 507
-    exponentials: the same bits as computing them (a model with the matrix taken away)."""
+    """A candidate added once leaves its kernel row to the next models on the grid (a
+    decision a frame): reading it gives the same bits as computing its 507 exponentials,
+    and so does a model without the rows; other length scales are another set."""
     rng = np.random.default_rng(5)
     points = rng.random((12, 2))
     values = rng.normal(size=12)
-    with_k = _filled(monkeypatch, True, points, values, index=True)
+    _fresh_candidate_sets()
+    first = _filled(monkeypatch, True, points, values, index=True)     # computes the rows
+    rows, known = first._K
+    assert rows.shape == (507, 507) and 1 <= known.sum() <= 6
+    again = _filled(monkeypatch, True, points, values, index=True)     # reads them
+    assert again._K[0] is rows
     without = _filled(monkeypatch, True, points, values, index=True, no_matrix=True)
-    assert with_k._K is not None and with_k._K.shape == (507, 507) and without._K is None
-    for name in ("var", "mean"):
-        np.testing.assert_array_equal(getattr(with_k, name), getattr(without, name))
-    assert with_k.max_var == without.max_var
+    for other in (again, without):
+        for name in ("var", "mean"):
+            np.testing.assert_array_equal(getattr(first, name), getattr(other, name))
+        assert first.max_var == other.max_var
+    row = int(np.flatnonzero(known)[0])
+    cs, kc0 = first._Cs, first._kc0
+    x = cs[row]
+    want = np.array([math.exp((c[0] * x[0] + c[1] * x[1]) + k0 - 0.5 * (x[0] * x[0]
+                                                                      + x[1] * x[1]))
+                     for c, k0 in zip(cs, kc0)])
+    np.testing.assert_array_equal(rows[row], want)
+    cand = grid_candidates()
+    wide = GaussianProcess((0.2, 0.3), 1.0, 1e-3, candidates=cand)
+    _fresh_candidate_sets()
+    wide_fresh = GaussianProcess((0.2, 0.3), 1.0, 1e-3, candidates=cand)
+    np.testing.assert_array_equal(wide._Cs, wide_fresh._Cs)
+    assert not np.array_equal(wide._Cs, cs)
 
 
 @needs_numba
@@ -238,8 +283,12 @@ def test_gp_point_as_float_tuple_is_the_array_path_to_the_bit():
         b.add((float(p[0]), float(p[1])), y)
     for name in ("var", "mean", "X", "y"):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
-    with pytest.raises(ValueError, match="finite"):
-        b.add((float("nan"), 0.5), 1.0)
+    for bad in ((float("nan"), 0.5), (0.5, float("inf"))):
+        with pytest.raises(ValueError, match="finite"):
+            b.add(bad, 1.0)
+    tiny = GaussianProcess((2e-309, 0.3), 1.0, 1e-3)
+    with np.errstate(over="ignore"), pytest.raises(ValueError, match="finite"):
+        tiny.add((0.5, 0.5), 1.0)                   # 0.5 / 2e-309 overflows
 
 
 @needs_numba

@@ -248,24 +248,28 @@ def test_result_type_and_default_hyper():
     assert default_hyperparams().length_scales[0] < default_hyperparams().length_scales[1]
 
 
-def test_read_only_candidates_are_checked_once_per_box():
-    """A controller's read-only grid is checked on its first decision, not every one; a
+def test_candidates_are_checked_again_when_they_change():
+    """A controller's grid is checked on its first decision, not every one; the same
+    array edited in place (a writeable one, or a read-only view of a writeable base), a
     new array, or the same one against another box, is checked again."""
     from gcac import optimize as opt
     grid = opt.grid_candidates(5, 3)
-    assert not grid.flags.writeable
     opt.maximize(lambda u, v: u - v, candidates=grid, n_max=3)
-    assert opt._ACCEPTED[0][0] is grid
-    outside = np.array(grid)
-    outside[0, 0] = 1.5
-    outside.setflags(write=False)
-    with pytest.raises(ValueError, match="inside bounds"):
-        opt.maximize(lambda u, v: u - v, candidates=outside, n_max=3)
+    assert opt._ACCEPTED[0][0] == grid.tobytes()
     with pytest.raises(ValueError, match="inside bounds"):
         opt.maximize(lambda u, v: u - v, candidates=grid, n_max=3,
                      bounds=((0.0, 0.5), (0.0, 1.0)))
+    base = np.array(grid)
+    view = base.view()
+    view.setflags(write=False)
+    calls = []
+    opt.maximize(lambda u, v: calls.append((u, v)) or u - v, candidates=view, n_max=3)
+    base[2] = (7.0, -3.0)
+    with pytest.raises(ValueError, match="inside bounds"):
+        opt.maximize(lambda u, v: calls.append((u, v)) or u - v, candidates=view, n_max=3)
     writable = np.array(grid)
     opt.maximize(lambda u, v: u - v, candidates=writable, n_max=3)
-    writable[1, 1] = np.nan
-    with pytest.raises(ValueError, match="finite"):
+    writable[1, 0] = 1.5
+    with pytest.raises(ValueError, match="inside bounds"):
         opt.maximize(lambda u, v: u - v, candidates=writable, n_max=3)
+    assert all(0.0 <= u <= 1.0 and 0.0 <= v <= 1.0 for u, v in calls)

@@ -551,7 +551,8 @@ def test_exposure_ratio_from_is_exposure_ratio_to_the_bit():
     """The decision's per-seed form: the same k for every candidate, the same errors."""
     from gcac.synthesis import exposure_ratio, exposure_ratio_from
     rng = np.random.default_rng(3)
-    for t0, g0 in ((5000.0, 0.0), (1234.5, 7.25), (20.0, -3.0), (np.float32(800.0), 12)):
+    for t0, g0 in ((5000.0, 0.0), (1234.5, 7.25), (20.0, -3.0), (np.float32(800.0), 12),
+                   (3333.3, np.float32(2.7))):
         ratio = exposure_ratio_from(t0, g0)
         for e, g in zip(rng.uniform(1.0, 1e5, 200), rng.uniform(-20.0, 40.0, 200)):
             assert ratio(float(e), float(g)) == exposure_ratio(t0, g0, float(e), float(g))
@@ -559,8 +560,11 @@ def test_exposure_ratio_from_is_exposure_ratio_to_the_bit():
                                                                          np.float32(2.5))
         for bad in ((0.0, 0.0), (-5.0, 0.0), (float("nan"), 0.0), (100.0, float("inf")),
                     ("100", 0.0), (1000.0, 1e7)):
-            with pytest.raises(ValueError):
+            with pytest.raises(ValueError) as got:
                 ratio(*bad)
+            with pytest.raises(ValueError) as want:
+                exposure_ratio(t0, g0, *bad)
+            assert str(got.value) == str(want.value)
     with pytest.raises(ValueError, match="seed_exposure_us"):
         exposure_ratio_from(0.0, 0.0)
     with pytest.raises(ValueError, match="seed_gain_db"):

@@ -120,3 +120,20 @@ def test_frame_and_command_are_frozen_values():
     with pytest.raises(AttributeError):
         f.exposure_us = 5.0
     assert Command(1.0, 2.0) == Command(1.0, 2.0)
+
+
+def test_to_unit_scalar_path_is_the_array_path_to_the_bit():
+    """The controllers' scalar call takes a shorter path: the same numbers as arrays give,
+    also for a box given in float32 (kept in float64, as Python floats)."""
+    rng = np.random.default_rng(4)
+    boxes = [Bounds(), Bounds(np.float32(1000.3), np.float32(19999.7), np.float32(0.1),
+                          np.float32(11.9)), Bounds(250, 40_000, -3, 24)]
+    for b in boxes:
+        assert all(type(getattr(b, f)) is float for f in ("exposure_us_min", "gain_db_max"))
+        for e, g in zip(rng.uniform(1.0, 50_000.0, 300), rng.uniform(-10.0, 30.0, 300)):
+            u, v = b.to_unit(float(e), float(g))
+            ua, va = b.to_unit(np.array([e]), np.array([g]))
+            assert type(u) is float and (u, v) == (float(ua[0]), float(va[0]))
+            assert b.from_unit(u, v) == tuple(float(x[0]) for x in b.from_unit(ua, va))
+    with pytest.raises(ValueError, match="finite"):
+        Bounds().to_unit(float("nan"), 0.0)

@@ -289,8 +289,8 @@ def _check_inputs(acquisition, gp_mi_alpha, var_tol, n_max, bounds, candidates):
         return acq, box, grid_candidates(bounds=box), continuous
     cand = np.asarray(candidates, dtype=float)
     accepted = _ACCEPTED[0]
-    if accepted is not None and cand is accepted[0] and box == accepted[1] \
-            and not cand.flags.writeable:
+    if accepted is not None and box == accepted[1] and cand.shape == accepted[2] \
+            and cand.tobytes() == accepted[0]:
         return acq, box, cand, continuous          # a search space's grid, every decision
     if cand.ndim != 2 or cand.shape[1] != 2 or cand.shape[0] < 1 or not np.all(np.isfinite(cand)):
         raise ValueError(f"candidates must be a finite array of shape (c, 2), c >= 1, "
@@ -298,13 +298,13 @@ def _check_inputs(acquisition, gp_mi_alpha, var_tol, n_max, bounds, candidates):
     (u0, u1), (v0, v1) = box
     if np.any((cand[:, 0] < u0) | (cand[:, 0] > u1) | (cand[:, 1] < v0) | (cand[:, 1] > v1)):
         raise ValueError(f"candidates must lie inside bounds {box}")
-    if not cand.flags.writeable:
-        _ACCEPTED[0] = (cand, box)
+    _ACCEPTED[0] = (cand.tobytes(), box, cand.shape)
     return acq, box, cand, continuous
 
 
-#: The last read-only candidate array accepted and its box: a controller passes its
-#: space's (read-only) grid to every decision, checked once.
+#: The bytes, box and shape of the last candidate set accepted: a controller passes its
+#: space's grid to every decision, so the same numbers are checked once (a byte compare,
+#: ~1 us against ~25 us; any change to the array is a new check).
 _ACCEPTED: list = [None]
 
 

@@ -120,6 +120,11 @@ class Bounds:
                              f"{self.gain_db_min} >= {self.gain_db_max}")
         if self.exposure_us_step < 0 or self.gain_db_step < 0:
             raise ValueError("steps must be >= 0 (0 = continuous)")
+        for name in ("exposure_us_min", "exposure_us_max", "gain_db_min", "gain_db_max",
+                     "exposure_us_step", "gain_db_step"):
+            # Python floats: the box's arithmetic in float64 whatever the caller's type
+            # (a float32 field would make NumPy 2 compute to_unit / from_unit in float32)
+            object.__setattr__(self, name, float(getattr(self, name)))
 
     def clip(self, command: Command) -> Command:
         """Return ``command`` clipped into the box and snapped to the increments.

@@ -18,18 +18,19 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["add_point", "candidate_kernel", "gpmi_argmax", "max_variance_argmax", "warmup"]
+__all__ = ["add_point", "gpmi_argmax", "max_variance_argmax", "warmup"]
 
 _JIT = {"cache": True, "nogil": True, "boundscheck": False}
 
 
 @numba.njit(**_JIT)
 def add_point(xs_all, L, Linv, w, w1, n, x0, x1, y, signal_var, noise_var, min_pivot,
-              V, Cs, kc0, var, my, m1, index, has_candidates, K, has_k):
+              V, Cs, kc0, var, my, m1, index, has_candidates, K, known, has_k):
     """Append point ``(x0, x1)`` (divided by the length scales) with value ``y`` as row
     ``n``; ``index >= 0``: it is candidate ``index`` (its column of ``V`` gives
-    ``L^-1 k(X, x)``, and, when ``has_k``, row ``index`` of :func:`candidate_kernel`'s
-    ``K`` its kernel against every candidate, the same numbers without the exponentials).
+    ``L^-1 k(X, x)``). With ``has_k``, ``K`` (c, c) keeps the kernel rows of candidates
+    already added (``known[i] != 0``): a known row is read instead of computing its ``c``
+    exponentials, a new one is computed and kept (the same expression, so the same bits).
     Returns ``(jitter, max var)``: whether the pivot was floored, and the largest candidate
     variance after the update (-inf without candidates)."""
     l = np.empty(n)
@@ -81,11 +82,14 @@ def add_point(xs_all, L, Linv, w, w1, n, x0, x1, y, signal_var, noise_var, min_p
         half = 0.5 * (x0 * x0 + x1 * x1)
         inv_d = 1.0 / d
         use_k = has_k and index >= 0
+        cached = use_k and known[index] != 0
         for j in range(Cs.shape[0]):
-            if use_k:
+            if cached:
                 r = K[index, j]
             else:
                 r = math.exp((Cs[j, 0] * x0 + Cs[j, 1] * x1) + kc0[j] - half)
+                if use_k:
+                    K[index, j] = r
             acc = 0.0
             for i in range(n):
                 acc += l[i] * V[i, j]
@@ -97,21 +101,9 @@ def add_point(xs_all, L, Linv, w, w1, n, x0, x1, y, signal_var, noise_var, min_p
             v = var[j]
             if v != v or v > top:         # NaN propagates, as np.max
                 top = v
+        if use_k:
+            known[index] = 1
     return jitter, top
-
-
-@numba.njit(**_JIT)
-def candidate_kernel(Cs, kc0, K):
-    """``K[i, j] = k(C_i, C_j)`` as :func:`add_point` computes it for candidate ``i``
-    (the same expression, so the same bits): its exponentials paid once per candidate set
-    instead of once per point (507 per point; ~40 % of an insertion)."""
-    c = Cs.shape[0]
-    for i in range(c):
-        x0 = Cs[i, 0]
-        x1 = Cs[i, 1]
-        half = 0.5 * (x0 * x0 + x1 * x1)
-        for j in range(c):
-            K[i, j] = math.exp((Cs[j, 0] * x0 + Cs[j, 1] * x1) + kc0[j] - half)
 
 
 @numba.njit(**_JIT)
@@ -155,8 +147,7 @@ def warmup() -> None:
     z2, z1, c = np.zeros((2, 2)), np.zeros(2), np.zeros((1, 2))
     add_point(z2, z2.copy(), z2.copy(), z1, z1.copy(), 0, 0.0, 0.0, 1.0, 1.0, 1e-3, 1e-6,
               np.zeros((2, 1)), c, np.zeros(1), np.ones(1), np.zeros(1), np.zeros(1), -1, True,
-              np.zeros((1, 1)), False)
-    candidate_kernel(c, np.zeros(1), np.zeros((1, 1)))
+              np.zeros((1, 1)), np.zeros(1, np.uint8), False)
     taken = np.zeros(1, np.bool_)
     gpmi_argmax(np.zeros(1), np.zeros(1), 0.0, 1.0, np.ones(1), 0.0, 1.0, taken)
     max_variance_argmax(np.ones(1), taken)

@@ -32,6 +32,7 @@ the point is treated as slightly noisier (jitter), counted in :attr:`n_jitter`.
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -43,23 +44,28 @@ __all__ = ["HyperParams", "GaussianProcess", "se_kernel"]
 #: Stand-ins for the candidate arrays of a model without candidates (numba's add_point).
 _NO_CANDIDATES = (np.zeros((1, 1)), np.zeros((1, 2)), np.zeros(1), np.zeros(1), np.zeros(1),
                   np.zeros(1))
-_NO_K = np.zeros((1, 1))
-#: Largest candidate set whose candidate-candidate kernel is kept (1024^2 float64: 8 MiB).
+_NO_K = (np.zeros((1, 1)), np.zeros(1, np.uint8))
+#: Largest candidate set whose kernel rows are kept (1024^2 float64: 8 MiB).
 K_MAX_CANDIDATES = 1024
-_CANDIDATE_SETS: dict = {}
 _CANDIDATE_SETS_MAX = 8
+_LOCAL = threading.local()
 
 
 def _candidate_set(cand: np.ndarray, length_scales: np.ndarray, signal_var: float, fast):
-    """``(C / l, kc0, K)`` of a candidate set, computed once per process and kept (the
-    last few sets): ``k(C, x) = exp(C.x + kc0 - |x|^2 / 2)`` (one mat-vec per point, kc0
-    = log s_f^2 - |C|^2 / 2), and with numba, for sets of at most
-    :data:`K_MAX_CANDIDATES`, ``K = k(C, C)`` by :func:`gcac.gp._kernels.candidate_kernel`
-    (a point that is a candidate takes its row: no exponentials per point), else None.
-    Private arrays: a decision builds a model on the same grid every time."""
+    """``(C / l, kc0, K)`` of a candidate set, kept for the next models on it (the calling
+    thread's last few sets; a decision builds a model on the same grid every time):
+    ``k(C, x) = exp(C.x + kc0 - |x|^2 / 2)``, one mat-vec per point (``kc0 = log s_f^2 -
+    |C|^2 / 2``), and, with numba and at most :data:`K_MAX_CANDIDATES` candidates,
+    ``K = (rows (c, c) float64, known (c,) uint8)``: the kernel rows of the candidates
+    added so far on this set (:func:`gcac.gp._kernels.add_point` fills a row the first time
+    a candidate is added and reads it afterwards; a set used once costs what it did), else
+    None. Per thread, so no two threads share the arrays."""
+    sets = getattr(_LOCAL, "sets", None)
+    if sets is None:
+        sets = _LOCAL.sets = {}
     key = (cand.shape, cand.tobytes(), length_scales.tobytes(), float(signal_var),
            fast is not None)
-    hit = _CANDIDATE_SETS.get(key)
+    hit = sets.pop(key, None)
     if hit is None:
         if not np.all(np.isfinite(cand)):
             raise ValueError("candidates must be finite")
@@ -67,11 +73,11 @@ def _candidate_set(cand: np.ndarray, length_scales: np.ndarray, signal_var: floa
         kc0 = math.log(signal_var) - 0.5 * (cs * cs).sum(axis=1)
         k = None
         if fast is not None and cs.shape[0] <= K_MAX_CANDIDATES:
-            k = np.empty((cs.shape[0], cs.shape[0]))
-            fast.candidate_kernel(cs, kc0, k)
-        if len(_CANDIDATE_SETS) >= _CANDIDATE_SETS_MAX:
-            _CANDIDATE_SETS.pop(next(iter(_CANDIDATE_SETS)))
-        _CANDIDATE_SETS[key] = hit = (cs, kc0, k)
+            k = (np.empty((cs.shape[0], cs.shape[0])), np.zeros(cs.shape[0], np.uint8))
+        if len(sets) >= _CANDIDATE_SETS_MAX:
+            sets.pop(next(iter(sets)))                 # the least recently used
+        hit = (cs, kc0, k)
+    sets[key] = hit                                    # most recently used last
     return hit
 
 
@@ -344,10 +350,12 @@ class GaussianProcess:
                 self._add_fast(fast, self.n, self._Cs[index], y, int(index))
                 return
             if index is None and type(x) is tuple and len(x) == 2 and type(x[0]) is float \
-                    and type(x[1]) is float and math.isfinite(x[0]) and math.isfinite(x[1]):
+                    and type(x[1]) is float:
                 ls = self._ls
-                self._add_fast(fast, self.n, (x[0] / ls[0], x[1] / ls[1]), y, None)
-                return
+                xs = (x[0] / ls[0], x[1] / ls[1])
+                if math.isfinite(xs[0]) and math.isfinite(xs[1]):
+                    self._add_fast(fast, self.n, xs, y, None)
+                    return
         if index is not None:
             self._need_candidates()
             if not 0 <= index < self._Cs.shape[0]:
@@ -414,7 +422,7 @@ class GaussianProcess:
                                      float(xs[0]), float(xs[1]), y, self.signal_var,
                                      self.noise_var, self._min_pivot, *cand,
                                      -1 if index is None else int(index), has,
-                                     _NO_K if K is None else K, K is not None)
+                                     *(_NO_K if K is None else K), K is not None)
         if jitter:
             self.n_jitter += 1
         if has:

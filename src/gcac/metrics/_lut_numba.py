@@ -41,13 +41,17 @@ class LutTerms:
     15 renders of the same seed, so the per-call Python is the kernel calls alone.
 
     Calling it, ``terms(k, saturated) -> (G_t, e_bar)``, is :func:`ewg_terms_lut` with
-    the parameters given here. The scratch buffers are the calling thread's (taken at
-    construction): use one instance from one thread."""
+    the parameters given here. The scratch buffers are those of the thread that built it;
+    called from another thread it takes that thread's own (the same values, at the cost of
+    gathering the arguments again)."""
 
-    __slots__ = ("_head", "_tail", "_parallel", "_sums", "_image", "_entropy", "_phi")
+    __slots__ = ("_head", "_tail", "_parallel", "_sums", "_image", "_entropy", "_phi",
+                 "_thread", "_args")
 
     def __init__(self, seed, bins: int, window: int, h_sat: float, alpha: float, tau: float,
                  sigma_min: float, threads: int = 1):
+        self._thread = threading.get_ident()
+        self._args = (seed, bins, window, h_sat, alpha, tau, sigma_min, threads)
         up, down, t_n, scale = tables(bins, window)
         codes = seed.codes
         h, w = codes.shape
@@ -64,6 +68,8 @@ class LutTerms:
         self._image, self._entropy, self._phi = image, entropy, phi
 
     def __call__(self, k: float, saturated) -> tuple[float, float]:
+        if threading.get_ident() != self._thread:       # another thread's scratch
+            return LutTerms(*self._args)(k, saturated)
         (codes, inverse, fx, fy, sat_code, table, image, bins_f, bins, r, up, down, t_n,
          scale) = self._head
         saturated = bool_mask(saturated)
