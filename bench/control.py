@@ -59,6 +59,8 @@ VARIANTS = {
     "moving": ("gcac GT, numba, camera turning (every candidate rendered with its motion "
                "blur)", {"GCAC_BENCH_MOVING": "1"}),
     "opencv": ("gcac GT, OpenCV (GCAC_NO_NUMBA=1)", {"GCAC_NO_NUMBA": "1"}),
+    "light": ("gcac GT, numba, preset=\"light\" (80x60 seed, 10 evaluations)",
+              {"GCAC_BENCH_PRESET": "light"}),
     "plain": ("straightforward: skimage NEWG + sklearn GP refit per point", {}),
 }
 #: The paper's per-module table (Kim, Cho & Kim), per decision / per image.
@@ -93,7 +95,8 @@ def run_gt(n_decisions: int, warmup: int) -> dict:
     compile_s = time.perf_counter() - t0
     # reoptimize="always": every step a decision (the default GT optimises on events only,
     # and the same frame fed again is none); a held frame is timed in gt_overheads
-    ctrl = gcac.control.get("GT", curve=ResponseCurve.linear(), var_tol=0.0, settle_frames=0,
+    ctrl = gcac.control.get("GT", preset=os.environ.get("GCAC_BENCH_PRESET"),
+                            curve=ResponseCurve.linear(), var_tol=0.0, settle_frames=0,
                             reoptimize="always",
                             threads=int(os.environ.get("GCAC_BENCH_THREADS", "1")))
     rows, first = [], None
@@ -102,7 +105,7 @@ def run_gt(n_decisions: int, warmup: int) -> dict:
         cmd = ctrl.step(Frame(frame.image, frame.exposure_us, frame.gain_db,
                               (i + 1) * 33_333_333, frame.bits, frame.meta))
         rec = ctrl.last_record
-        if not rec.decided or rec.evaluations != N_EVAL:
+        if not rec.decided or rec.evaluations != ctrl.n_max:
             raise RuntimeError(f"decision {i} did not use the full budget: {rec}")
         if first is None:
             first = (cmd.exposure_us, cmd.gain_db)
@@ -110,7 +113,7 @@ def run_gt(n_decisions: int, warmup: int) -> dict:
             rows.append((rec.synthesis_ms, rec.metric_ms, rec.gp_ms, rec.total_ms))
     out = summarize(rows)
     out.update(first_decision=first, numba=kernels is not None, compile_s=compile_s,
-               overheads=gt_overheads(ctrl, frame))
+               overheads=gt_overheads(ctrl, frame), n_eval=ctrl.n_max)
     return out
 
 
@@ -297,6 +300,10 @@ def main(argv=None) -> int:
                     help="subprocess rounds per variant; the round with the lowest median "
                          "total is reported")
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "control.md"))
+    ap.add_argument("--cpu", type=int, default=None,
+                    help="pin the one-thread variants to this core (a shared VM's cores can "
+                         "differ by 1.5x from process to process; the two-thread one stays "
+                         "free)")
     ap.add_argument("--child", choices=list(VARIANTS), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
@@ -307,6 +314,8 @@ def main(argv=None) -> int:
         for name, (_, env) in VARIANTS.items():
             cmd = [sys.executable, __file__, "--child", name, "--decisions",
                    str(args.decisions), "--plain-decisions", str(args.plain_decisions)]
+            if args.cpu is not None and name != "threads2":
+                cmd = ["taskset", "-c", str(args.cpu), *cmd]
             proc = subprocess.run(cmd, env={**os.environ, **env}, capture_output=True,
                                   text=True)
             if proc.returncode != 0:
@@ -329,8 +338,9 @@ def main(argv=None) -> int:
 def render(args, res) -> str:
     def row(label, r):
         other = f"{r['other_ms']:.3f}" if r["other_ms"] is not None else "-"
-        return (f"| {label} | {r['synthesis_ms']:.3f} | {r['synthesis_ms'] / N_EVAL:.3f} | "
-                f"{r['metric_ms']:.3f} | {r['metric_ms'] / N_EVAL:.3f} | {r['gp_ms']:.3f} | "
+        n = r.get("n_eval", N_EVAL)
+        return (f"| {label} | {r['synthesis_ms']:.3f} | {r['synthesis_ms'] / n:.3f} | "
+                f"{r['metric_ms']:.3f} | {r['metric_ms'] / n:.3f} | {r['gp_ms']:.3f} | "
                 f"{other} | "
                 f"{r['total_ms']:.3f} ({r['total_p10_ms']:.2f}-{r['total_p90_ms']:.2f}) | "
                 f"{1e3 / r['total_ms']:.0f} |")
@@ -341,7 +351,10 @@ def render(args, res) -> str:
            "each variant in its own subprocess, all in the same run; load average at "
            f"the end {os.getloadavg()[0]:.2f} (a shared machine inflates every row alike).",
            f"Command: `python bench/control.py --decisions {args.decisions} "
-           f"--plain-decisions {args.plain_decisions} --rounds {args.rounds}` ({args.rounds} "
+           f"--plain-decisions {args.plain_decisions} --rounds {args.rounds}"
+           f"{'' if args.cpu is None else f' --cpu {args.cpu}'}` "
+           f"({'one-thread variants pinned to core ' + str(args.cpu) + '; ' if args.cpu is not None else ''}"
+           f"{args.rounds} "
            "rounds of one subprocess per variant, interleaved; each row is the round with "
            "the lowest median total, the medians of all rounds are listed below).",
            "Input: 640x480 uint8 frame of `SimulatedCamera(\"office\", seed=0)` (5 ms, 0 dB); "
@@ -368,6 +381,8 @@ def render(args, res) -> str:
     med_cv = statistics.median(cv["rounds"])
     two = res["threads2"]
     med_two = statistics.median(two["rounds"])
+    light = res["light"]
+    med_light = statistics.median(light["rounds"])
     out += ["", f"Target (issue 16): one GT decision <= 1.5 ms median on one thread, and >= 60x "
             f"the straightforward version in the same run. numba, one thread: "
             f"{num['total_ms']:.2f} ms in the best round "
@@ -378,6 +393,10 @@ def render(args, res) -> str:
             "differ by the load of this shared machine, not by the code. "
             f"With the camera turning (every candidate rendered with its motion blur, "
             f"1-4 px at the seed): {moving['total_ms']:.2f} ms. "
+            f"The `light` preset (80x60 seed, 10 evaluations: not SPEC's decision; its "
+            f"tracking in bench/results/seed_size.md and stable_gt.md): "
+            f"{light['total_ms']:.2f} ms best, {med_light:.2f} ms median of rounds "
+            f"({'met' if med_light <= 1.5 else 'missed'}). "
             f"Speed-up over the straightforward implementation: "
             f"{plain['total_ms'] / num['total_ms']:.0f}x (numba, one thread; "
             f"{'met' if plain['total_ms'] / num['total_ms'] >= 60 else 'MISSED'}), "

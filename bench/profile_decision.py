@@ -244,7 +244,8 @@ def profile(n: int) -> dict:
                      "calls_per_decision": prof.calls[name] / n, "per": per[name]})
     return {"rows": rows, "instrumented_ms": 1e3 * statistics.mean(totals),
             "plain_median_ms": plain_ms, "decisions": n, "threads": _THREADS,
-            "numba": numba_kernels() is not None}
+            "numba": numba_kernels() is not None, "evaluations": ctrl.n_max,
+            "seed_side": ctrl.synth_max_side}
 
 
 def write_md(result: dict, label: str, out: Path, command: str) -> None:
@@ -254,8 +255,10 @@ def write_md(result: dict, label: str, out: Path, command: str) -> None:
              f"Machine: {machine()}; {result['threads']} thread(s); numba "
              f"{'on' if result['numba'] else 'off'}.",
              f"Command: `{command}`.",
-             "Decision: `bench/control.py`'s (640x480 office frame, 15 evaluations on the "
-             "160x120 seed, warm-started, linear response"
+             f"Decision: `bench/control.py`'s (640x480 office frame, "
+             f"{result.get('evaluations', 15)} evaluations on the "
+             f"{result.get('seed_side', 160)}x{round(result.get('seed_side', 160) * 3 / 4)} "
+             "seed, warm-started, linear response"
              + (", GT options " + ", ".join(f"{k}={v!r}" for k, v in
                                             result.get("gt_options", {}).items())
                 if result.get("gt_options") else "")

@@ -156,12 +156,15 @@ against AE (10 failures over both seeds: 4 / 6):
   bench/results/oracle.json.gz). On seeds 0-1 it changed lights and sunrise only: failures
   0 / 3 -> 1 / 2 and 1 / 0 -> 1 / 0, KLT tracks 34 -> 52 and 18 -> 22 frames, lights'
   inliers 495 -> 481.
-- **A cheaper decision (issue 16, session 6), tried and not adopted:** the seed at 80 px
-  instead of SPEC's 160 (`GT:synth_max_side=80`, 0.4x the decision time) gave 7 / 7
-  failures against GT's 6 / 4 (corridor 3 -> 5, sunset 1 -> 3, lights 3 -> 4, office
-  1 -> 0), inliers 1.00x AE against 1.01x; with also 12 evaluations instead of 15
-  (`GT:synth_max_side=80,n_max=12`, the budget that fits 1.5 ms) 7 / 9. The defaults stay
-  (the held-out table of sizes: bench/results/seed_size.md).
+- **A cheaper decision (issue 16, session 6), not a default:** the seed at 80 px instead of
+  SPEC's 160 (`GT:synth_max_side=80`, 0.4x the decision time) gave 7 / 7 failures on seeds
+  0-1 against GT's 6 / 4 (corridor 3 -> 5, sunset 1 -> 3, lights 3 -> 4, office 1 -> 0),
+  inliers 1.00x AE against 1.01x; with 12 evaluations 7 / 9, with 10 (the budget that fits
+  1.5 ms: `preset="light"`, `GT:synth_max_side=80,n_max=10`) 8 / 6. On the held-out seeds
+  2-6 the light preset: 320x240 7.4 failures per seed against GT's 6.4 (+0.09 +- 0.21 per
+  run; lights 6 -> 11), KLT tracks 4.1 +- 3.2 frames shorter; 640x480 37.6 against 33.4
+  (+0.38 +- 0.48 per run), the office 9 failures against none on every seed. It ships as an
+  opt-in preset for slow CPUs with these costs; the defaults stay SPEC's.
 - The runs below were relabelled where a default changed after them (each command line
   says so): a run's options are what it ran with."""
 

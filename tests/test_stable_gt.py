@@ -226,6 +226,25 @@ def test_paper_preset_is_the_published_controller():
         control.get("AE", preset="paper")
 
 
+def test_light_preset_decides_on_an_80px_seed_in_10_evaluations():
+    """The slow-CPU preset: GT's rules, a smaller seed and budget (what a decision renders
+    and how often); its decisions land in the box like the default's."""
+    from gcac.cameras.simulated import SimulatedCamera
+    light = control.get("GT", preset="light", curve=ResponseCurve.linear(), var_tol=0.0,
+                        settle_frames=0, reoptimize="always")
+    default = control.get("GT")
+    assert (light.synth_max_side, light.n_max) == (80, 10)
+    assert (default.synth_max_side, default.n_max) == (160, 15)
+    assert (light.reoptimize, light.max_stops_per_step) == ("always", 0.05)
+    with SimulatedCamera("office", seed=0) as cam:
+        frame = cam.grab()
+    command = light.step(frame)
+    rec = light.last_record
+    assert rec.decided and rec.evaluations == 10
+    assert light.bounds.contains(command)
+    assert light.last_result is not None
+
+
 def _klt_deaths(controller, frames=30):
     from gcac.evaluate.bench import run_controller
     from gcac.evaluate.tracking import KLTTracker
