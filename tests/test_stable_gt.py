@@ -56,6 +56,37 @@ def test_light_change_quantiles_are_numpys_nearest(bits, n):
     np.testing.assert_array_equal(got, want)
 
 
+def test_light_change_is_numpys_median_of_the_levels_and_the_histogram_bincounts():
+    """The shortcuts of the per-frame light check (OpenCV's 8-bit histogram, the median
+    of a list) give the numbers of np.bincount and np.median, odd and even level counts."""
+    import math as _math
+
+    from gcac.control.light_change import _quantile_codes, _usable, light_change_stops
+    from gcac.synthesis import prepare_seed
+    rng = np.random.default_rng(17)
+    curve = ResponseCurve.gamma(2.2)
+    counts = set()
+    for i in range(40):
+        a = np.clip(rng.normal(120, 50 + i, (60, 80)), 0, 255).astype(np.uint8)
+        b = np.clip(a * rng.uniform(0.3, 1.5) + rng.normal(0, 3, a.shape), 0, 255)
+        sa, sb = prepare_seed(a, curve), prepare_seed(b.astype(np.uint8), curve)
+        for s in (sa, sb):
+            np.testing.assert_array_equal(
+                s.cumulative, np.cumsum(np.bincount(s.codes.ravel(), minlength=256)))
+        q0, q1 = _quantile_codes(sa), _quantile_codes(sb)
+        ok = _usable(sa, q0) & _usable(sb, q1)
+        l0, l1 = sa.inverse_table[q0[ok]], sb.inverse_table[q1[ok]]
+        good = (l0 > 0) & (l1 > 0)
+        got = light_change_stops(sa, 4000.0, sb, 3000.0)
+        if int(ok.sum()) < 5 or int(good.sum()) < 5:
+            assert got is None
+            continue
+        counts.add(int(good.sum()) % 2)
+        want = float(np.median(np.log2(l1[good] / l0[good]))) - _math.log2(3000.0 / 4000.0)
+        assert got == want
+    assert counts == {0, 1}
+
+
 def test_light_change_ignores_small_motion_and_is_unknown_on_clipped_frames():
     ref = seed_at(1.0)
     moved = seed_at(1.0, shift=(3, 5))

@@ -171,6 +171,11 @@ class Seed:
     @cached_property
     def cumulative(self) -> np.ndarray:
         """Pixels with code <= z, for every code z: int64 of shape (2**bits,)."""
+        if self._is8 and self.codes.size < 2 ** 24:
+            # OpenCV's histogram of 8-bit codes (float32 counts, exact below 2^24 pixels):
+            # 16 us at 160x120 against np.bincount's 40 (which widens the codes to int64)
+            counts = cv2.calcHist([self.codes], [0], None, [256], [0, 256]).ravel()
+            return np.cumsum(counts.astype(np.int64))
         return np.cumsum(np.bincount(self.codes.ravel(), minlength=2 ** self.bits))
 
     def code_at(self, k):

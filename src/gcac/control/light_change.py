@@ -16,6 +16,7 @@ compensating step.
 from __future__ import annotations
 
 import math
+import statistics
 
 import numpy as np
 
@@ -81,5 +82,7 @@ def light_change_stops(ref, ref_amount_us: float, seed, amount_us: float):
     good = (l0 > 0) & (l1 > 0)
     if int(good.sum()) < 5:
         return None
-    ratio = float(np.median(np.log2(l1[good] / l0[good])))
+    # the median of <= 49 numbers: statistics.median on a list, the same value as np.median
+    # (the middle one, or the mean of the middle two) at 2 us against 25
+    ratio = float(statistics.median(np.log2(l1[good] / l0[good]).tolist()))
     return ratio - math.log2(amount_us / ref_amount_us)
