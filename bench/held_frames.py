@@ -56,6 +56,9 @@ def main(argv=None) -> int:
     ap.add_argument("--trees", nargs="+", default=[f"HEAD={ROOT}"])
     ap.add_argument("--scenes", nargs="+", default=["corridor", "hall", "sunrise"])
     ap.add_argument("--frames", type=int, default=300)
+    ap.add_argument("--rounds", type=int, default=1,
+                    help="runs of every (scene, tree), trees alternating; the table gives the "
+                         "median over the rounds of each run's medians")
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "held_frames.md"))
     ap.add_argument("--child", nargs=2, help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
@@ -63,15 +66,22 @@ def main(argv=None) -> int:
         print(json.dumps(child(a.child[0], int(a.child[1]))))
         return 0
     trees = [t.split("=", 1) for t in a.trees]
+    runs = {}
+    for k in range(a.rounds):
+        for scene in a.scenes:
+            for label, path in (trees if k % 2 == 0 else trees[::-1]):
+                env = {**os.environ, "PYTHONPATH": str(Path(path) / "src"),
+                       "GCAC_DATA": str(DATA), "OMP_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"}
+                out = subprocess.run([sys.executable, __file__, "--child", scene,
+                                      str(a.frames)], env=env, capture_output=True, text=True,
+                                     check=True)
+                r = json.loads(out.stdout.strip().splitlines()[-1])
+                runs.setdefault((scene, label), []).append(r)
+                print(k + 1, scene, label, r, file=sys.stderr)
     rows = {}
-    for scene in a.scenes:
-        for label, path in trees:
-            env = {**os.environ, "PYTHONPATH": str(Path(path) / "src"), "GCAC_DATA": str(DATA),
-                   "OMP_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"}
-            out = subprocess.run([sys.executable, __file__, "--child", scene, str(a.frames)],
-                                 env=env, capture_output=True, text=True, check=True)
-            rows[(scene, label)] = json.loads(out.stdout.strip().splitlines()[-1])
-            print(scene, label, rows[(scene, label)], file=sys.stderr)
+    for (scene, label), rs in runs.items():
+        rows[(scene, label)] = {**rs[0], **{m: statistics.median(r[m] for r in rs)
+                                            for m in ("held_ms", "decision_ms")}}
     sys.path.insert(0, str(ROOT / "bench"))
     sys.path.insert(0, str(ROOT / "src"))
     from _common import machine
@@ -80,12 +90,21 @@ def main(argv=None) -> int:
              f"{' '.join(sys.argv[1:])}` (trees: "
              + ", ".join(f"{lab}" for lab, _ in trees) + f"). GT at its defaults in closed "
              f"loop on SimulatedCamera(scene, seed=0), 640x480, {a.frames} frames, the first "
-             "30 left out; medians of `step`'s wall time.", "",
+             "30 left out; medians of `step`'s wall time"
+             + (f", median over {a.rounds} rounds (trees alternating)" if a.rounds > 1 else "")
+             + ".", "",
              "| scene | tree | frame without a decision, ms | such frames | decision, ms | "
              "decisions |", "|---|---|---:|---:|---:|---:|"]
     for (scene, label), r in rows.items():
         lines.append(f"| {scene} | {label} | {r['held_ms']:.3f} | {r['held']} | "
                      f"{r['decision_ms']:.2f} | {r['decisions']} |")
+    lines.append("")
+    for label, _ in trees:
+        mine = [r for (_, lab), r in rows.items() if lab == label]
+        frames = sum(r["held"] + r["decisions"] for r in mine)
+        total = sum(r["held"] * r["held_ms"] + r["decisions"] * r["decision_ms"] for r in mine)
+        lines.append(f"- {label}: {total / frames:.2f} ms a frame on average over the scenes "
+                     f"(frames without a decision and decisions, weighted by their counts)")
     Path(a.out).write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0
