@@ -16,7 +16,7 @@ ORDER = ("summary", "metrics", "synthesis", "optimizer", "optimizer_design", "ca
          "profile_after_session6", "profile_light", "profile_after", "profile_after_2threads",
          "profile_before", "profile_nonumba_after",
          "profile_nonumba_before", "fast_decision_check",
-         "seed_size", "held_frames_session6", "held_frames", "install",
+         "seed_size", "seed_size_light", "held_frames_session6", "held_frames", "install",
          "controllers", "stable_gt", "oracle", "unknown_pixels", "held_frame_metric", "tracker_tolerance", "seeds", "real_scenes", "gt_diagnosis",
          "clip_cap", "guards", "restructure", "restructure_session5", "restructure_session6",
          "parallel", "parallel_3repeats", "parallel_load2", "parallel_busy", "lux_table",

@@ -38,6 +38,7 @@ import itertools
 import json
 import math
 import os
+import shutil
 import statistics
 import subprocess
 import sys
@@ -309,6 +310,8 @@ def main(argv=None) -> int:
     if args.child:
         return child(args.child, args.plain_decisions if args.child == "plain"
                      else args.decisions)
+    if args.cpu is not None and shutil.which("taskset") is None:
+        raise SystemExit("--cpu needs taskset (util-linux); run without it")
     results, rounds = {}, {name: [] for name in VARIANTS}
     for _ in range(args.rounds):  # variants interleaved, so load bursts hit all alike
         for name, (_, env) in VARIANTS.items():
@@ -358,6 +361,7 @@ def render(args, res) -> str:
            "rounds of one subprocess per variant, interleaved; each row is the round with "
            "the lowest median total, the medians of all rounds are listed below).",
            "Input: 640x480 uint8 frame of `SimulatedCamera(\"office\", seed=0)` (5 ms, 0 dB); "
+           "every row but the light preset's (its own seed and budget, in its label): "
            f"`gcac.control.get(\"GT\", curve=ResponseCurve.linear(), var_tol=0, "
            f"settle_frames=0, reoptimize=\"always\")`: {N_EVAL} NEWG evaluations per decision on 160x120 "
            "synthesized images (seed points included: the frame's settings, the previous "

@@ -80,6 +80,10 @@ def main(argv=None) -> int:
                 print(k + 1, scene, label, r, file=sys.stderr)
     rows = {}
     for (scene, label), rs in runs.items():
+        counts = {(r["held"], r["decisions"]) for r in rs}
+        if len(counts) > 1:         # closed loop on a seeded camera: the same frames each time
+            raise SystemExit(f"{scene} / {label}: the rounds disagree on the frame counts "
+                             f"{sorted(counts)}")
         rows[(scene, label)] = {**rs[0], **{m: statistics.median(r[m] for r in rs)
                                             for m in ("held_ms", "decision_ms")}}
     sys.path.insert(0, str(ROOT / "bench"))
@@ -102,9 +106,11 @@ def main(argv=None) -> int:
     for label, _ in trees:
         mine = [r for (_, lab), r in rows.items() if lab == label]
         frames = sum(r["held"] + r["decisions"] for r in mine)
-        total = sum(r["held"] * r["held_ms"] + r["decisions"] * r["decision_ms"] for r in mine)
-        lines.append(f"- {label}: {total / frames:.2f} ms a frame on average over the scenes "
-                     f"(frames without a decision and decisions, weighted by their counts)")
+        total = sum(r["held"] * r["held_ms"] + (r["decisions"] * r["decision_ms"]
+                                                if r["decisions"] else 0.0) for r in mine)
+        lines.append(f"- {label}: {total / frames:.2f} ms a frame over the scenes: the two "
+                     "medians (frames without a decision, decisions) weighted by their "
+                     "counts, a robust stand-in for the mean")
     Path(a.out).write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0

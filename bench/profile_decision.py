@@ -171,14 +171,15 @@ def make_controller():
     from gcac.response.curve import ResponseCurve
     with SimulatedCamera("office", seed=0) as cam:
         frame = cam.grab()
-    ctrl = gcac.control.get("GT", curve=ResponseCurve.linear(), var_tol=0.0, settle_frames=0,
-                            reoptimize="always", **({"threads": _THREADS} if _THREADS > 1
-                                                    else {}), **GT_OPTIONS)
+    options = {"curve": ResponseCurve.linear(), "var_tol": 0.0, "settle_frames": 0,
+               "reoptimize": "always", **({"threads": _THREADS} if _THREADS > 1 else {}),
+               **GT_OPTIONS}                     # --gt overrides the decision's own
+    ctrl = gcac.control.get("GT", **options)
     return ctrl, _Frames(frame)
 
 
 def _gt_option(text: str):
-    """``KEY=VALUE`` -> (key, value), the value read as a Python literal."""
+    """``KEY=VALUE`` -> (key, value), the value read as a Python literal (else the string)."""
     import ast
     key, sep, value = text.partition("=")
     if not sep or not key.isidentifier():
@@ -186,7 +187,7 @@ def _gt_option(text: str):
     try:
         return key, ast.literal_eval(value)
     except (ValueError, SyntaxError):
-        raise argparse.ArgumentTypeError(f"--gt {key}: {value!r} is not a literal") from None
+        return key, value                        # a bare word: a string option
 
 
 class _Frames:

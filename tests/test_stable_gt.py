@@ -257,23 +257,39 @@ def test_paper_preset_is_the_published_controller():
         control.get("AE", preset="paper")
 
 
-def test_light_preset_decides_on_an_80px_seed_in_10_evaluations():
+def test_light_preset_decides_on_an_80px_seed_in_10_evaluations(monkeypatch):
     """The slow-CPU preset: GT's rules, a smaller seed and budget (what a decision renders
-    and how often); its decisions land in the box like the default's."""
+    and how often)."""
+    from gcac import synthesis
     from gcac.cameras.simulated import SimulatedCamera
     light = control.get("GT", preset="light", curve=ResponseCurve.linear(), var_tol=0.0,
-                        settle_frames=0, reoptimize="always")
-    default = control.get("GT")
+                        settle_frames=0)
+    default = control.get("GT", curve=ResponseCurve.linear(), var_tol=0.0, settle_frames=0)
     assert (light.synth_max_side, light.n_max) == (80, 10)
     assert (default.synth_max_side, default.n_max) == (160, 15)
-    assert (light.reoptimize, light.max_stops_per_step) == ("always", 0.05)
+    for rule in ("reoptimize", "max_stops_per_step", "anchors", "motion_blur", "hysteresis",
+                 "saturation_cap", "black_cap", "black_lift", "cap_probe", "calibration",
+                 "unknown_pixels", "white_guard"):
+        assert getattr(light, rule) == getattr(default, rule), rule
+    assert type(light.acquisition) is type(default.acquisition)
+    assert control.get("GT", preset="light", n_max=15).n_max == 15     # options override
     with SimulatedCamera("office", seed=0) as cam:
         frame = cam.grab()
-    command = light.step(frame)
-    rec = light.last_record
-    assert rec.decided and rec.evaluations == 10
-    assert light.bounds.contains(command)
-    assert light.last_result is not None
+    control.get("GT", curve=ResponseCurve.linear()).step(frame)   # kernels warmed (their
+    #                                                              own tiny seeds) first
+    shapes = []
+    real = synthesis.prepare_seed
+
+    def recorded(*args, **kwargs):
+        seed = real(*args, **kwargs)
+        shapes.append(seed.shape)
+        return seed
+    monkeypatch.setattr(synthesis, "prepare_seed", recorded)
+    for ctrl, side, n in ((light, (60, 80), 10), (default, (120, 160), 15)):
+        shapes.clear()
+        ctrl.step(frame)
+        assert ctrl.last_record.decided and ctrl.last_record.evaluations == n
+        assert shapes and set(shapes) == {side}
 
 
 def _klt_deaths(controller, frames=30):

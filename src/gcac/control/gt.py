@@ -75,13 +75,16 @@ __all__ = ["GTController", "quantile_residual", "PRESETS"]
 #: acquisition from the current frame and the warm start alone, calibrated at the exposure
 #: bounds, applied at once, no hold margin, no clip caps. The clip guard stays (without it a
 #: black frame has nothing to optimise over; SPEC 4's safe fallback). ``"light"`` is GT for a
-#: slow CPU: the seed at 80 px instead of SPEC's 160 and 10 evaluations instead of 15, about
-#: 0.3x the decision time (1.4 ms against 4.9 at 640x480, one thread, the project's
-#: machine), at a measured cost: its decisions differ from the default's more than two
-#: consecutive frames' do, and on held-out noise seeds its KLT tracks were 4 frames shorter
-#: at 320x240 (failures 7.4 against 6.4 per seed, n.s.) and, at 640x480, it failed 9 times
-#: on the office scene where the default never did (37.6 against 33.4 per seed in all)
-#: (bench/results/stable_gt.md, seed_size.md).
+#: slow CPU: the seed at 80 px instead of SPEC's 160 and 10 evaluations instead of 15 (the
+#: current frame, the previous decision and three anchors are five of them, so five
+#: acquisitions against the default's ten), about 0.3x the decision time (1.4 ms against
+#: 4.7 at 640x480, one thread, medians of rounds on the project's machine), at a measured
+#: cost: its decisions differ from the default's more than two consecutive frames' do, and
+#: on held-out noise seeds its KLT tracks were 4 frames shorter at 320x240 (failures 7.4
+#: against 6.4 per seed, within the noise) and, at 640x480, it failed 9 times on the office
+#: scene where the default never did (37.6 against 33.4 per seed in all); its brightness
+#: moves more from frame to frame on the night and cloud scenes
+#: (bench/results/stable_gt.md, seed_size_light.md, control.md).
 PRESETS = {
     "paper": dict(acquisition="max_variance", anchors=(), hysteresis=0.0,
                   saturation_cap=None, black_cap=None, black_lift=False, cap_probe=False,
