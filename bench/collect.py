@@ -13,7 +13,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "bench" / "results"
 ORDER = ("summary", "metrics", "synthesis", "optimizer", "optimizer_design", "camera", "control",
-         "profile_after_session6", "profile_light", "profile_after", "profile_after_2threads",
+         "profile_after_session6", "profile_before_session6", "profile_light", "profile_after", "profile_after_2threads",
          "profile_before", "profile_nonumba_after",
          "profile_nonumba_before", "fast_decision_check",
          "seed_size", "seed_size_light", "held_frames_session6", "held_frames", "install",

@@ -80,6 +80,8 @@ STAGES = (
     ("kernel: combine (Sobel, sums)", "gcac.metrics._entropy_numba", "combine", "evaluation"),
     ("LUT evaluation wrapper (ewg_terms_lut)", "gcac.metrics._lut_numba", "ewg_terms_lut",
      "evaluation"),
+    ("LUT evaluation wrapper (LutTerms: the same, arguments gathered once a decision)",
+     "gcac.metrics._lut_numba", "LutTerms.__call__", "evaluation"),
     ("kernel: table + render + entropy map", "gcac.metrics._lut_numba", "lut_entropy",
      "evaluation"),
     ("kernel: table + render + entropy map, two bands", "gcac.metrics._lut_numba",
