@@ -40,6 +40,7 @@ import numpy as np
 from ._image import check_image, downsample, full_scale, to_gray
 from ._registry import validate_method
 from .response.curve import ResponseCurve
+from .types import check_exposure_us, check_gain_db
 
 __all__ = ["Seed", "prepare_seed", "render", "exposure_ratio", "exposure_ratio_from", "METHODS",
            "SYNTHESIS_METHODS", "SATURATION", "seed_codes"]
@@ -68,45 +69,34 @@ def exposure_ratio(seed_exposure_us, seed_gain_db, exposure_us, gain_db) -> floa
         If an exposure is not a finite positive number, a gain is not finite, or the
         ratio is beyond 1e+-300.
     """
-    for name, v in (("seed_exposure_us", seed_exposure_us), ("exposure_us", exposure_us)):
-        if not (isinstance(v, (int, float, np.integer, np.floating)) and math.isfinite(v) and v > 0):
-            raise ValueError(f"{name} must be a finite exposure time > 0 us, got {v!r}")
-    for name, v in (("seed_gain_db", seed_gain_db), ("gain_db", gain_db)):
-        if not (isinstance(v, (int, float, np.integer, np.floating)) and math.isfinite(v)):
-            raise ValueError(f"{name} must be a finite gain in dB, got {v!r}")
-    log10_k = (math.log10(float(exposure_us)) - math.log10(float(seed_exposure_us))
-               + (float(gain_db) - float(seed_gain_db)) / 20.0)
-    if not -300.0 < log10_k < 300.0:
-        raise ValueError(f"exposure ratio 10^{log10_k:.4g} between the seed ({seed_exposure_us} us, "
-                         f"{seed_gain_db} dB) and the target ({exposure_us} us, {gain_db} dB) "
-                         "is out of range")
-    return 10.0 ** log10_k
-
-
-_NUMBER = (int, float, np.integer, np.floating)
+    return exposure_ratio_from(seed_exposure_us, seed_gain_db)(exposure_us, gain_db)
 
 
 def exposure_ratio_from(seed_exposure_us, seed_gain_db):
     """``ratio(exposure_us, gain_db) -> k``: :func:`exposure_ratio` from one seed's
     settings, checked (and their logarithm taken) once for the many candidates of a
-    decision. The same value to the bit and the same errors.
+    decision.
 
     Raises
     ------
     ValueError
-        The seed's settings are not valid (as :func:`exposure_ratio`).
+        The seed's settings are not valid; the returned ``ratio`` raises as
+        :func:`exposure_ratio` for a bad target or a ratio beyond 1e+-300.
     """
-    exposure_ratio(seed_exposure_us, seed_gain_db, seed_exposure_us, seed_gain_db)
+    check_exposure_us("seed_exposure_us", seed_exposure_us)
+    check_gain_db("seed_gain_db", seed_gain_db)
     log_t0 = math.log10(float(seed_exposure_us))
     g0 = float(seed_gain_db)
 
     def ratio(exposure_us, gain_db) -> float:
-        if isinstance(exposure_us, _NUMBER) and isinstance(gain_db, _NUMBER) \
-                and exposure_us > 0 and math.isfinite(exposure_us) and math.isfinite(gain_db):
-            log10_k = math.log10(float(exposure_us)) - log_t0 + (float(gain_db) - g0) / 20.0
-            if -300.0 < log10_k < 300.0:
-                return 10.0 ** log10_k
-        return exposure_ratio(seed_exposure_us, seed_gain_db, exposure_us, gain_db)  # raises
+        check_exposure_us("exposure_us", exposure_us)
+        check_gain_db("gain_db", gain_db)
+        log10_k = math.log10(float(exposure_us)) - log_t0 + (float(gain_db) - g0) / 20.0
+        if not -300.0 < log10_k < 300.0:
+            raise ValueError(f"exposure ratio 10^{log10_k:.4g} between the seed "
+                             f"({seed_exposure_us} us, {seed_gain_db} dB) and the target "
+                             f"({exposure_us} us, {gain_db} dB) is out of range")
+        return 10.0 ** log10_k
     return ratio
 
 

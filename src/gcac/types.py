@@ -17,6 +17,8 @@ __all__ = [
     "Command",
     "Bounds",
     "exposure_amount_us",
+    "check_exposure_us",
+    "check_gain_db",
     "db_to_linear",
     "linear_to_db",
     "us_to_v4l2",
@@ -196,6 +198,21 @@ class Bounds:
             exposure_us = self.exposure_us_min + u * (self.exposure_us_max - self.exposure_us_min)
         gain_db = self.gain_db_min + np.asarray(v, dtype=float) * (self.gain_db_max - self.gain_db_min)
         return exposure_us, gain_db
+
+
+_NUMBER = (int, float, np.integer, np.floating)
+
+
+def check_exposure_us(name: str, value) -> None:
+    """ValueError unless ``value`` is a finite exposure time > 0 (us); ``name`` names it."""
+    if not (isinstance(value, _NUMBER) and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a finite exposure time > 0 us, got {value!r}")
+
+
+def check_gain_db(name: str, value) -> None:
+    """ValueError unless ``value`` is a finite gain in dB; ``name`` names it."""
+    if not (isinstance(value, _NUMBER) and math.isfinite(value)):
+        raise ValueError(f"{name} must be a finite gain in dB, got {value!r}")
 
 
 def exposure_amount_us(exposure_us: float, gain_db: float) -> float:

@@ -344,23 +344,16 @@ class GaussianProcess:
         y = float(y)
         if not math.isfinite(y):
             raise ValueError(f"GP observation must be finite, got {y}")
-        fast = self._fast
-        if fast is not None and self.n < self._y.shape[0]:      # the decision loop's calls
-            if index is not None and self._Cs is not None and 0 <= index < self._Cs.shape[0]:
-                self._add_fast(fast, self.n, self._Cs[index], y, int(index))
-                return
-            if index is None and type(x) is tuple and len(x) == 2 and type(x[0]) is float \
-                    and type(x[1]) is float:
-                ls = self._ls
-                xs = (x[0] / ls[0], x[1] / ls[1])
-                if math.isfinite(xs[0]) and math.isfinite(xs[1]):
-                    self._add_fast(fast, self.n, xs, y, None)
-                    return
         if index is not None:
             self._need_candidates()
             if not 0 <= index < self._Cs.shape[0]:
                 raise ValueError(f"candidate index {index} out of range 0..{self._Cs.shape[0] - 1}")
             xs = self._Cs[index]
+        elif type(x) is tuple and len(x) == 2 and type(x[0]) is float and type(x[1]) is float:
+            ls = self._ls           # the decision loop's (u, v): NumPy's quotients, no arrays
+            xs = (x[0] / ls[0], x[1] / ls[1])
+            if not (math.isfinite(xs[0]) and math.isfinite(xs[1])):
+                raise ValueError(f"GP point must be finite, got {x!r}")
         else:
             xs = np.asarray(x, dtype=float).reshape(2) / self.length_scales
             if not np.all(np.isfinite(xs)):
@@ -372,6 +365,7 @@ class GaussianProcess:
         if self._fast is not None:
             self._add_fast(self._fast, n, xs, y, index)
             return
+        xs = np.asarray(xs)
         if index is not None and n:
             l = self._V[:n, index]
         elif n:

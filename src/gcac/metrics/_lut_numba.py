@@ -45,8 +45,8 @@ class LutTerms:
     called from another thread it takes that thread's own (the same values, at the cost of
     gathering the arguments again)."""
 
-    __slots__ = ("_head", "_tail", "_parallel", "_sums", "_image", "_entropy", "_phi",
-                 "_thread", "_args")
+    __slots__ = ("_head", "_tail", "_parallel", "_sums", "_entropy", "_phi", "_thread",
+                 "_args")
 
     def __init__(self, seed, bins: int, window: int, h_sat: float, alpha: float, tau: float,
                  sigma_min: float, threads: int = 1):
@@ -65,7 +65,7 @@ class LutTerms:
         self._tail = (qp, cols, hists if self._parallel else hist, entropy, phi,
                       float(sigma_min))
         self._sums = (h_sat, alpha, tau)
-        self._image, self._entropy, self._phi = image, entropy, phi
+        self._entropy, self._phi = entropy, phi
 
     def __call__(self, k: float, saturated) -> tuple[float, float]:
         if threading.get_ident() != self._thread:       # another thread's scratch

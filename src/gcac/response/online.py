@@ -28,6 +28,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from .._image import downsample, prepare
+from ..types import check_exposure_us, check_gain_db
 from .curve import ResponseCurve
 from .io import EmorBasis
 
@@ -167,12 +168,10 @@ def fit_online(image_a, exposure_a_us, image_b, exposure_b_us, *, gain_a_db: flo
     """
     if model not in MODELS:
         raise ValueError(f"unknown model {model!r}; accepted: {', '.join(MODELS)}")
-    for name, v in (("exposure_a_us", exposure_a_us), ("exposure_b_us", exposure_b_us)):
-        if not (isinstance(v, (int, float, np.integer, np.floating)) and math.isfinite(v) and v > 0):
-            raise ValueError(f"{name} must be a finite exposure time > 0 us, got {v!r}")
-    for name, v in (("gain_a_db", gain_a_db), ("gain_b_db", gain_b_db)):
-        if not (isinstance(v, (int, float, np.integer, np.floating)) and math.isfinite(v)):
-            raise ValueError(f"{name} must be a finite gain in dB, got {v!r}")
+    check_exposure_us("exposure_a_us", exposure_a_us)
+    check_exposure_us("exposure_b_us", exposure_b_us)
+    check_gain_db("gain_a_db", gain_a_db)
+    check_gain_db("gain_b_db", gain_b_db)
     with np.errstate(over="ignore"):
         k = exposure_b_us / exposure_a_us * float(np.power(10.0, (gain_b_db - gain_a_db) / 20.0))
     if not (math.isfinite(k) and k > 0) or abs(math.log(k)) < 1e-3:
