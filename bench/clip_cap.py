@@ -1,4 +1,4 @@
-"""GT's clip cap (gcac.control.clip_cap) against GT as shipped and AE, many seeds.
+"""GT's clip cap (gcac.control.gt.clip_cap) against GT as shipped and AE, many seeds.
 
     # choose the caps on seeds 0 1 ...
     nice -n 5 python bench/clip_cap.py --phase choice --seeds 0 1 \
@@ -219,7 +219,7 @@ def report() -> str:
              "limit-cycles between the clip guard (halves the amount of a frame > 40 % "
              "saturated) and the optimizer (brightens 1-2 stops again); at night NEWG scores "
              "a black frame 0 and the real one below 0, so GT dives to the 1 ms floor. The "
-             "clip cap (gcac.control.clip_cap) moves a decision back to the ratio at which "
+             "clip cap (gcac.control.gt.clip_cap) moves a decision back to the ratio at which "
              "the seed predicts `saturation_cap` of the pixels saturated (brightening) or "
              "`black_cap` black (darkening). `GT:sat=x,black=y` is "
              "`control.get(\"GT\", saturation_cap=x, black_cap=y)`; `GT` is GT as shipped "

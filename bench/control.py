@@ -129,9 +129,9 @@ def gt_overheads(ctrl, frame) -> dict:
         small = to_float(downsample(to_gray(frame.image), ctrl.synth_max_side), None)
         return float(np.mean(small <= 2.0 / 255.0)), float(np.mean(small >= 1.0 - 2.0 / 255.0))
     import gcac.control
-    from gcac.control.blur import MotionBlur
+    from gcac.control.gt.blur import MotionBlur
     from gcac.types import Frame
-    from gcac.control.light_change import light_change_stops
+    from gcac.control.gt.light_change import light_change_stops
     from gcac._accel import kernels
     lut = kernels("gcac.metrics._lut_numba")
     threads = ctrl.threads

@@ -2,7 +2,7 @@
 
     nice -n 5 python bench/tracker_tolerance.py --size 320 240 --seeds 0 1
 
-GT's rate limit (gcac.control.rate_limit) rests on this measurement of the trackers: KLT (pyramidal Lucas-Kanade, the bench's ``KLTTracker`` with its
+GT's rate limit (gcac.control.gt.rate_limit) rests on this measurement of the trackers: KLT (pyramidal Lucas-Kanade, the bench's ``KLTTracker`` with its
 forward-backward check) assumes brightness constancy, ORB's FAST test uses an absolute
 threshold; both lose features when the exposure amount jumps between frames.
 

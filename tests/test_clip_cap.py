@@ -1,4 +1,4 @@
-"""GT's clip cap (gcac.control.clip_cap): the predicted saturated / black area of a
+"""GT's clip cap (gcac.control.gt.clip_cap): the predicted saturated / black area of a
 decision, the caps on it, how the space moves a command's amount, and GT with it on."""
 import math
 
@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from gcac import control
-from gcac.control.clip_cap import (LIFT_MAX_RATIO, ClipCap, max_brightening, max_darkening,
+from gcac.control.gt.clip_cap import (LIFT_MAX_RATIO, ClipCap, max_brightening, max_darkening,
                                     min_brightening)
-from gcac.control.guards import BLACK_LEVEL
-from gcac.control.space import ExposureGainBox, GainLine
+from gcac.control.gt.guards import BLACK_LEVEL
+from gcac.control.gt.space import ExposureGainBox, GainLine
 from gcac.response import ResponseCurve
 from gcac.synthesis import prepare_seed
 from gcac.types import Bounds, Command, Frame

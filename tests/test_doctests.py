@@ -5,7 +5,7 @@ import importlib
 import pytest
 
 MODULES = ["gcac.optimize", "gcac.acquisition", "gcac._registry", "gcac.synthesis",
-           "gcac.metrics.newg", "gcac.gp.model", "gcac.control.light_change",
+           "gcac.metrics.newg", "gcac.gp.model", "gcac.control.gt.light_change",
            "gcac.evaluate.bench"]
 
 

@@ -21,7 +21,7 @@ from gcac import _accel
 from gcac._image import downsample
 from gcac.acquisition import GPMI, MaxVariance
 from gcac.cameras.simulated import SimulatedCamera
-from gcac.control.objective import RenderedMetric
+from gcac.control.gt.objective import RenderedMetric
 from gcac.gp import GaussianProcess
 from gcac.metrics.ewg import ewg_prepared
 from gcac.metrics.newg import newg_prepared
@@ -162,7 +162,7 @@ def test_one_scorer_shared_by_threads_gives_each_call_its_value():
 
 @needs_numba
 def test_blurred_candidates_take_the_render_path():
-    from gcac.control.blur import MotionBlur
+    from gcac.control.gt.blur import MotionBlur
     seed, t0, g0 = _pairs()[0]
     blur = MotionBlur()
     blur.rate_px_s, blur.angle_rad = 400.0, 0.0           # 2 px at 5 ms, 0.4 px at 1 ms
@@ -359,8 +359,8 @@ def _seeds_for_counts():
 
 
 def test_clip_fractions_and_caps_equal_the_pixelwise_definitions():
-    from gcac.control import clip_cap
-    from gcac.control.guards import BLACK_LEVEL, _fractions
+    from gcac.control.gt import clip_cap
+    from gcac.control.gt.guards import BLACK_LEVEL, _fractions
 
     def brightening(seed, cap):                     # the pixelwise form (a sort)
         linear = np.asarray(seed.linear).ravel()
@@ -510,7 +510,7 @@ def test_unknown_mask_checks_and_combines_with_saturated():
 
 
 def test_motion_rate_comes_from_the_newest_reliable_pair_when_read_late():
-    from gcac.control.blur import MotionBlur
+    from gcac.control.gt.blur import MotionBlur
     from gcac.types import Frame
     rng = np.random.default_rng(0)
     base = (rng.random((120, 160)) * 255).astype(np.uint8)

@@ -130,7 +130,7 @@ def test_light_x0001_gt_holds_the_largest_exposure_amount():
     strict xfail: at the largest amount the amplified noise left the frame under 90 %
     black, GT optimized from it and decided a ~10x smaller amount, then the black-frame
     fallback stepped x4 back up (a ~3-stop limit cycle). The black cap (``black_cap``,
-    gcac.control.clip_cap) forbids a decision that darkens a frame already more than 10 %
+    gcac.control.gt.clip_cap) forbids a decision that darkens a frame already more than 10 %
     black; with the caps off the cycle is still there (tests/test_clip_cap.py)."""
     ctl = controller("GT")
     trace = run_loop(FaultyCamera(camera(), [Fault("light", 10, 40, 0.001)]), ctl, 40)

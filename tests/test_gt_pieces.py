@@ -6,12 +6,12 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from gcac.control.calibration import ONLINE_MODELS, OnlineCalibration
-from gcac.control.guards import ClipGuard
-from gcac.control.hold import HoldRule
-from gcac.control.monitor import PredictionMonitor
-from gcac.control.objective import RenderedMetric
-from gcac.control.space import ExposureGainBox, GainLine
+from gcac.control.gt.calibration import ONLINE_MODELS, OnlineCalibration
+from gcac.control.gt.guards import ClipGuard
+from gcac.control.gt.hold import HoldRule
+from gcac.control.gt.monitor import PredictionMonitor
+from gcac.control.gt.objective import RenderedMetric
+from gcac.control.gt.space import ExposureGainBox, GainLine
 from gcac.control.base import StepRecord
 from gcac.metrics import ewg_prepared, newg_prepared
 from gcac.noise import predict_snr_db
@@ -294,7 +294,7 @@ def test_t_clipped_frame_step_at_the_box_edge_is_not_a_decision_outside_it():
 def test_white_fraction_counts_what_the_guard_counts(dtype, bits, codes):
     """The probe's stop (white_fraction, no response curve yet) and the guard (the seed's
     saturated code) count the same pixels, at the saturation boundary of every format."""
-    from gcac.control.guards import _fractions, white_fraction
+    from gcac.control.gt.guards import _fractions, white_fraction
     from gcac.response import ResponseCurve
     from gcac.synthesis import prepare_seed
     rng = np.random.default_rng(3)

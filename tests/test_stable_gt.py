@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from gcac import control
-from gcac.control.blur import MotionBlur, line_kernel
-from gcac.control.light_change import light_change_stops
-from gcac.control.rate_limit import RateLimit, amount_step_stops
-from gcac.control.trigger import ChangeTrigger
+from gcac.control.gt.blur import MotionBlur, line_kernel
+from gcac.control.gt.light_change import light_change_stops
+from gcac.control.gt.rate_limit import RateLimit, amount_step_stops
+from gcac.control.gt.trigger import ChangeTrigger
 from gcac.response import ResponseCurve
 from gcac.synthesis import prepare_seed
 from gcac.types import Command, Frame
@@ -46,7 +46,7 @@ def test_light_change_is_the_light_not_the_exposure(light, amount):
 @pytest.mark.parametrize("bits, n", [(8, 11), (8, 19200), (12, 5000), (16, 777)])
 def test_light_change_quantiles_are_numpys_nearest(bits, n):
     """The histogram shortcut reads the same codes as np.quantile(method="nearest")."""
-    from gcac.control.light_change import LEVELS, _quantile_codes
+    from gcac.control.gt.light_change import LEVELS, _quantile_codes
     rng = np.random.default_rng(bits + n)
     codes = np.clip(rng.normal(0.3, 0.2, n) * 2 ** bits, 0, 2 ** bits - 1)
     codes = codes.astype(np.uint8 if bits == 8 else np.uint16).reshape(1, -1)
@@ -61,7 +61,7 @@ def test_light_change_is_numpys_median_of_the_levels_and_the_histogram_bincounts
     of a list) give the numbers of np.bincount and np.median, odd and even level counts."""
     import math as _math
 
-    from gcac.control.light_change import _quantile_codes, _usable, light_change_stops
+    from gcac.control.gt.light_change import _quantile_codes, _usable, light_change_stops
     from gcac.synthesis import prepare_seed
     rng = np.random.default_rng(17)
     curve = ResponseCurve.gamma(2.2)

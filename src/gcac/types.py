@@ -48,7 +48,7 @@ class Frame:
         Free-form extras (scene light level, ground-truth pose, ...). Controllers read
         only GT's optional IMU keys: ``angular_rate_rad_s`` (3-vector in the camera frame,
         or a scalar) with ``focal_px`` (the image motion of its motion-blur term,
-        :class:`~gcac.control.blur.MotionBlur`); the rest is for benchmarks.
+        :class:`~gcac.control.gt.blur.MotionBlur`); the rest is for benchmarks.
     """
 
     image: np.ndarray

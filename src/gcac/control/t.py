@@ -2,14 +2,14 @@
 based on Entropy Weighted Image Gradient") -- exposure only, EWG, gain held fixed.
 
 :class:`~gcac.control.gt.GTController` over a different search space: the line of the box
-at the fixed gain (:class:`~gcac.control.space.GainLine`), which owns the candidates, the
+at the fixed gain (:class:`~gcac.control.gt.space.GainLine`), which owns the candidates, the
 unit mapping and where the anchors land. Everything else (synthesis, GP-BO, online
 response fit, safe fallbacks) is GT's.
 """
 from __future__ import annotations
 
 from .gt import GTController
-from .space import GainLine
+from .gt.space import GainLine
 
 __all__ = ["TController"]
 

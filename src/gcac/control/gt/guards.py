@@ -13,7 +13,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from ._options import check_number
+from .._options import check_number
 
 __all__ = ["ClipGuard", "white_fraction"]
 
@@ -113,6 +113,6 @@ def white_fraction(image, bits, max_side: int | None) -> float:
     float
         In [0, 1].
     """
-    from ..synthesis import seed_codes
+    from ...synthesis import seed_codes
     codes, _, sat_code = seed_codes(image, bits=bits, max_side=max_side)
     return float(np.count_nonzero(codes >= sat_code)) / codes.size

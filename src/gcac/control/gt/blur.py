@@ -23,7 +23,7 @@ import math
 import cv2
 import numpy as np
 
-from ._options import check_bool, check_number
+from .._options import check_bool, check_number
 
 __all__ = ["MotionBlur", "line_kernel"]
 

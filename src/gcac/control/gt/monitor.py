@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from ._options import check_int, check_number
+from .._options import check_int, check_number
 
 __all__ = ["PredictionMonitor", "quantile_residual"]
 

@@ -13,10 +13,10 @@ import math
 
 import numpy as np
 
-from ..optimize import grid_candidates
-from ..types import Bounds, Command, Frame, exposure_amount_us
-from ._options import check_number
-from .ae import split_exposure_amount
+from ...optimize import grid_candidates
+from ...types import Bounds, Command, Frame, exposure_amount_us
+from .._options import check_number
+from ..ae import split_exposure_amount
 
 __all__ = ["ExposureGainBox", "GainLine"]
 

@@ -11,14 +11,14 @@ import time
 
 import numpy as np
 
-from .. import metrics
-from .._accel import kernels
-from ..metrics._filters import SIGMA_H_MIN
-from ..metrics.ewg import DEFAULTS as _EWG
-from ..metrics.newg import newg_from_terms
-from ..noise import IMX174, SensorModel, predict_snr_db
-from ..synthesis import exposure_ratio_from
-from ._options import check_choice, check_instance, check_int, check_number
+from ... import metrics
+from ..._accel import kernels
+from ...metrics._filters import SIGMA_H_MIN
+from ...metrics.ewg import DEFAULTS as _EWG
+from ...metrics.newg import newg_from_terms
+from ...noise import IMX174, SensorModel, predict_snr_db
+from ...synthesis import exposure_ratio_from
+from .._options import check_choice, check_instance, check_int, check_number
 
 __all__ = ["RenderedMetric", "SNR_DEFINITIONS", "UNKNOWN_PIXELS"]
 
@@ -95,7 +95,7 @@ class RenderedMetric:
         """``score(exposure_us, gain_db) -> metric`` of ``seed`` (captured at ``t0`` us,
         ``g0`` dB) rendered there; adds render and metric time (s) to
         ``timers["synthesis"]`` and ``timers["metric"]``. ``blur``, when given (a
-        :class:`~gcac.control.blur.MotionBlur`), blurs each render by the candidate's
+        :class:`~gcac.control.gt.blur.MotionBlur`), blurs each render by the candidate's
         motion first (counted as synthesis time).
 
         An 8-bit seed whose candidate gets no blur is rendered and scored in one kernel

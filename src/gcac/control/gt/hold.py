@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from ._options import check_number
+from .._options import check_number
 
 __all__ = ["HoldRule"]
 

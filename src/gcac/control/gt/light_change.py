@@ -7,7 +7,7 @@ amounts ``a0`` and ``a1`` are linearised by the response curve. Their linear exp
 small camera motion does not count) where both frames are neither black nor saturated:
 the median of ``log2(q1 / q0) - log2(a1 / a0)`` over those levels. A tracker saw this step
 whatever the controller does; a controller that answers it with the opposite step restores
-the brightness the tracker last saw (:class:`~gcac.control.rate_limit.RateLimit` lets that
+the brightness the tracker last saw (:class:`~gcac.control.gt.rate_limit.RateLimit` lets that
 step through at once), while a change of its own making is spread over frames.
 
 Used by the event trigger, whose measure GT also hands the rate limit as the allowance of a

@@ -40,7 +40,7 @@ import math
 
 import numpy as np
 
-from ._options import check_bool, check_number
+from .._options import check_bool, check_number
 from .guards import BLACK_LEVEL
 
 __all__ = ["ClipCap", "max_brightening", "max_darkening", "min_brightening"]

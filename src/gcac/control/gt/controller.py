@@ -4,34 +4,34 @@ the current frame (SPEC 3-4).
 
 One decision, :meth:`GTController._decide`, reads top-down as its named pieces:
 
-1. **calibrating** (:class:`~gcac.control.calibration.OnlineCalibration`): without a
+1. **calibrating** (:class:`~gcac.control.gt.calibration.OnlineCalibration`): without a
    response curve, two real frames are taken and the curve fitted online;
 2. ``seed = prepare_seed(frame)`` (downsampled to ``synth_max_side``, inverse response once);
-3. **guard** (:class:`~gcac.control.guards.ClipGuard`): a frame too clipped to optimise
+3. **guard** (:class:`~gcac.control.gt.guards.ClipGuard`): a frame too clipped to optimise
    over steps its exposure amount instead;
-4. **monitor** (:class:`~gcac.control.monitor.PredictionMonitor`): an online curve that
+4. **monitor** (:class:`~gcac.control.gt.monitor.PredictionMonitor`): an online curve that
    stopped predicting the real frames is calibrated again;
 5. **optimise**: :func:`gcac.optimize.maximize` (fixed hyper-parameters, an acquisition of
    :mod:`gcac.acquisition`) over the candidates of the **search space**
-   (:class:`~gcac.control.space.ExposureGainBox`; T's is a
-   :class:`~gcac.control.space.GainLine`); each evaluation renders the seed at the
+   (:class:`~gcac.control.gt.space.ExposureGainBox`; T's is a
+   :class:`~gcac.control.gt.space.GainLine`); each evaluation renders the seed at the
    candidate (with the motion blur of its exposure time:
-   :class:`~gcac.control.blur.MotionBlur`) and scores it with the metric
-   (:class:`~gcac.control.objective.RenderedMetric`);
+   :class:`~gcac.control.gt.blur.MotionBlur`) and scores it with the metric
+   (:class:`~gcac.control.gt.objective.RenderedMetric`);
    seed points are the frame's own settings (its value known), the previous decision
    (warm start) and the anchors;
-6. **hold** (:class:`~gcac.control.hold.HoldRule`): a decision that does not beat the
+6. **hold** (:class:`~gcac.control.gt.hold.HoldRule`): a decision that does not beat the
    current settings by a margin keeps them;
-7. **clip cap** (:class:`~gcac.control.clip_cap.ClipCap`; ``saturation_cap=None,
+7. **clip cap** (:class:`~gcac.control.gt.clip_cap.ClipCap`; ``saturation_cap=None,
    black_cap=None`` turns it off, the paper's GT): a decision
    predicted to saturate more than ``saturation_cap`` or blacken more than ``black_cap``
    of the pixels is moved back to that amount (no guard / optimizer limit cycle, no dive
    into a black frame that NEWG scores 0);
-8. **rate limit** (:class:`~gcac.control.rate_limit.RateLimit`): the decision becomes a
+8. **rate limit** (:class:`~gcac.control.gt.rate_limit.RateLimit`): the decision becomes a
    goal reached in steps the trackers survive, except a clipped frame (the guard jumps)
    and the compensation of a measured light change (passes at once).
 
-Between 3-4 and 5 the **trigger** (:class:`~gcac.control.trigger.ChangeTrigger`) asks
+Between 3-4 and 5 the **trigger** (:class:`~gcac.control.gt.trigger.ChangeTrigger`) asks
 whether anything changed since the last decision; if not, the frame only steps on
 towards the goal (or holds). The online calibration's probe is reached through the rate
 limit as well, so the tracker survives it. ``control.get("GT", preset="paper")`` is the
@@ -53,10 +53,10 @@ import time
 
 import numpy as np
 
-from ..optimize import CORNERS
-from ..types import Command, Frame, exposure_amount_us
-from ._options import check_bool, check_instance, check_int, check_number
-from .base import ControllerBase, StepRecord
+from ...optimize import CORNERS
+from ...types import Command, Frame, exposure_amount_us
+from .._options import check_bool, check_instance, check_int, check_number
+from ..base import ControllerBase, StepRecord
 from .blur import MotionBlur
 from .calibration import OnlineCalibration
 from .guards import ClipGuard, white_fraction
@@ -113,7 +113,7 @@ class GTController(ControllerBase):
         GT; the T controller uses EWG).
     sensor, snr, snr_level, kappa, snr_ref
         The noise-aware metric's options (NEWG's SNR term, SPEC 1; accepted values:
-        :class:`~gcac.control.objective.RenderedMetric`).
+        :class:`~gcac.control.gt.objective.RenderedMetric`).
     synth_max_side : int
         Longer side of the seed the candidates are rendered from, pixels (>= 8).
     hyper : HyperParams, optional
@@ -134,12 +134,12 @@ class GTController(ControllerBase):
     refit_tol : float
         Prediction residual that fails a check: the response curve's exponent error the
         real frame implies, dimensionless in (0, 1]
-        (:class:`~gcac.control.monitor.PredictionMonitor`).
+        (:class:`~gcac.control.gt.monitor.PredictionMonitor`).
     refit_after : int
         Consecutive failed checks (>= 1) that trigger recalibration.
     clipped_fraction : float
         Fraction (0, 1] of black or white pixels that makes a frame clipped
-        (:class:`~gcac.control.guards.ClipGuard`).
+        (:class:`~gcac.control.gt.guards.ClipGuard`).
     clipped_factor : float
         Exposure-amount step of a clipped frame (> 1).
     white_guard : float
@@ -148,14 +148,14 @@ class GTController(ControllerBase):
     hysteresis : float
         Keep the current settings unless the decision's predicted metric beats the
         current frame's by this fraction of the decision's value spread, in [0, 1)
-        (:class:`~gcac.control.hold.HoldRule`). Default 0: with the event trigger the
+        (:class:`~gcac.control.gt.hold.HoldRule`). Default 0: with the event trigger the
         decision no longer wanders from frame to frame, and on noise seeds 0-1 the margin
         of 0.2 (the default before) cost failures (bench/results/stable_gt.md); it kept
         the gain lower in bright light, though (GT now walks NEWG's ridge to 9 dB in the
         1000-lux office).
     saturation_cap, black_cap : float or None
         Largest predicted fraction (0, 1] of saturated (black) pixels a brightening
-        (darkening) decision may reach (:class:`~gcac.control.clip_cap.ClipCap`). Default
+        (darkening) decision may reach (:class:`~gcac.control.gt.clip_cap.ClipCap`). Default
         0.3 / 0.1, chosen on noise seeds 0-1 and measured on 2-4
         (bench/results/clip_cap.md); ``saturation_cap=None, black_cap=None`` is the
         paper's GT (and this package's before issue 13).
@@ -164,19 +164,19 @@ class GTController(ControllerBase):
         lifted towards the amount where no more than that is predicted black (at most one
         stop a decision, never past ``saturation_cap``, not when no amount lifts them),
         whatever NEWG decides: the synthesis cannot see into crushed shadows
-        (:class:`~gcac.control.clip_cap.ClipCap`). Default on: on
+        (:class:`~gcac.control.gt.clip_cap.ClipCap`). Default on: on
         noise seeds 0-1 it changed only the night scene (inliers +7 %, no failure more);
         on seeds 2-6 the same (inliers 446 -> 475, AE 587; failures +0.4 +- 0.7 per run,
         motion-error ones at ~480 inliers) (bench/results/stable_gt.md).
     reoptimize : {"event", "always"}
         ``"event"``: a decision frame optimises only when the scene changed
-        (:class:`~gcac.control.trigger.ChangeTrigger`); ``"always"``: every one (the paper).
+        (:class:`~gcac.control.gt.trigger.ChangeTrigger`); ``"always"``: every one (the paper).
     light_tol_stops, metric_tol, max_interval
         The trigger's events: a light change in stops, a metric fall as a fraction of the
         last decision's spread, decision frames between optimisations at most.
     max_stops_per_step : float or None
         Largest exposure-amount step between a frame and the next command, stops
-        (:class:`~gcac.control.rate_limit.RateLimit`; None: decisions apply at once).
+        (:class:`~gcac.control.gt.rate_limit.RateLimit`; None: decisions apply at once).
         Default 0.05: 0.15 is the largest step after which the bench's KLT tracker keeps
         >= 95 % of its tracks (bench/results/tracker_tolerance.md) and the loss is convex
         in the step, so smaller steps cost less; 0.05 against 0.1 / 0.15 was chosen on
@@ -191,7 +191,7 @@ class GTController(ControllerBase):
     motion_blur : bool
         Render every candidate with the motion blur of its exposure time (the image
         motion from ``frame.meta``'s IMU rate or from consecutive frames;
-        :class:`~gcac.control.blur.MotionBlur`); False: brightness only (the paper).
+        :class:`~gcac.control.gt.blur.MotionBlur`); False: brightness only (the paper).
     jump_stops : float
         A measured light change of at least this many stops is compensated at once (the
         trackers lost that step anyway); smaller ones are followed at the rate limit.
@@ -203,7 +203,7 @@ class GTController(ControllerBase):
         anchors give the GP the landscape's shape. The search space projects them
         (T onto its gain line).
     calibration : {"adaptive", "bounds"}
-        Online fit frames (:class:`~gcac.control.calibration.OnlineCalibration`):
+        Online fit frames (:class:`~gcac.control.gt.calibration.OnlineCalibration`):
         ``"adaptive"`` pairs the current frame with one two stops toward mid-grey;
         ``"bounds"`` is the paper's pair at the exposure bounds.
     online_model : {"gamma", "gamma_black"}
@@ -221,12 +221,12 @@ class GTController(ControllerBase):
         sunrise 75 -> 76, AE 64) but the same longer tracks (38 -> 73, 20 -> 22)
         (bench/results/stable_gt.md).
     threads : int
-        Threads of one evaluation (>= 1; :class:`~gcac.control.objective.RenderedMetric`):
+        Threads of one evaluation (>= 1; :class:`~gcac.control.gt.objective.RenderedMetric`):
         2 uses a second core for the local entropy (same decisions,
         bench/results/control.md); default 1, the core beside SLAM left free.
     unknown_pixels : {"saturated", "excluded"}
         How a darker candidate scores the seed's saturated pixels, which it cannot know
-        (:class:`~gcac.control.objective.RenderedMetric`): as flat saturated patches
+        (:class:`~gcac.control.gt.objective.RenderedMetric`): as flat saturated patches
         (the paper's rule, the default), or left out with their neighbourhoods. On noise
         seeds 0-1 the two gave the same saturation and failures
         (bench/results/unknown_pixels.md): the rule is not what keeps GT brighter than AE.
@@ -260,9 +260,9 @@ class GTController(ControllerBase):
                  online_model: str = "gamma", probe_stops: float = 1.0,
                  cap_probe: bool = True, threads: int = 1,
                  unknown_pixels: str = "saturated", **kwargs):
-        from .. import acquisition as acquisitions
-        from ..gp import HyperParams, load_hyperparams
-        from ..response import ResponseCurve
+        from ... import acquisition as acquisitions
+        from ...gp import HyperParams, load_hyperparams
+        from ...response import ResponseCurve
         self.initial_curve = check_instance("curve", curve, ResponseCurve,
                                             "a gcac.response.ResponseCurve")
         self.objective = RenderedMetric(metric, sensor=sensor, snr=snr, snr_level=snr_level,
@@ -330,7 +330,7 @@ class GTController(ControllerBase):
 
     # -- one decision --------------------------------------------------------------------
     def _decide(self, frame: Frame, image, record: StepRecord) -> Command | None:
-        from ..synthesis import prepare_seed
+        from ...synthesis import prepare_seed
         bits = frame.bits if image.dtype.itemsize == 2 else None
         if self.curve is None:
             return self._calibrate(frame, image, bits, record)
@@ -424,8 +424,8 @@ class GTController(ControllerBase):
 
     def _optimize(self, frame: Frame, image, bits, record: StepRecord, *, seed=None,
                   prep_s: float = 0.0) -> Command:
-        from ..optimize import maximize
-        from ..synthesis import prepare_seed
+        from ...optimize import maximize
+        from ...synthesis import prepare_seed
         t_start = time.perf_counter() - prep_s
         if seed is None:
             seed = prepare_seed(image, self.curve, bits=bits, max_side=self.synth_max_side)

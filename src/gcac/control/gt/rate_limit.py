@@ -14,7 +14,7 @@ log-linearly in exposure and gain. Two cases jump at once:
 - the frame is **clipped** (the clip guard acts: nothing to track anyway), and the first
   decision after clipped frames (``jump=True``);
 - the **scene's light** jumped by at least ``jump_stops``
-  (:func:`~gcac.control.light_change.light_change_stops`): a step the trackers do not
+  (:func:`~gcac.control.gt.light_change.light_change_stops`): a step the trackers do not
   survive (at 0.5 stop the median KLT track survival is 0.6-0.7) has already happened, and
   the opposite step of the exposure amount gives back the brightness they saw before --
   so up to the measured light change, in the compensating direction, passes at once
@@ -28,8 +28,8 @@ from __future__ import annotations
 
 import math
 
-from ..types import Command, exposure_amount_us
-from ._options import check_number
+from ...types import Command, exposure_amount_us
+from .._options import check_number
 
 __all__ = ["RateLimit", "amount_step_stops"]
 

@@ -5,7 +5,7 @@ wander on noise, and every wander is a brightness change the tracker has to abso
 NightHawk (2025) the controller re-optimises on *events* only:
 
 - **light**: the scene's light moved by more than ``light_tol_stops`` since the frame the
-  last decision was made from (:func:`~gcac.control.light_change.light_change_stops`:
+  last decision was made from (:func:`~gcac.control.gt.light_change.light_change_stops`:
   matched quantiles, linearised, so the controller's own exposure steps do not count);
 - **metric**: at the decided settings, the metric of the current frame fell by more than
   ``metric_tol`` of the last decision's value spread below the first frame there (the view
@@ -18,8 +18,8 @@ NightHawk (2025) the controller re-optimises on *events* only:
 """
 from __future__ import annotations
 
-from ..types import exposure_amount_us
-from ._options import check_choice, check_int, check_number
+from ...types import exposure_amount_us
+from .._options import check_choice, check_int, check_number
 from .light_change import light_change_stops
 
 __all__ = ["ChangeTrigger", "REOPTIMIZE"]

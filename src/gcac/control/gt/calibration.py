@@ -17,10 +17,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .._image import downsample, to_float, to_gray
-from ..response.online import MODELS
-from ..types import Command, exposure_amount_us
-from ._options import check_choice, check_number
+from ..._image import downsample, to_float, to_gray
+from ...response.online import MODELS
+from ...types import Command, exposure_amount_us
+from .._options import check_choice, check_number
 
 __all__ = ["OnlineCalibration", "CalibrationStep", "CALIBRATIONS", "ONLINE_MODELS"]
 
@@ -138,7 +138,7 @@ class OnlineCalibration:
             A brightening probe may go no further: ``frame``, on the way, is the probe when
             its exposure amount is at least :data:`MIN_PROBE_STOPS` above the first frame's.
         """
-        from ..response import ResponseCurve, fit_online
+        from ...response import ResponseCurve, fit_online
         if not self._targets:
             self._targets = self.targets(frame, image, bits, bounds)
         want = self._targets[len(self._frames)]
