@@ -1,44 +1,156 @@
-"""Assemble BENCHMARKS.md from the per-topic results in bench/results/*.md.
+"""Assemble BENCHMARKS.md from the results in bench/results/*.md, one section per question.
 
-Each bench script writes its own bench/results/<topic>.md (tables, the machine it ran on,
-the command that reproduces it); this script only concatenates them, in a fixed order,
-under a short index, so BENCHMARKS.md never holds a number no script produced.
+Each bench script writes its own bench/results/<topic>.md (the question, the command, the
+machine, the tables, the verdict); this script only copies the parts :data:`SECTIONS` names,
+in its order, under the question they answer, so BENCHMARKS.md never holds a number no
+script produced. A results file not in the registry stays out of BENCHMARKS.md (decision
+records link such files directly).
 
-    python bench/collect.py
+    python bench/collect.py            # writes BENCHMARKS.md
+    python bench/collect.py --check    # exit 1 if BENCHMARKS.md is not what it would write
+
+To add a section, add one line to :data:`SECTIONS`:
+``Section("The question a user asks?", "results_stem")`` takes the whole file;
+``parts=("", "Some heading")`` takes the text before the file's first ``## `` heading
+(``""``) and the named ``## `` sections; ``note`` is a line of markdown put under the
+question (e.g. the ``gcac`` command that reproduces a file a removed script wrote).
 """
 from __future__ import annotations
 
+import argparse
+import re
+import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "bench" / "results"
-ORDER = ("summary", "metrics", "synthesis", "optimizer", "optimizer_design", "camera", "control",
-         "profile_after_session6", "profile_before_session6", "profile_light", "profile_after", "profile_after_2threads",
-         "profile_before", "profile_nonumba_after",
-         "profile_nonumba_before", "fast_decision_check",
-         "seed_size", "seed_size_light", "held_frames_session6", "held_frames", "install",
-         "controllers", "stable_gt", "oracle", "unknown_pixels", "held_frame_metric", "tracker_tolerance", "seeds", "real_scenes", "gt_diagnosis",
-         "clip_cap", "guards", "restructure", "restructure_session5", "restructure_session6",
-         "parallel", "parallel_3repeats", "parallel_load2", "parallel_busy", "lux_table",
-         "fidelity", "tracking", "soak",
-         "soak_rates")
+OUT = ROOT / "BENCHMARKS.md"
+
+SCENES11 = "corridor office sunset tunnel hall sunrise cloud lights entrance dusk night"
 
 
-def main() -> None:
-    files = {p.stem: p for p in RESULTS.glob("*.md")}
-    names = [n for n in ORDER if n in files] + sorted(set(files) - set(ORDER))
-    parts = ["# gcac benchmarks\n",
-             "Every section below is written by a script in `bench/` (named in the section, with "
-             "the command that reproduces it and the machine it ran on) and collected here by "
-             "`python bench/collect.py`. Timings are medians of repeated runs; ratios compare "
-             "against a reference measured in the same run.\n",
-             "Sections: " + ", ".join(f"[{n}](#{n})" for n in names) + "\n"]
+@dataclass(frozen=True)
+class Section:
+    """One question of BENCHMARKS.md and the results file (``bench/results/<stem>.md``)
+    that answers it; ``parts``: the file's ``## `` sections to copy (``""`` = the text
+    before the first one; empty = the whole file); ``note``: markdown under the title."""
+
+    question: str
+    stem: str
+    parts: tuple = ()
+    note: str = ""
+
+
+#: The registry: question -> results file, in the order BENCHMARKS.md shows them.
+SECTIONS = (
+    Section("How fast is one GT decision?", "control", ("",),
+            note="Where the time goes, piece by piece: the same file; stage by stage: "
+                 "[bench/results/profile.md](bench/results/profile.md) "
+                 "(`python bench/profile_decision.py`)."),
+    Section("How fast is the default install, with and without numba?", "install"),
+    Section("How good is the synthesis on real bracketed stacks?", "synthesis",
+            ("", "memorial (8-bit film scans, 16 exposures 1/1024..32 s, factor 2)",
+             "borealhdr (12-bit, walking camera, 60 frames, its own pcalib)")),
+    Section("How good is the optimizer on the authors' real grids?", "optimizer",
+            ("", "Quality on the authors' real grids")),
+    Section("How good is the optimizer as GT runs it (its seed points)?", "optimizer_design"),
+    Section("How do the controllers compare on the bench (held-out seeds)?", "stable_gt",
+            ("Verdict, 320x240 (held-out seeds)", "Verdict, 640x480 (held-out seeds)"),
+            note="Machine: AMD EPYC, 2 cores, Python 3.11.7, OpenCV 5.1.0. 11 scenes, 200 "
+                 "frames a run, noise seeds 2-6 (no default was chosen on them). Reproduce "
+                 "(the same numbers, per scene and paired against AE): `gcac bench --size "
+                 "320 240 --frames 200 --seeds 2 3 4 5 6 --controllers GT GT:preset=paper "
+                 f"AE --scenes {SCENES11}` (and `--size 640 480`). Every run and option set: "
+                 "[bench/results/stable_gt.md](bench/results/stable_gt.md)."),
+    Section("What would the best possible exposure give the trackers (the oracle)?", "oracle"),
+    Section("Is it reliable over long runs?", "soak", ("",),
+            note="Property-based tests of every public entry point (examples run, calls per "
+                 "function, each a finite result or a ValueError): the same file; faults "
+                 "(dropped, late, lost frames, light x1000, stalls): "
+                 "[docs/failure_behaviour.md](docs/failure_behaviour.md)."),
+    Section("What does a full decision cost against the other steps of a long run?",
+            "soak_rates", ("",)),
+    Section("How much faster is the bench on two workers?", "parallel"),
+)
+
+
+def _parts(text: str) -> dict:
+    """The file's title (its first ``# `` line), the text before its first ``## `` heading
+    (key ``""``) and each ``## `` section's body by heading."""
+    lines = text.strip().splitlines()
+    title = lines[0][2:].strip() if lines and lines[0].startswith("# ") else ""
+    body = lines[1:] if title else lines
+    out, key = {"": []}, ""
+    for line in body:
+        if line.startswith("## "):
+            key = line[3:].strip()
+            out[key] = []
+        else:
+            out[key].append(line)
+    return {"title": title, **{k: "\n".join(v).strip() for k, v in out.items()}}
+
+
+_RELATIVE = re.compile(r"\]\((?!https?:|/|#|bench/|docs/|\.\./)([^)]+)\)")
+
+
+def _demote(text: str) -> str:
+    """Headings one level down (a file's ``### `` becomes ``#### ``), and links relative to
+    bench/results/ made relative to the project root, where BENCHMARKS.md is."""
+    return "\n".join("#" + line if line.startswith("#") else _RELATIVE.sub(
+        r"](bench/results/\1)", line) for line in text.splitlines())
+
+
+def section(entry: Section) -> str:
+    """The markdown of one question: ``## question``, the note, the file's parts."""
+    path = RESULTS / f"{entry.stem}.md"
+    if not path.exists():
+        raise SystemExit(f"collect.py: {path.relative_to(ROOT)} (for {entry.question!r}) "
+                         "does not exist")
+    parts = _parts(path.read_text())
+    names = entry.parts or tuple(k for k in parts if k != "title")
+    missing = [n for n in names if n not in parts]
+    if missing:
+        raise SystemExit(f"collect.py: {path.name} has no section {missing[0]!r}; it has "
+                         + ", ".join(repr(k) for k in parts if k not in ("", "title")))
+    out = [f'<a id="{entry.stem}"></a>', f"## {entry.question}", "",
+           f"*{parts['title']}* ([bench/results/{path.name}](bench/results/{path.name}))", ""]
+    if entry.note:
+        out += [entry.note, ""]
     for name in names:
-        text = files[name].read_text().strip()
-        parts.append(f'<a id="{name}"></a>\n\n{text}\n')
-    (ROOT / "BENCHMARKS.md").write_text("\n".join(parts))
-    print(f"wrote BENCHMARKS.md from {len(names)} sections: {', '.join(names)}")
+        if name:
+            out += [f"### {name}", ""]
+        if parts[name]:
+            out += [_demote(parts[name]), ""]
+    return "\n".join(out)
+
+
+def render() -> str:
+    index = "\n".join(f"- [{s.question}](#{s.stem})" for s in SECTIONS)
+    head = ("# gcac benchmarks\n\n"
+            "Curated results, one section per question a user asks. Each section is copied "
+            "from a results file in `bench/results/` that a script (or a `gcac` command) "
+            "wrote, with the command that reproduces it and the machine it ran on; "
+            "`python bench/collect.py` regenerates this file. Timings are medians; ratios "
+            "compare against a reference measured in the same run. Why each default is "
+            "what it is: [docs/decisions/](docs/decisions/README.md).\n\n" + index + "\n")
+    return "\n".join([head] + [section(s) for s in SECTIONS]).rstrip() + "\n"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--check", action="store_true",
+                    help="exit 1 if BENCHMARKS.md differs from what would be written")
+    args = ap.parse_args(argv)
+    text = render()
+    if args.check:
+        same = OUT.exists() and OUT.read_text() == text
+        print("BENCHMARKS.md is " + ("up to date" if same else "stale: run bench/collect.py"))
+        return 0 if same else 1
+    OUT.write_text(text)
+    print(f"wrote BENCHMARKS.md: {len(SECTIONS)} sections, {text.count(chr(10))} lines")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

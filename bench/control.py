@@ -11,7 +11,7 @@ The controller gets a linear response (``curve=ResponseCurve.linear()``: no onli
 calibration to time) and ``settle_frames=0``; the same frame is fed again and again, so
 every step is a decision warm-started from the previous one (each frame gets a new
 stamp, 33 ms apart, so the motion estimate correlates consecutive frames as it does on a
-camera; before issue 16 the stamps were equal and it did not run). Times come from the
+camera). Times come from the
 controller's own ``StepRecord`` (synthesis incl. seed preparation, metric, GP, total).
 
 Variants, each in its own subprocess, one thread (``cv2.setNumThreads(1)``,
@@ -387,7 +387,7 @@ def render(args, res) -> str:
     med_two = statistics.median(two["rounds"])
     light = res["light"]
     med_light = statistics.median(light["rounds"])
-    out += ["", f"Target (issue 16): one GT decision <= 1.5 ms median on one thread, and >= 60x "
+    out += ["", f"Target: one GT decision <= 1.5 ms median on one thread, and >= 60x "
             f"the straightforward version in the same run. numba, one thread: "
             f"{num['total_ms']:.2f} ms in the best round "
             f"({'met' if num['total_ms'] <= 1.5 else 'MISSED'}), {med_num:.2f} ms as the median "

@@ -99,7 +99,7 @@ although 10 scored as well or better here -- it matches the best mean fraction w
 4000 features (0.905 vs 0.889 at kappa 5, same minimum 0.63) and is neutral with 1000
 (0.766 vs 0.767) -- because this tracker-fidelity run alone is one measure on one
 simulated sensor; the change waits for the full tracking bench over several noise seeds
-(the stable-GT issue, 13, chooses every default that way). kappa 20 scores the same with 4000 features and better with 1000
+(the stable-GT bench chooses every default that way). kappa 20 scores the same with 4000 features and better with 1000
 (0.811), but the 1000-feature score is the flawed one (above), and at 20 NEWG starts to
 give back its preference for low gain, the paper's point (bench/results/lux_table.md,
 kappa table: 17.0 ms / 2 dB instead of 19.0 / 1 at 100 lux); kappa 10 keeps all of it.

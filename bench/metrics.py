@@ -358,7 +358,7 @@ def render(args, source, rows, piece_rows, agree, ent_err, peaks, snr_rows, snr_
     out += ["", "Reference: SPEC 1 NEWG written plainly with `skimage.filters.rank.entropy` "
             "(5x5, 32 bins) and `skimage.filters.sobel`, float64, `scipy.stats.norm.pdf`; "
             "the 640x480 reference includes the same area downsampling to 320.", "",
-            "Targets (issue 2): NEWG at 160x120 <= 0.25 ms and >= 20x faster than the "
+            "Targets: NEWG at 160x120 <= 0.25 ms and >= 20x faster than the "
             "reference.", "",
             "## SNR estimate at 640x480 (uint8)", "",
             "| call | ms |", "|---|---:|"]

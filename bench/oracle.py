@@ -2,7 +2,7 @@
 
     nice -n 5 python bench/oracle.py --seeds 2 3 --size 320 240 --workers 2
 
-An upper bound for issue 13's targets, measured, not assumed. For every scene and noise
+An upper bound for the targets GT is measured against, measured, not assumed. For every scene and noise
 seed the simulated camera is run at each setting of a grid held constant for the whole run
 (``fixed``: exposure amounts 1 ms x 2^(j/2) up to the paper box's 20 ms x 12 dB, each spent
 exposure-first as AE does and, where it differs, gain-first with the shortest exposure).
@@ -18,7 +18,7 @@ consecutive frames ``(k-1, k)``:
   error > 5 px) at every grid setting.
 
 Reported per scene (mean over seeds, min-max): AE's, GT's and the oracle's mean inliers and
-failures, the oracle / AE inlier ratio (issue 13 asks GT >= 1.2x AE on the light-change
+failures, the oracle / AE inlier ratio (the target asks GT >= 1.2x AE on the light-change
 scenes: a ratio below 1.2 says no controller can), the best *constant* setting's inliers, and
 where the trackers' preference lies: the saturated fraction (>= 250/255) and the mean
 intensity of the oracle's frames against GT's and AE's (median over pairs), and how many
@@ -204,7 +204,7 @@ def to_markdown(summary: dict, meta: dict) -> str:
 
 
 def against_targets(summary: dict) -> list:
-    """Markdown lines: issue 13's inlier and saturation targets against the bound."""
+    """Markdown lines: the inlier and saturation targets against the bound."""
     mean = lambda per, k: float(np.mean([d[k] for d in per]))  # noqa: E731
     light = [s for s in summary if s in LIGHT_CHANGES]
     reach = [s for s in light
@@ -218,7 +218,7 @@ def against_targets(summary: dict) -> list:
     win = [s for s in summary if s in WINDOW_SUN]
     over = [f"{s} {100 * (mean(summary[s], 'oracle_saturated') - mean(summary[s], 'AE_saturated')):+.1f}"
             for s in win]
-    out = ["Against issue 13's targets:", "",
+    out = ["Against the targets:", "",
            f"- *ORB inliers >= 1.2x AE on the light-change scenes*: the best setting of every "
            f"pair reaches it on {len(reach)} of {len(light)} ({', '.join(reach) or 'none'}); "
            f"on the others no setting of the grid does ({', '.join(short) or 'none'}; "

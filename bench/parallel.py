@@ -149,7 +149,7 @@ def main(argv=None) -> int:
         "", "| run | median wall s | runs (s) |", "|---|---:|---|",
         f"| `--workers 1` (in-process, one core) | {m1:.1f} | "
         f"{', '.join(f'{x:.1f}' for x in t1)} |",
-        f"| in-process, OpenCV at {default_threads} threads (the old `--workers 1`) | "
+        f"| in-process, OpenCV at {default_threads} threads (`--workers 1` with OpenCV's own threads) | "
         f"{m1t:.1f} | {', '.join(f'{x:.1f}' for x in t1_thr)} |",
         f"| `--workers 2`, Ray started by the run (what the command costs) | {m2c:.1f} | "
         f"{', '.join(f'{x:.1f}' for x in t2_cold)} |",
@@ -157,7 +157,7 @@ def main(argv=None) -> int:
         "", "| figure | value |", "|---|---:|",
         f"| speed-up over `--workers 1`, Ray already running (median of per-repeat ratios) | "
         f"**{statistics.median(sp):.2f}x** (runs {', '.join(f'{x:.2f}' for x in sp)}) |",
-        f"| speed-up over the threaded in-process run (the old `--workers 1`), Ray running | "
+        f"| speed-up over the threaded in-process run (OpenCV's own threads), Ray running | "
         f"{statistics.median(spt):.2f}x (runs {', '.join(f'{x:.2f}' for x in spt)}) |",
         f"| speed-up over `--workers 1`, Ray start-up included | {statistics.median(spc):.2f}x "
         f"(runs {', '.join(f'{x:.2f}' for x in spc)}) |",

@@ -311,11 +311,11 @@ def _report(result: dict, args, command: str) -> str:
     if heap:
         lines.append(f"| Python heap after warm-up -> end (tracemalloc) | {heap[0]:.2f} -> "
                      f"{heap[-1]:.2f} MB (max {max(heap):.2f}) |")
-    lines += ["", "What the controller did (step notes, first word):", "",
+    lines += ["", "## What the controller did", "", "Step notes, first word:", "",
               "| note | steps |", "|---|---:|"]
     for k, v in sorted(result["notes"].items(), key=lambda kv: -kv[1]):
         lines.append(f"| {k} | {v:,} |")
-    lines += ["", f"Per window of {args.window} decisions (every "
+    lines += ["", "## Per window", "", f"Per window of {args.window} decisions (every "
               f"{max(1, len(rows) // 20)}th row shown):", "",
               "| decisions | wall s | decisions/s | RSS MB | heap MB | sim time s | lux |",
               "|---:|---:|---:|---:|---:|---:|---:|"]
