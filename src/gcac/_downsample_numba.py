@@ -2,9 +2,8 @@
 
 ``cv2.resize(..., INTER_AREA)`` of a uint8 image by an integer factor is the mean of each
 ``f x f`` block rounded half to even; OpenCV has a SIMD path for ``f = 2`` only, and the
-generic one took 134 us for 640x480 -> 160x120 (GT's seed, every frame) against 18 us
-here, the same values (bench/results/profile_after.md; tests/test_fast_decision.py checks
-equality with OpenCV). Loaded lazily by :func:`gcac._accel.kernels`.
+generic one takes 134 us for 640x480 -> 160x120 (GT's seed, every frame) against 18 us
+here, the same values (tests/test_fast_decision.py checks equality with OpenCV). Loaded lazily by :func:`gcac._accel.kernels`.
 """
 from __future__ import annotations
 

@@ -37,8 +37,7 @@ __all__ = ["maximize", "OptimizeResult", "Skipped", "grid_candidates", "ACQUISIT
 ACQUISITIONS = tuple(ACQUISITION_METHODS)
 
 #: The four corners of the unit square, an initial design to add to the seeds (4 of the
-#: 15 evaluations; GT uses the first three). Chosen among four designs on the authors'
-#: grids: bench/results/optimizer_design.md.
+#: 15 evaluations; GT uses the first three). Why: docs/decisions/003-anchors.md.
 CORNERS = ((0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0))
 _STOP = ("var_tol", "budget", "candidates_exhausted", "all_failed")
 

@@ -94,8 +94,8 @@ class SimulatedCamera(CameraBase):
     shot_noise : {"gaussian", "poisson"}
         Noise model (module docstring).
     noise_backend : {"opencv", "numpy"}
-        Where the N(0, 1) draws come from: ``cv2.randn`` (default; 3x faster than numpy's
-        float32 ziggurat on the reference machine, bench/camera.py), reseeded every frame
+        Where the N(0, 1) draws come from: ``cv2.randn`` (default; ~4x faster than numpy's
+        float32 ziggurat, why: docs/decisions/021-noise-backend.md), reseeded every frame
         from the camera's own ``numpy.random.Generator`` so frames are deterministic under
         ``seed`` (this resets OpenCV's per-thread global RNG); or
         ``Generator.standard_normal(out=...)``.

@@ -53,7 +53,7 @@ VARIANTS = (("GT", {}), ("GT", {"preset": "paper"}), ("T", {}), ("AE", {}),
             ("shim2014", {}), ("zhang2017", {}), ("fixed", {}))
 #: The scenes whose light changes during the run.
 LIGHT_CHANGES = ("corridor", "sunset", "tunnel", "cloud", "lights", "entrance", "dusk")
-#: The scenes with a window or the sun in view (issue 13's saturation target).
+#: The scenes with a window or the sun in view (where the bench compares saturation).
 WINDOW_SUN = ("office", "sunset", "sunrise", "entrance")
 
 _PAPER_BOX = (1_000.0, 20_000.0, 0.0, 12.0)

@@ -3,12 +3,11 @@
 One call replaces the ~15 NumPy calls of :meth:`gcac.gp.GaussianProcess.add` (new
 Cholesky row, ``L^-1`` row, the candidates' row of ``L^-1 K(X, C)`` and the rank-one
 updates of their variance and mean) and the scores + mask + arg-max of an acquisition
-step: 53 us -> a few us per point at 507 candidates, where NumPy's per-call overhead was
-the cost (bench/results/profile_before.md). Same algebra and order of operations as the
+step: a few us per point at 507 candidates against ~53 us for the NumPy calls, whose
+per-call overhead is the cost (``python bench/profile_decision.py``). Same algebra and order of operations as the
 NumPy code in :mod:`gcac.gp.model`, in float64; the results differ by round-off only
 (NumPy's BLAS sums in another order: ~1e-12 relative, ~1e-9 where a pivot is floored),
-tested in tests/test_fast_decision.py; on the authors' grids 4055 of 4056 decisions are the
-same (bench/results/fast_decision_check.md). Loaded lazily by
+tested in tests/test_fast_decision.py. Loaded lazily by
 :func:`gcac._accel.kernels`; without numba the NumPy code runs.
 """
 from __future__ import annotations

@@ -8,7 +8,7 @@ does, on the same buffers: the values are bit-identical to rendering with
 :meth:`~gcac.synthesis.Seed.render` and scoring with
 :func:`~gcac.metrics.newg.newg_prepared` (tests/test_fast_decision.py), without the
 ~40 us of Python and NumPy calls between them per evaluation
-(bench/results/profile_before.md). ``np.interp`` is reproduced operation for operation
+(``python bench/profile_decision.py``). ``np.interp`` is reproduced operation for operation
 (binary search, ``slope * (x - x_j) + y_j``), so the table is the same to the bit.
 """
 from __future__ import annotations

@@ -77,7 +77,7 @@ class MotionBlur:
 
     # The correlation of a frame pair runs when the rate is read (a decision renders its
     # candidates): the frames GT holds on pay nothing for it (0.25 ms at 160x120,
-    # bench/results/profile_after.md). The pairs since the last read are kept (up to
+    # bench/results/control.md). The pairs since the last read are kept (up to
     # _PENDING) and correlated newest first until one has a reliable peak: the estimate
     # of the most recent reliable pair, as when every pair was correlated at once.
     @property

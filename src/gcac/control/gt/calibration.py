@@ -54,7 +54,8 @@ class OnlineCalibration:
         Curve model of :func:`gcac.response.fit_online`.
     probe_stops : float
         How far the adaptive probe frame is from the current one, stops in [0.25, 4]
-        (default 1: at GT's 0.05 stop per frame the approach takes ~20 frames; it was 2).
+        (at GT's 0.05 stop per frame a 1-stop approach takes ~20 frames;
+        why 1: docs/decisions/006-calibration-probe.md).
 
     Raises
     ------

@@ -1,16 +1,15 @@
 """``ClipCap``: a decision may not push the image into the clip guard's territory.
 
-Diagnosed on the real-map scenes (bench/results/gt_diagnosis.md):
+Without it GT limit-cycles on the white side and dives into black frames on the dark side
+(why the caps and their defaults: docs/decisions/015-clip-cap.md):
 
-- **white side** (sunrise, lights, dusk): GT limit-cycles. The clip guard halves the
-  exposure amount of a frame with more than ``white_guard`` of its pixels saturated; from
-  the darker frame the optimizer, which sees the saturated area only through NEWG, chooses
-  1-2 stops brighter again and the next frame trips the guard. Every swing is a brightness
-  jump the tracker must survive (20-27 moves of >= 1 stop in 200 frames, AE none).
-- **black side** (night): NEWG of an all-black image is 0 (no gradient, no penalty), while
-  a night frame with weak gradients, flat sky and saturated lamps scores below 0, so GT
-  darkens 4 stops to the 1 ms floor and stays there (mean intensity 0.02, 98 % of the
-  frames; from a black seed every render is black and nothing brings it back).
+- **white side**: the clip guard halves the exposure amount of a frame with more than
+  ``white_guard`` of its pixels saturated; from the darker frame the optimizer, which sees
+  the saturated area only through NEWG, chooses 1-2 stops brighter again and the next
+  frame trips the guard. Every swing is a brightness jump the tracker must survive.
+- **black side**: NEWG of an all-black image is 0 (no gradient, no penalty), while a dim
+  frame with weak gradients, flat sky and saturated lamps scores below 0, so the optimum
+  is black; from a black seed every render is black and nothing brings it back.
 
 Both sides are predicted from the seed pixel by pixel with the synthesis' own model: a
 pixel of linear exposure ``L`` saturates at ratio ``r`` when ``r L`` reaches the saturated
@@ -21,13 +20,12 @@ predicted black, is moved back to that ratio (the search space splits the amount
 never move a decision further than the current frame: pushing a frame that is already too
 clipped back into range is the guard's job, and the black lift's.
 
-**Black lift** (``black_lift``; issue 13, bench/results/oracle.md): on a decision frame, a
-frame that already has more than ``black_cap`` of its pixels black is lifted towards the
+**Black lift** (``black_lift``; why: docs/decisions/016-black-lift.md): on a decision frame,
+a frame that already has more than ``black_cap`` of its pixels black is lifted towards the
 ratio at which no more than that is predicted black, even when the decision would keep or
 darken it. The synthesis cannot see into crushed shadows any more than into clipped
 highlights (a code-0 pixel renders 0 at every ratio), so from such a seed brighter
-candidates look no better than they are and NEWG stays in the dark (night: 18 % of the
-pixels black, NEWG asks for 3 stops darker, the trackers' best frame is 3 stops brighter).
+candidates look no better than they are and NEWG stays in the dark.
 The lift is at most one stop a decision (the next decision sees the brighter frame; the
 white guard's halving is its mirror) and never past the saturation cap's ratio; there is
 no lift without a saturation cap, nor when the pixels that must leave black have linear

@@ -38,7 +38,7 @@ limit as well, so the tracker survives it. ``control.get("GT", preset="paper")``
 controller as published (:data:`PRESETS`).
 
 Every option is checked when the controller is built (ValueError naming it). Why each
-default is what it is: BENCHMARKS.md (bench/results/controllers.md, optimizer.md).
+default is what it is: the decision records in docs/decisions/ (each option names its own).
 
 Where new rules go: a rule that decides *whether* to re-optimise (an event trigger) is a
 piece beside the monitor, asked before step 5; one that shapes the command (smoothing,
@@ -70,21 +70,13 @@ from .trigger import ChangeTrigger
 
 __all__ = ["GTController", "quantile_residual", "PRESETS"]
 
-#: Named option sets for :func:`gcac.control.get` (``preset=``): ``"paper"`` is Kim et al.'s
-#: GT as published (SPEC 1-4): re-optimised every decision frame with the max-variance
-#: acquisition from the current frame and the warm start alone, calibrated at the exposure
-#: bounds, applied at once, no hold margin, no clip caps. The clip guard stays (without it a
-#: black frame has nothing to optimise over; SPEC 4's safe fallback). ``"light"`` is GT for a
-#: slow CPU: the seed at 80 px instead of SPEC's 160 and 10 evaluations instead of 15 (the
-#: current frame, the previous decision and three anchors are five of them, so five
-#: acquisitions against the default's ten), about 0.3x the decision time (1.4 ms against
-#: 4.7 at 640x480, one thread, medians of rounds on the project's machine), at a measured
-#: cost: its decisions differ from the default's more than two consecutive frames' do, and
-#: on held-out noise seeds its KLT tracks were 4 frames shorter at 320x240 (failures 7.4
-#: against 6.4 per seed, within the noise) and, at 640x480, it failed 9 times on the office
-#: scene where the default never did (37.6 against 33.4 per seed in all); its brightness
-#: moves more from frame to frame on the night and cloud scenes
-#: (bench/results/stable_gt.md, seed_size_light.md, control.md).
+#: Named option sets for :func:`gcac.control.get` (``preset=``). ``"paper"`` is Kim et al.'s GT
+#: as published (SPEC 1-4): every decision frame optimised with the max-variance acquisition
+#: from the current frame and the warm start alone, calibrated at the exposure bounds,
+#: decisions applied at once, no clip caps, no motion blur; the clip guard and the response
+#: check stay (without the guard a black frame has nothing to optimise over: SPEC 4's safe
+#: fallback). ``"light"`` is GT for a slow CPU: an 80-px seed and 10 evaluations, about 0.3x
+#: the decision time at a measured tracking cost (why: docs/decisions/005-light-preset.md).
 PRESETS = {
     "paper": dict(acquisition="max_variance", anchors=(), hysteresis=0.0,
                   saturation_cap=None, black_cap=None, black_lift=False, cap_probe=False,
@@ -104,132 +96,116 @@ def _option(piece: str, name: str) -> property:
 class GTController(ControllerBase):
     """Exposure + gain by GP-BO over NEWG on synthesized images (the paper's method).
 
+    Options are keywords, grouped below by the piece that holds them (the controller's
+    attribute in brackets); a default a measurement chose names its decision record.
+
     Parameters
     ----------
     curve : ResponseCurve, optional
-        Camera response. None: fitted online (``calibration``, ``online_model``).
+        Camera response. None: fitted online by the calibration below.
+
+    **Objective** (``objective``: :class:`~gcac.control.gt.objective.RenderedMetric`)
     metric : {"newg", "ewg"}
-        The objective, a name of :data:`gcac.metrics.PREPARED_METRIC_METHODS` (NEWG for
-        GT; the T controller uses EWG).
+        A name of :data:`gcac.metrics.PREPARED_METRIC_METHODS` (NEWG for GT, EWG for T).
     sensor, snr, snr_level, kappa, snr_ref
-        The noise-aware metric's options (NEWG's SNR term, SPEC 1; accepted values:
-        :class:`~gcac.control.gt.objective.RenderedMetric`).
+        NEWG's SNR term (SPEC 1): sensor model, ``"iso"`` / ``"photon"``, level (fraction
+        of full scale), weight, reference in dB. Why: docs/decisions/018-newg-parameters.md.
     synth_max_side : int
-        Longer side of the seed the candidates are rendered from, pixels (>= 8).
+        Longer side of the seed the candidates are rendered from, px (>= 8).
+        Why 160, SPEC's: docs/decisions/004-seed-size.md.
+    motion_blur : bool
+        Render each candidate with the motion blur of its exposure time (``blur``:
+        :class:`~gcac.control.gt.blur.MotionBlur`; motion from ``frame.meta``'s IMU rate,
+        else consecutive frames); False: the paper. Why: docs/decisions/012-motion-blur.md.
+    unknown_pixels : {"saturated", "excluded"}
+        How a darker candidate scores the seed's saturated pixels: flat saturated patches
+        (the paper) or left out with their neighbourhoods.
+        Why: docs/decisions/013-unknown-pixels.md.
+    threads : int
+        Threads of one evaluation's local entropy (>= 1; same decisions). Default 1, the
+        core beside SLAM left free (why: docs/decisions/020-threads.md).
+
+    **Optimizer** (:func:`gcac.optimize.maximize` over ``space``, an ``ExposureGainBox``)
     hyper : HyperParams, optional
-        GP hyper-parameters (default: the shipped ones, or ``gcac tune-gp`` output).
+        GP hyper-parameters (default: the shipped ones).
+        Why: docs/decisions/002-gp-hyperparameters.md.
     n_max : int
-        Evaluation budget per decision (>= 1).
+        Evaluations per decision, the current settings included (>= 1; default 15).
     var_tol : float
-        Stop when the largest posterior variance falls below ``var_tol`` x signal
+        Stop when the largest posterior variance falls below ``var_tol`` x the signal
         variance (>= 0).
     acquisition : {"gp_mi", "max_variance"} or Acquisition
-        A name of :data:`gcac.acquisition.ACQUISITION_METHODS` or an acquisition object.
-        GP-MI by default (it decides better than the paper's max-variance rule on the
-        authors' grids at the same budget: bench/results/optimizer.md).
-    log_exposure : bool
-        Map exposure to the unit interval in log scale (for ranges beyond a decade).
-    warm_start : bool
-        Seed the optimizer with the previous decision.
-    refit_tol : float
-        Prediction residual that fails a check: the response curve's exponent error the
-        real frame implies, dimensionless in (0, 1]
-        (:class:`~gcac.control.gt.monitor.PredictionMonitor`).
-    refit_after : int
-        Consecutive failed checks (>= 1) that trigger recalibration.
-    clipped_fraction : float
-        Fraction (0, 1] of black or white pixels that makes a frame clipped
-        (:class:`~gcac.control.gt.guards.ClipGuard`).
-    clipped_factor : float
-        Exposure-amount step of a clipped frame (> 1).
-    white_guard : float
-        Fraction (0, 1] of saturated seed pixels above which the exposure amount is
-        halved instead of optimised.
-    hysteresis : float
-        Keep the current settings unless the decision's predicted metric beats the
-        current frame's by this fraction of the decision's value spread, in [0, 1)
-        (:class:`~gcac.control.gt.hold.HoldRule`). Default 0: with the event trigger the
-        decision no longer wanders from frame to frame, and on noise seeds 0-1 the margin
-        of 0.2 (the default before) cost failures (bench/results/stable_gt.md); it kept
-        the gain lower in bright light, though (GT now walks NEWG's ridge to 9 dB in the
-        1000-lux office).
-    saturation_cap, black_cap : float or None
-        Largest predicted fraction (0, 1] of saturated (black) pixels a brightening
-        (darkening) decision may reach (:class:`~gcac.control.gt.clip_cap.ClipCap`). Default
-        0.3 / 0.1, chosen on noise seeds 0-1 and measured on 2-4
-        (bench/results/clip_cap.md); ``saturation_cap=None, black_cap=None`` is the
-        paper's GT (and this package's before issue 13).
-    black_lift : bool
-        On a decision frame, a frame with more than ``black_cap`` of its pixels black is
-        lifted towards the amount where no more than that is predicted black (at most one
-        stop a decision, never past ``saturation_cap``, not when no amount lifts them),
-        whatever NEWG decides: the synthesis cannot see into crushed shadows
-        (:class:`~gcac.control.gt.clip_cap.ClipCap`). Default on: on
-        noise seeds 0-1 it changed only the night scene (inliers +7 %, no failure more);
-        on seeds 2-6 the same (inliers 446 -> 475, AE 587; failures +0.4 +- 0.7 per run,
-        motion-error ones at ~480 inliers) (bench/results/stable_gt.md).
-    reoptimize : {"event", "always"}
-        ``"event"``: a decision frame optimises only when the scene changed
-        (:class:`~gcac.control.gt.trigger.ChangeTrigger`); ``"always"``: every one (the paper).
-    light_tol_stops, metric_tol, max_interval
-        The trigger's events: a light change in stops, a metric fall as a fraction of the
-        last decision's spread, decision frames between optimisations at most.
-    max_stops_per_step : float or None
-        Largest exposure-amount step between a frame and the next command, stops
-        (:class:`~gcac.control.gt.rate_limit.RateLimit`; None: decisions apply at once).
-        Default 0.05: 0.15 is the largest step after which the bench's KLT tracker keeps
-        >= 95 % of its tracks (bench/results/tracker_tolerance.md) and the loss is convex
-        in the step, so smaller steps cost less; 0.05 against 0.1 / 0.15 was chosen on
-        noise seeds 0-1 (bench/results/stable_gt.md).
-    white_guard_jumps : bool
-        The ``white_guard`` step (a frame more than ``white_guard`` but less than
-        ``clipped_fraction`` saturated) halves the amount at once (True) or is reached at
-        the rate limit (False: the rest of the frame is still tracked). Default True:
-        False lengthened the KLT tracks on sunrise and lights (seeds 0-1: 26 / 52 frames
-        against 18 / 35) but cost ORB inliers (536 / 447 against 552 / 495) and no fewer
-        failures (6 against 5 over sunrise, lights, dusk): not adopted on that evidence.
-    motion_blur : bool
-        Render every candidate with the motion blur of its exposure time (the image
-        motion from ``frame.meta``'s IMU rate or from consecutive frames;
-        :class:`~gcac.control.gt.blur.MotionBlur`); False: brightness only (the paper).
-    jump_stops : float
-        A measured light change of at least this many stops is compensated at once (the
-        trackers lost that step anyway); smaller ones are followed at the rate limit.
+        A name of :data:`gcac.acquisition.ACQUISITION_METHODS` or an acquisition object
+        (max-variance is the paper's; why GP-MI: docs/decisions/001-acquisition-gp-mi.md).
+    log_exposure, warm_start : bool
+        Exposure on a log axis (ranges beyond a decade); seed with the previous decision.
     anchors : sequence of (u, v)
-        Extra seed points of every decision, in the unit square (default: three of
-        :data:`gcac.optimize.CORNERS` -- the least and the largest exposure amount and
-        the longest exposure at the lowest gain): from a seed far from the optimum the
-        metric is flat near the current settings and a local search sees nothing; the
-        anchors give the GP the landscape's shape. The search space projects them
-        (T onto its gain line).
+        Extra seed points of every decision in the unit square (default
+        :data:`gcac.optimize.CORNERS` ``[:3]``: least and largest exposure amount, longest
+        exposure at the lowest gain), projected by the search space (T: onto its gain
+        line). Why: docs/decisions/003-anchors.md.
+
+    **Calibration** (``calibrator``: :class:`~gcac.control.gt.calibration.OnlineCalibration`)
     calibration : {"adaptive", "bounds"}
-        Online fit frames (:class:`~gcac.control.gt.calibration.OnlineCalibration`):
-        ``"adaptive"`` pairs the current frame with one two stops toward mid-grey;
-        ``"bounds"`` is the paper's pair at the exposure bounds.
+        ``"adaptive"``: intensity quantiles of the current frame and one ``probe_stops``
+        toward mid-grey, reached through the rate limit; ``"bounds"``: the paper's pair at
+        the exposure bounds. Why: docs/decisions/006-calibration-probe.md.
     online_model : {"gamma", "gamma_black"}
         Curve model of :func:`gcac.response.fit_online`.
     probe_stops : float
-        Distance of the adaptive calibration's probe frame, stops (default 1).
+        Distance of the adaptive probe frame, stops in [0.25, 4].
     cap_probe : bool
         A brightening probe stops where a decision would (past ``saturation_cap`` of the
-        pixels saturated, else ``white_guard``), at least 0.25 stop from the first frame,
-        and the fit takes the frame it stopped at: the probe no longer saturates the frame
-        into the white guard, whose halving jumps back. Default on: on noise seeds 0-1 it
-        changed lights and sunrise only (KLT tracks 34 -> 52 / 18 -> 22 frames, failures
-        3 -> 3 / 1 -> 1); on 2-6 the same two (lights failures 9 -> 6, AE 7; KLT 29 -> 63,
-        AE 25; inliers 490 -> 480); at 640x480 no failure fewer (lights 20 -> 22, AE 28;
-        sunrise 75 -> 76, AE 64) but the same longer tracks (38 -> 73, 20 -> 22)
-        (bench/results/stable_gt.md).
-    threads : int
-        Threads of one evaluation (>= 1; :class:`~gcac.control.gt.objective.RenderedMetric`):
-        2 uses a second core for the local entropy (same decisions,
-        bench/results/control.md); default 1, the core beside SLAM left free.
-    unknown_pixels : {"saturated", "excluded"}
-        How a darker candidate scores the seed's saturated pixels, which it cannot know
-        (:class:`~gcac.control.gt.objective.RenderedMetric`): as flat saturated patches
-        (the paper's rule, the default), or left out with their neighbourhoods. On noise
-        seeds 0-1 the two gave the same saturation and failures
-        (bench/results/unknown_pixels.md): the rule is not what keeps GT brighter than AE.
+        pixels saturated, else ``white_guard``), at least 0.25 stop out, and the fit takes
+        that frame. Why: docs/decisions/007-cap-probe.md.
+
+    **Response check** (``monitor``: :class:`~gcac.control.gt.monitor.PredictionMonitor`)
+    refit_tol, refit_after : float, int
+        Exponent error of the response (the real frame against the prediction) that fails
+        a check, in (0, 1]; failed checks in a row (>= 1) that recalibrate an online curve.
+        Why: docs/decisions/009-response-check.md.
+
+    **Guards** (``guard``: :class:`~gcac.control.gt.guards.ClipGuard`)
+    clipped_fraction, clipped_factor : float
+        Fraction (0, 1] of black or white pixels that makes a frame clipped; its
+        exposure-amount step (> 1).
+    white_guard : float
+        Fraction (0, 1] of saturated seed pixels above which the amount is halved instead
+        of optimised.
+    white_guard_jumps : bool
+        That halving at once, or at the rate limit. Why: docs/decisions/008-clip-guards.md.
+
+    **Trigger** (``trigger``: :class:`~gcac.control.gt.trigger.ChangeTrigger`)
+    reoptimize : {"event", "always"}
+        Optimise on events only, or on every decision frame (the paper).
+    light_tol_stops, metric_tol, max_interval
+        The events: a light change in stops (> 0), a metric fall as a fraction of the last
+        decision's value spread (> 0), decision frames between optimisations at most
+        (>= 1). Why: docs/decisions/010-event-trigger.md.
+
+    **Hold** (``hold``: :class:`~gcac.control.gt.hold.HoldRule`)
+    hysteresis : float
+        Keep the current settings unless the decision beats them by this fraction of the
+        decision's value spread, in [0, 1) (default 0; why: docs/decisions/014-hold-margin.md).
+
+    **Clip cap** (``cap``: :class:`~gcac.control.gt.clip_cap.ClipCap`)
+    saturation_cap, black_cap : float or None
+        Largest predicted fraction (0, 1] of saturated (black) pixels a brightening
+        (darkening) decision may reach; both None: the paper.
+        Why: docs/decisions/015-clip-cap.md.
+    black_lift : bool
+        Lift a frame with more than ``black_cap`` of its pixels black towards the amount
+        where no more than that is predicted black (at most a stop a decision, never past
+        ``saturation_cap``). Why: docs/decisions/016-black-lift.md.
+
+    **Rate limit** (``rate``: :class:`~gcac.control.gt.rate_limit.RateLimit`)
+    max_stops_per_step : float or None
+        Largest exposure-amount step between a frame and the next command, stops (None:
+        decisions apply at once, the paper).
+    jump_stops : float
+        A measured light change of at least this many stops is compensated at once.
+        Why both: docs/decisions/017-rate-limit.md.
+
     **kwargs
         ControllerBase options (bounds, settle_frames, max_step_stops, max_step_db).
 

@@ -43,8 +43,7 @@ class ChangeTrigger:
     max_interval : int
         Decision frames after which the controller re-optimises anyway (>= 1).
 
-    The defaults (0.25 stop, 0.5, 30) were compared with 0.15 / 0.4 stop, 0.25 and 10 / 90
-    on noise seeds 0-1 and kept (bench/results/stable_gt.md).
+    Why the defaults (0.25 stop, 0.5, 30): docs/decisions/010-event-trigger.md.
 
     Raises
     ------
