@@ -146,7 +146,7 @@ def test_gt_with_the_black_cap_does_not_dive_into_a_black_frame():
     runs = {cap: run_controller("night", "GT", frames=12, width=160, height=120, seed=0,
                                 score=False, options={"black_cap": cap,
                                                       "saturation_cap": None,
-                                                      # GT as before issue 13 but the cap
+                                                      # GT without trigger / rate limit, but the cap
                                                       "reoptimize": "always",
                                                       "max_stops_per_step": None,
                                                       "probe_stops": 2.0})

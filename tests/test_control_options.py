@@ -112,7 +112,7 @@ def test_every_option_of_every_controller_has_a_bad_value_case():
 @pytest.mark.parametrize("options", [dict(acquisition="ucb"), dict(var_tol=-1),
                                      dict(online_model="nope"), dict(preset="nope")])
 def test_the_issues_misconfigurations_raise_when_built(options):
-    """Issue 17: these used to construct and then fall back on every frame."""
+    """Misconfigurations raise when the controller is built, not on every frame."""
     with pytest.raises(ValueError, match=next(iter(options))):
         control.get("GT", **options)
 

@@ -1,4 +1,4 @@
-"""Issue 16's fast decision path gives the plain path's values, so the decisions stay.
+"""The fast decision path (numba kernels) gives the plain path's values, so the decisions stay.
 
 - the 4x / 8x uint8 downsampling equals ``cv2.resize(INTER_AREA)`` (other sizes use it);
 - the LUT kernel's table equals :meth:`Seed.table` bit for bit (``np.interp`` replayed)

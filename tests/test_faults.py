@@ -126,10 +126,10 @@ def test_light_x0001_gt_climbs_to_the_top_of_its_box():
 
 
 def test_light_x0001_gt_holds_the_largest_exposure_amount():
-    """In a scene too dark for the box GT stays near the top. Before issue 13 this was a
-    strict xfail: at the largest amount the amplified noise left the frame under 90 %
-    black, GT optimized from it and decided a ~10x smaller amount, then the black-frame
-    fallback stepped x4 back up (a ~3-stop limit cycle). The black cap (``black_cap``,
+    """In a scene too dark for the box GT stays near the top. Without the black cap, at the
+    largest amount the amplified noise leaves the frame under 90 % black, GT optimizes
+    from it and decides a ~10x smaller amount, then the black-frame fallback steps x4
+    back up (a ~3-stop limit cycle). The black cap (``black_cap``,
     gcac.control.gt.clip_cap) forbids a decision that darkens a frame already more than 10 %
     black; with the caps off the cycle is still there (tests/test_clip_cap.py)."""
     ctl = controller("GT")

@@ -1,6 +1,6 @@
-"""Issue 13's pieces of GT: the light-change measure, the rate limit, the event trigger,
+"""GT's stabilising pieces: the light-change measure, the rate limit, the event trigger,
 the motion blur of a candidate, the rate-limited calibration probe, the paper preset, and
-GT with them on a camera (the start-up no longer costs the tracker its tracks)."""
+GT with them on a camera (the start-up calibration keeps the tracker's tracks)."""
 import math
 
 import cv2
@@ -307,9 +307,8 @@ def _klt_deaths(controller, frames=30):
 
 
 def test_gt_calibrates_without_costing_the_tracker_its_tracks():
-    """Issue 13: the calibration probe broke tracking at start-up (all ~300 KLT tracks died
-    twice in the first five frames). Reached in rate-limited steps, the tracks survive;
-    the probe applied at once (the old GT) still kills them."""
+    """A calibration probe applied at once (2 stops) kills every KLT track twice in the first
+    five frames (~300 tracks); reached in rate-limited steps, the tracks survive."""
     deaths, shot = _klt_deaths({"name": "GT", "options": {}})
     old, _ = _klt_deaths({"name": "GT", "options": {"max_stops_per_step": None,
                                                     "probe_stops": 2.0}})

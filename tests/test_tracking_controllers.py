@@ -1,9 +1,9 @@
-"""Issue 6 behaviour claims and a CI-sized tracking benchmark, on the simulated camera.
+"""Behaviour claims and a CI-sized tracking benchmark, on the simulated camera.
 
 Every controller runs on its own camera (same scene, noise seed 0) at 320x240 through
 :func:`gcac.evaluate.bench.run_controller`, with its default options (GT and T calibrate
-their response online, as ``gcac run`` does). Numbers measured when this was written are
-in bench/results/controllers.md.
+their response online, as ``gcac run`` does). The comparison over seeds with intervals is
+``gcac bench`` (BENCHMARKS.md); one seed here is a regression check, not a verdict.
 """
 from __future__ import annotations
 
@@ -91,11 +91,8 @@ def test_gt_recovers_after_lights_off_where_t_cannot(corridor):
 
 
 def test_ci_tracking_corridor(corridor):
-    """What is true today (seed 0 -- the seed GT's guards were tuned on --, 200 frames): GT 3
-    failures with the clip caps of issue 13 (2 with them off), AE 2 (before the guards' retuning GT 5; on held-out seeds GT 9 / 9 / 4 against
-    AE 2 / 1 / 2, test below). Written when GT had 5, AE 2, T 41: GT's extra three
-    are its own moves: the online-calibration probe (5 -> 20 ms on frame 2) and a jump from
-    13 ms / 0 dB to 14 ms / 6 dB at full light (59 % white, then two halvings)."""
+    """Seed 0 (the seed GT's guards were tuned on), 200 frames: GT below T, within three
+    failures of AE, under 5 % of the pairs, with a healthy median of inliers."""
     gt, ae, t = corridor["GT"][0], corridor["AE"][0], corridor["T"][0]
     assert gt.stats.failures < t.stats.failures               # T loses the dark corridor
     assert gt.stats.failures <= ae.stats.failures + 3
@@ -103,32 +100,30 @@ def test_ci_tracking_corridor(corridor):
     assert gt.stats.median_inliers > 100
 
 
-#: GT as it was before issue 13 (every frame optimised, decisions applied at once, the 2-stop
-#: probe, hysteresis 0.2, no motion blur)
+#: GT without the trigger and the rate limit (every frame optimised, decisions applied at
+#: once, the 2-stop probe, hysteresis 0.2, no motion blur)
 GT_V01 = {"reoptimize": "always", "max_stops_per_step": None, "probe_stops": 2.0,
           "hysteresis": 0.2, "motion_blur": False}
 
 
 def test_gt_without_the_caps_fails_no_more_than_ae_on_corridor_tuning_seed(corridor):
-    # in-sample: white_guard 0.4 / hysteresis 0.2 were chosen on this seed (0), before the
-    # clip caps (issue 13): GT of then with the caps off 2, AE 2
+    # in-sample: white_guard 0.4 / hysteresis 0.2 were chosen on this seed (0) without the
+    # clip caps (docs/decisions/008-clip-guards.md)
     off = run_controller("corridor", "GT", frames=CORRIDOR_FRAMES, width=W, height=H,
                          options={**GT_V01, "saturation_cap": None, "black_cap": None})
     assert off.stats.failures <= corridor["AE"][0].stats.failures
 
 
 def test_claim_gt_fails_no_more_than_ae_on_corridor_tuning_seed(corridor):
-    """Corridor seed 0, 200 frames: GT 1 failure, AE 2 since the trigger's frame metric
-    lost the synthetic motion blur (session 4; GT 3 before, a strict xfail then). One seed
-    is a regression check, not a verdict: over 7 seeds that change moved the corridor's
-    failures by -0.14 per run (bench/results/held_frame_metric.md)."""
+    """Corridor seed 0, 200 frames. One seed is a regression check, not a verdict: over 7
+    seeds the trigger's frame metric without synthetic blur moved the corridor's failures by
+    -0.14 per run (bench/results/held_frame_metric.md)."""
     assert corridor["GT"][0].stats.failures <= corridor["AE"][0].stats.failures
 
 
 def test_claim_gt_fails_no_more_than_ae_on_corridor_held_out_seed():
-    """Held-out seed 3, 200 frames: GT 2 failures, AE 2 since issue 13's trigger and rate
-    limit (before: 4 with the clip caps, 9 without; a strict xfail then). One seed is a
-    regression check, not a verdict (that is bench/results/stable_gt.md's, over seeds)."""
+    """Held-out seed 3, 200 frames. One seed is a regression check, not a verdict (that is
+    the bench's, over seeds: bench/results/stable_gt.md)."""
     runs = {c: run_controller("corridor", c, frames=CORRIDOR_FRAMES, width=W, height=H, seed=3)
             for c in ("GT", "AE")}
     assert runs["GT"].stats.failures <= runs["AE"].stats.failures
@@ -142,32 +137,31 @@ def sunset_gain():
 def test_gt_keeps_gain_low_in_bright_light(sunset_gain):
     # sunset, early (bright, slowly dimming). Measured (seeds 0-2): 0 dB on every one of the
     # first 60 frames; then, as it dims, 2 dB from frame 68 (seed 0), 0 dB (seed 1), 9 dB
-    # from frame 72 (seed 2); NEWG's own exhaustive optimum at t = 2 s is 8 ms / 2 dB
-    # (bench/results/controllers_behaviour.md).
+    # from frame 72 (seed 2); NEWG's own exhaustive optimum at t = 2 s is 8 ms / 2 dB.
     assert np.all(sunset_gain[:60] <= 1.0)
     assert np.median(sunset_gain) <= 1.0
     # office at 1000 lux: measured 2 dB at 2 ms (seeds 0-1), 0 dB at 3.5 ms (seed 2); NEWG's
-    # exhaustive optimum there is 1 ms at 5 dB (bench/results/controllers_behaviour.md), so
+    # exhaustive optimum there is 1 ms at 5 dB, so
     # GT lands at lower gain than the metric it optimizes
 
 
 
-@pytest.mark.xfail(strict=True, reason="false with issue 13's defaults (hysteresis 0: with the "
+@pytest.mark.xfail(strict=True, reason="false with the defaults (hysteresis 0: with the "
                    "event trigger the hold margin is off): office at 1000 lux, GT walks NEWG's "
                    "ridge to 1 ms / 9 dB in the last 50 of 100 frames (NEWG's own exhaustive "
                    "optimum there is 1 ms / 5 dB); with hysteresis 0.2 it stays at 2.5 ms / 0 dB")
 def test_gt_keeps_gain_low_in_bright_office():
-    # office at 1000 lux: measured 2 dB at 2 ms (seeds 0-1), 0 dB at 3.5 ms (seed 2) before
-    # issue 13; NEWG's exhaustive optimum there is 1 ms at 5 dB
-    # (bench/results/controllers_behaviour.md)
+    # office at 1000 lux, every frame optimised, hysteresis 0.2: 2 dB at 2 ms (seeds 0-1),
+    # 0 dB at 3.5 ms (seed 2); NEWG's exhaustive optimum there is 1 ms at 5 dB
+    # (docs/decisions/014-hold-margin.md)
     office = run_controller("office", "GT", frames=100, width=W, height=H, lux=1000,
                             score=False)
     assert np.median(office.gain_db[-50:]) <= 3.0
 
 
 def test_gt_gain_at_most_1_db_on_80_percent_of_early_sunset(sunset_gain):
-    # a strict xfail before issue 13 (68 %: the hold rule let GT step to 2 dB from frame 68);
-    # with the trigger GT keeps its setting while the light moves less than 0.25 stop
+    # with the trigger GT keeps its setting while the light moves less than 0.25 stop (every
+    # frame optimised with the hold rule: 68 %, 2 dB from frame 68)
     assert np.mean(sunset_gain <= 1.0) >= 0.8
 
 
@@ -186,8 +180,8 @@ def test_office_window_saturation(office):
     assert sat_gt > sat_ae
 
 
-@pytest.mark.xfail(strict=True, reason="issue 6 claim false today: GT saturates ~26 % of "
-                   "the office view vs AE's ~11 % (bench/results/controllers.md)")
+@pytest.mark.xfail(strict=True, reason="claim false: GT saturates ~26 % of the office view "
+                   "vs AE's ~11 % (NEWG prefers the brighter frame)")
 def test_claim_ae_overexposes_window_where_gt_does_not(office):
     gt, ae = office["GT"], office["AE"]
     assert gt.saturated[-50:].mean() < ae.saturated[-50:].mean()
