@@ -11,9 +11,9 @@ Times (median of repeats, one thread, all in one run):
   when numba is importable) and the OpenCV path (``GCAC_NO_NUMBA=1``, switched per call);
 - the pieces: gradient energy, local entropy (gcac's numba fixed-point sliding
   histogram, gcac's OpenCV one-call packed box filter, a per-bin loop of OpenCV box
-  filters, the earlier float two-row numba scratch kernel);
-- the SNR estimate at 640x480 (``estimate_snr_db``) against the previous
-  implementation (``np.quantile`` over a masked copy, repeated checks), kept here;
+  filters, a float two-row numba scratch kernel);
+- the SNR estimate at 640x480 (``estimate_snr_db``) against a plain implementation
+  (``np.quantile`` over a masked copy, repeated checks), kept here;
 - the reference: the same formula written plainly with ``skimage.filters.rank.entropy``
   and ``skimage.filters.sobel`` (float64, scipy's Gaussian pdf).
 
@@ -177,8 +177,8 @@ def opencv_path():
             os.environ["GCAC_NO_NUMBA"] = old
 
 
-def previous_estimate_snr_db(image, bits=None):
-    """gcac.noise.estimate_snr_db as it was before the speed work (for the timing)."""
+def plain_estimate_snr_db(image, bits=None):
+    """A straightforward NumPy version of gcac.noise.estimate_snr_db (the timing reference)."""
     def noise(image, bits=None, exclude_strongest=0.10):
         img = check_image(image, bits=bits)
         gray = to_float(to_gray(img), bits)
@@ -283,12 +283,12 @@ def main(argv=None) -> int:
 
     snr_rows = [("estimate_snr_db (gcac now)", t_ms(lambda: N.estimate_snr_db(frame640),
                                                     max(20, rep // 4))),
-                ("estimate_snr_db (previous: np.quantile, checks twice)",
-                 t_ms(lambda: previous_estimate_snr_db(frame640), max(20, rep // 4))),
+                ("estimate_snr_db (plain: np.quantile, checks twice)",
+                 t_ms(lambda: plain_estimate_snr_db(frame640), max(20, rep // 4))),
                 ("estimate_noise (gcac now)", t_ms(lambda: N.estimate_noise(frame640),
                                                    max(20, rep // 4)))]
-    snr_diff = abs(N.estimate_snr_db(frame640) - previous_estimate_snr_db(frame640)) / abs(
-        previous_estimate_snr_db(frame640))
+    snr_diff = abs(N.estimate_snr_db(frame640) - plain_estimate_snr_db(frame640)) / abs(
+        plain_estimate_snr_db(frame640))
 
     pieces = [("gradient_energy (2 cv2.Sobel)", lambda g: gradient_energy(g))]
     if have_numba:
@@ -363,7 +363,7 @@ def render(args, source, rows, piece_rows, agree, ent_err, peaks, snr_rows, snr_
             "## SNR estimate at 640x480 (uint8)", "",
             "| call | ms |", "|---|---:|"]
     out += [f"| {n} | {v:.3f} |" for n, v in snr_rows]
-    out += ["", f"Relative difference now vs previous: {snr_diff:.1e}.", "",
+    out += ["", f"Relative difference gcac vs plain: {snr_diff:.1e}.", "",
             "## Pieces at 160x120 and 320x240 (float32 gray)", "",
             "| piece | 160x120 ms | 320x240 ms |", "|---|---:|---:|"]
     out += [f"| {n} | {a:.3f} | {b:.3f} |" for n, a, b in piece_rows]
