@@ -99,7 +99,7 @@ def entropy_per_bin(gray, bins=32, window=5):
 
 
 def numba_entropy():
-    """The earlier float two-row numba scratch kernel (before gcac's own), or None."""
+    """A float two-row numba scratch kernel (an alternative to gcac's own), or None."""
     try:
         import numba
     except ImportError:
@@ -301,7 +301,7 @@ def main(argv=None) -> int:
                 lambda g: skimage.filters.rank.entropy(quantize(g, 32), np.ones((5, 5), bool)))]
     if ent_nb is not None:
         ent_nb(gray160)  # compile
-        pieces.append(("local_entropy, earlier numba scratch (float, 2 rows)", ent_nb))
+        pieces.append(("local_entropy, two-row numba scratch (float)", ent_nb))
     piece_rows = [(name, t_ms(lambda: fn(gray160)), t_ms(lambda: fn(gray320), rep // 2))
                   for name, fn in pieces]
 
@@ -318,7 +318,7 @@ def main(argv=None) -> int:
     if have_numba:
         ent_err["gcac numba"] = float(np.abs(local_entropy(gray160) - h_ref).max())
     if ent_nb is not None:
-        ent_err["earlier numba scratch"] = float(np.abs(ent_nb(gray160) - h_ref).max())
+        ent_err["two-row numba scratch"] = float(np.abs(ent_nb(gray160) - h_ref).max())
     inner = skimage.filters.rank.entropy(quantize(gray160, 32), np.ones((5, 5), bool)) / \
         math.log2(25)
     ent_err["skimage rank.entropy (interior)"] = float(
