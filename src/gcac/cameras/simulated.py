@@ -6,11 +6,20 @@ Per frame (``grab``), for the settings in force (exposure ``t``, gain ``g``):
    the path's similarity at mid-exposure (:mod:`gcac.scenes.paths`); on an
    equirectangular panorama it is seen by a pinhole rotating along the path
    (:mod:`gcac.scenes.panorama`: ``cv2.remap``; ``meta["homography"]`` is then ``K R^T``,
-   world direction -> pixel). The light scripts are averaged over the exposure interval
-   (8 samples), so a switch inside an exposure gives a partly lit frame.
+   world direction -> pixel, and ``meta["pose_wc"]`` / ``meta["K"]`` the rotation-only pose
+   and intrinsics); in a :class:`~gcac.scenes.world.World` a pinhole moves along a 6-DoF
+   path (:mod:`gcac.scenes.world_render`; ``meta["pose_wc"]``, ``meta["K"]``, and
+   ``meta["depth_m"]`` when built with ``depth=True``). The light scripts are averaged over
+   the exposure interval (8 samples), so a switch inside an exposure gives a partly lit
+   frame.
 2. **Motion blur.** A box blur along the image motion, of length ``|v| t`` pixels (``v``
    the image velocity of the view centre at mid-exposure; zoom changes are not blurred;
-   on a panorama ``v`` comes from the rotation, about ``f`` times the angular rate).
+   on a panorama ``v`` comes from the rotation, about ``f`` times the angular rate). In a
+   world every pixel has its own motion ``F`` (the image displacement of its surface point
+   from the exposure's start pose to its end pose, rotation and translation): the frame is
+   the mean of ``n = 2**ceil(log2 max|F|)`` copies of the mid-exposure render shifted by
+   ``(j - (n - 1) / 2) F / n``, built by doubling with per-pixel ``cv2.remap`` shifts.
+   The pose, ``t_s`` and depth in ``meta`` are those of mid-exposure.
 3. **Electrons.** ``mu_e = radiance * lux * PHOTONS_PER_LUX_S * QE * t + dark * t``.
 4. **Noise.** Shot and read noise in one Gaussian draw:
    ``e = mu_e + sqrt(mu_e + sigma_r^2) n``, ``n ~ N(0, 1)`` drawn into a preallocated
@@ -24,6 +33,11 @@ Per frame (``grab``), for the settings in force (exposure ``t``, gain ``g``):
 7. **Response and output.** ``f(DN / white)`` through the response curve (linear by
    default), quantised to ``output_bits`` (uint8 for 8, uint16 holding the bits for
    10/12/16): one lookup table over the ADC codes.
+
+Stereo (a world and ``stereo_baseline_m``): a right camera ``baseline`` to the right of the
+left one along its x axis, same exposure, gain and noise model, its own noise draw:
+``meta["right_image"]``, ``meta["right_pose_wc"]``, ``meta["baseline_m"]``. Controllers
+see the left image (``Frame.image``).
 
 Timing: a frame starts at ``stamp_ns``; the next one ``max(exposure, readout)`` later.
 Settings requested with :meth:`set` take effect ``latency_frames`` frames late; every
@@ -45,6 +59,8 @@ from ..noise import IMX174, SensorModel
 from ..response.curve import ResponseCurve
 from ..scenes import PHOTONS_PER_LUX_S, Scene, get as get_scene
 from ..scenes import panorama
+from ..scenes.world import World
+from ..scenes.world_render import Renderer as WorldRenderer
 from ..types import Bounds, Command, Frame
 from .base import CameraBase, CameraError
 
@@ -70,8 +86,9 @@ class SimulatedCamera(CameraBase):
 
     Parameters
     ----------
-    scene : Scene or str
-        A :class:`~gcac.scenes.Scene` or a name / file for :func:`gcac.scenes.get`.
+    scene : Scene, World or str
+        A :class:`~gcac.scenes.Scene`, a :class:`~gcac.scenes.world.World`, or a name /
+        file for :func:`gcac.scenes.get`.
     lux : float, optional
         Override the scene's illuminance, lux.
     sensor : SensorModel
@@ -106,6 +123,10 @@ class SimulatedCamera(CameraBase):
     noise : bool
         ``False``: noise-free frames (the mean electrons, then the same full well, gain,
         ADC and response), for ground-truth checks.
+    depth : bool
+        Put the z-depth, metres, float32 (H, W), in ``meta["depth_m"]`` (a world only).
+    stereo_baseline_m : float, optional
+        Also render a right camera this far to the right, metres (> 0; a world only).
 
     Raises
     ------
@@ -120,8 +141,8 @@ class SimulatedCamera(CameraBase):
                  output_bits: int = 8, latency_frames: int = 1, readout_us: float = 16_667.0,
                  motion_blur: bool = True, shot_noise: str = "gaussian",
                  noise_backend: str = "opencv", initial: Command | None = None, seed: int = 0,
-                 noise: bool = True):
-        scene = scene if isinstance(scene, Scene) else get_scene(scene)
+                 noise: bool = True, depth: bool = False, stereo_baseline_m: float | None = None):
+        scene = scene if isinstance(scene, (Scene, World)) else get_scene(scene)
         if lux is not None:
             scene = scene.replace(lux=lux)
         if not isinstance(sensor, SensorModel):
@@ -141,8 +162,13 @@ class SimulatedCamera(CameraBase):
             raise ValueError(f'noise_backend must be "opencv" or "numpy", got {noise_backend!r}')
         if shot_noise not in ("gaussian", "poisson"):
             raise ValueError(f'shot_noise must be "gaussian" or "poisson", got {shot_noise!r}')
-        self._panorama = None
-        if scene.projection == "equirect":
+        self._check_world_options(scene, depth, stereo_baseline_m)
+        self._panorama = self._world = None
+        self.depth = bool(depth)
+        self.stereo_baseline_m = None if stereo_baseline_m is None else float(stereo_baseline_m)
+        if isinstance(scene, World):
+            self._world = WorldRenderer(scene, int(width), int(height))
+        elif scene.projection == "equirect":
             panorama.check_path(scene.path, int(width), int(height))
             layers = [scene.reflectance] + ([] if scene.emission is None else [scene.emission])
             self._panorama = panorama.Renderer(layers, int(width), int(height))
@@ -227,13 +253,39 @@ class SimulatedCamera(CameraBase):
                      meta=meta)
 
     # -- helpers -------------------------------------------------------------------------
+    @staticmethod
+    def _check_world_options(scene, depth, baseline) -> None:
+        world = isinstance(scene, World)
+        if depth and not world:
+            raise ValueError("depth=True needs a world scene (gcac.scenes.world); a panorama "
+                             "or a flat map has no depth")
+        if baseline is None:
+            return
+        if not (isinstance(baseline, (int, float, np.number)) and math.isfinite(baseline)
+                and baseline > 0):
+            raise ValueError(f"stereo_baseline_m must be a finite number > 0 metres (0.12 is "
+                             f"typical), got {baseline!r}")
+        if not world:
+            raise ValueError("stereo_baseline_m needs a world scene (gcac.scenes.world): a "
+                             "rotating camera on a panorama or a flat map has no parallax")
+
     def _check_open(self) -> None:
         if self._closed:
             raise CameraError("the simulated camera is closed")
 
     def transform(self, t_s: float) -> np.ndarray:
         """Map-to-image similarity at time ``t_s``: float64 (3, 3) homography; on a
-        panorama ``K R^T`` (world direction -> pixel, :mod:`gcac.scenes.panorama`)."""
+        panorama ``K R^T`` (world direction -> pixel, :mod:`gcac.scenes.panorama`).
+
+        Raises
+        ------
+        ValueError
+            In a world, where no homography maps the scene to the image (use
+            ``meta["pose_wc"]`` and ``meta["K"]``).
+        """
+        if self._world is not None:
+            raise ValueError("transform: a world's frames have a pose (meta['pose_wc']) and "
+                             "intrinsics (meta['K']), no map-to-image homography")
         if self._panorama is not None:
             return panorama.homography(self.scene.view(t_s), self.width, self.height)
         x, y, zoom = self.scene.view(t_s)
@@ -256,7 +308,9 @@ class SimulatedCamera(CameraBase):
         ``n = 2**ceil(log2 L)`` taps ``L / n`` apart, each step averaging the image with a
         copy shifted by twice the last step (``log2 n`` bilinear shifts, cheaper than a
         rotated or DFT line kernel); the view is pre-shifted so the box is centred on the
-        mid-exposure view."""
+        mid-exposure view. In a world: :meth:`_world_radiance`."""
+        if self._world is not None:
+            return self._world_radiance(t0_s, exp_s)
         tm = t0_s + exp_s / 2
         hom = self.transform(tm)
         vel = self._velocity(tm, hom)
@@ -281,7 +335,37 @@ class SimulatedCamera(CameraBase):
         meta = {"view": (x, y, zoom), "homography": hom, "light": light, "emit": emit,
                 "lux": self.scene.lux * light, "blur_px": (float(blur_px[0]), float(blur_px[1])),
                 "scene": self.scene.name}
+        if self._panorama is not None:
+            pose = np.eye(4)
+            pose[:3, :3] = panorama.rotation(x, y)   # view = (yaw, pitch, hfov)
+            meta.update(pose_wc=pose, K=panorama.intrinsics(zoom, self.width, self.height))
         return rad, meta
+
+    def _world_radiance(self, t0_s: float, exp_s: float, *, baseline_m: float = 0.0):
+        """A world's radiance over the exposure ``[t0_s, t0_s + exp_s]`` (module docstring,
+        steps 1-2) and its meta data; ``baseline_m`` shifts the camera along its x axis."""
+        tm = t0_s + exp_s / 2
+        poses = [self._shifted(self.scene.pose(t), baseline_m) for t in (tm, t0_s, t0_s + exp_s)]
+        light, emit = self._factors(t0_s, exp_s)
+        rad, depth, flow = self._world.render(poses[0], (light, emit), depth=self.depth,
+                                              flow_poses=poses[1:] if self.motion_blur else None)
+        cy, cx = (self.height - 1) // 2, (self.width - 1) // 2
+        blur = (0.0, 0.0) if flow is None else (float(flow[0, cy, cx]), float(flow[1, cy, cx]))
+        if flow is not None:
+            rad = _blur_along(rad, flow)
+        meta = {"pose_wc": poses[0], "K": self._world.K.copy(), "light": light, "emit": emit,
+                "lux": self.scene.lux * light, "blur_px": blur, "scene": self.scene.name}
+        if depth is not None:
+            meta["depth_m"] = depth
+        return rad, meta
+
+    @staticmethod
+    def _shifted(pose: np.ndarray, baseline_m: float) -> np.ndarray:
+        if baseline_m == 0.0:
+            return pose
+        out = pose.copy()
+        out[:3, 3] += baseline_m * pose[:3, 0]
+        return out
 
     def _velocity(self, tm: float, hom: np.ndarray, dt: float = 1e-3) -> np.ndarray:
         """Image velocity of the view centre at ``tm``, pixels/s, shape (2,)."""
@@ -335,6 +419,18 @@ class SimulatedCamera(CameraBase):
 
     def _render(self, t0_s: float, exp_s: float, gain_db: float) -> tuple[np.ndarray, dict]:
         rad, meta = self.radiance(t0_s, exp_s)
+        image = self._expose(rad, exp_s, gain_db)
+        if self.stereo_baseline_m is not None:
+            right, rmeta = self._world_radiance(t0_s, exp_s, baseline_m=self.stereo_baseline_m)
+            meta.update(right_image=self._expose(right, exp_s, gain_db),
+                        right_pose_wc=rmeta["pose_wc"], baseline_m=self.stereo_baseline_m)
+            if "depth_m" in rmeta:
+                meta["right_depth_m"] = rmeta["depth_m"]
+        return image, meta
+
+    def _expose(self, rad: np.ndarray, exp_s: float, gain_db: float) -> np.ndarray:
+        """Radiance (white-diffuser units, consumed as a buffer) -> output codes (module
+        docstring, steps 3-7)."""
         sensor = self.sensor
         e_per_unit = self.scene.lux * PHOTONS_PER_LUX_S * sensor.quantum_efficiency * exp_s
         mu = rad  # reuse the buffer: electrons from here on
@@ -346,5 +442,26 @@ class SimulatedCamera(CameraBase):
         e *= np.float32(sensor.system_gain(gain_db))
         np.clip(e, 0.0, np.float32(sensor.white_dn), out=e)
         codes = np.rint(e, out=e).astype(np.uint16)
-        return self._lut[codes], meta
+        return self._lut[codes]
+
+
+def _blur_along(rad: np.ndarray, flow: np.ndarray) -> np.ndarray:
+    """The mean of ``rad`` over each pixel's motion ``flow`` (2, H, W), centred on it
+    (module docstring, step 2); ``rad`` unchanged below a pixel of motion."""
+    h, w = rad.shape
+    length = float(np.sqrt(np.max(flow[0, ::4, ::4] ** 2 + flow[1, ::4, ::4] ** 2)))
+    if not length >= 1.0:
+        return rad
+    n = 1 << math.ceil(math.log2(min(length, 4.0 * max(h, w))))
+    step = flow / np.float32(n)
+    gx, gy = np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
+    flags = dict(interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    back = np.float32(-(n - 1) / 2.0)
+    rad = cv2.remap(rad, gx + back * step[0], gy + back * step[1], **flags)
+    while n > 1:
+        moved = cv2.remap(rad, gx + step[0], gy + step[1], **flags)
+        rad = cv2.addWeighted(rad, 0.5, moved, 0.5, 0.0)
+        step = step * np.float32(2.0)
+        n //= 2
+    return rad
 

@@ -44,6 +44,8 @@ def add_parser(sub) -> None:
     p.add_argument("--scenes", nargs="+", default=None, metavar="SCENE",
                    help="scene names or .hdr/.exr files (default: corridor office sunset "
                    "tunnel hall sunrise cloud lights entrance dusk night bracketed:borealhdr)")
+    p.add_argument("--path", default=None, choices=("walk", "drive", "turn", "shake"),
+                   help="every .hdr map in --scenes becomes a world seen along this path")
     p.add_argument("--controllers", nargs="+", default=None, metavar="NAME",
                    help="controllers, each NAME or NAME:key=value,... with options "
                    "(e.g. GT:preset=paper; default: GT GT:preset=paper T AE shim2014 "
@@ -68,7 +70,13 @@ def run(args) -> int:
 
     if args.frames is not None and args.frames < 2:
         raise ValueError(f"--frames must be >= 2, got {args.frames}")
+    from .run import scene_name
     sizes = [parse_size(s) for s in args.size] if args.size else None
+    if args.path and not args.scenes:
+        raise ValueError("--path needs --scenes with one or more .hdr maps")
+    if args.path:
+        args.scenes = [scene_name(s, args.path) if s.lower().endswith((".hdr", ".pic", ".exr"))
+                       else s for s in args.scenes]
     seeds = parse_seeds(args.seeds)
     try:
         variants = ([parse_variant(c, check=False) for c in args.controllers] if args.controllers
@@ -94,7 +102,7 @@ def _command(args) -> str:
     change them)."""
     command = "gcac bench" + (" --quick" if args.quick else "")
     if args.scenes:
-        command += " --scenes " + " ".join(args.scenes)
+        command += " --scenes " + " ".join(args.scenes)   # maps already carry their :path
     if args.controllers:
         command += " --controllers " + " ".join(args.controllers)
     if args.frames:

@@ -32,6 +32,9 @@ def add_parser(sub) -> None:
     p.add_argument("--scene", default="corridor",
                    help="simulated scene name, or a .hdr/.exr radiance map: a 2:1 panorama is "
                    "seen by a rotating camera, another map panned over (default: corridor)")
+    p.add_argument("--path", default=None, choices=("walk", "drive", "turn", "shake"),
+                   help="with a 2:1 .hdr map as --scene: a world (the map on a proxy room or "
+                   "ground) seen by a camera moving along this path (docs/worlds.md)")
     p.add_argument("--controller", nargs="+", default=list(DEFAULT_CONTROLLERS),
                    metavar="NAME", help="one or several of: GT T AE shim2014 zhang2017 fixed "
                    "(default: GT AE T)")
@@ -57,10 +60,28 @@ def _open_camera(args):
     kwargs = {}
     # pylon: used only when the device is pylon's camera emulator (fed the simulated scene)
     if args.camera.split(":")[0] in ("sim", "pylon"):
-        kwargs.update(scene=args.scene, seed=args.seed)
+        kwargs.update(scene=scene_name(args.scene, args.path), seed=args.seed)
         if args.lux is not None:
             kwargs["lux"] = args.lux
     return open_camera(args.camera, **kwargs)
+
+
+def scene_name(scene: str, path: str | None) -> str:
+    """``scene``, or the world name of map ``scene`` along ``path`` (``--path``).
+
+    Raises
+    ------
+    ValueError
+        ``--path`` with a scene that is not a radiance-map file.
+    """
+    if path is None:
+        return scene
+    from pathlib import Path as _Path
+    from ..scenes import world_spec
+    if _Path(scene).suffix.lower() not in (".hdr", ".pic", ".exr"):
+        raise ValueError(f"--path applies to a radiance-map file (.hdr), not to the scene "
+                         f"{scene!r}; the named moving scenarios have their own paths")
+    return world_spec(scene, path)
 
 
 def _controller(name, camera, args, options):

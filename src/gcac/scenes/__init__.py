@@ -18,14 +18,18 @@ textured, with a dynamic range no single exposure holds) plus an illumination sc
 
 Any path ending in ``.hdr`` / ``.pic`` / ``.exr`` given to :func:`get` is read with
 :func:`from_file`: a 2:1 map is a panorama (:mod:`gcac.scenes.panorama`), any other a
-flat picture.
+flat picture. ``"MAP.hdr:walk"`` (or ``get("MAP.hdr", path="walk")``) is a
+:class:`~gcac.scenes.world.World` instead: the map projected onto a proxy room or ground,
+seen by a camera moving along a path kind (``walk``, ``drive``, ``turn``, ``shake``:
+:mod:`gcac.scenes.trajectories`); :func:`world_spec` writes such a name. The moving-world
+scenarios (:mod:`gcac.scenes.scenarios`) are registered by name beside the scenes.
 """
 from __future__ import annotations
 
 from pathlib import Path
 
 from .._registry import validate_method
-from . import light, panorama, paths
+from . import light, panorama, paths, trajectories
 from ._scene import PHOTONS_PER_LUX_S, Scene
 from .corridor import corridor
 from .office import office
@@ -34,10 +38,14 @@ from .real import DATA as _DATA, REAL_SCENES, transition
 from .static import flat, static
 from .sunset import sunset
 from .tunnel import tunnel
+from .world import World, from_map
+
+_MAP_SUFFIXES = (".hdr", ".pic", ".exr")
 
 __all__ = ["Scene", "PHOTONS_PER_LUX_S", "SCENE_METHODS", "get", "names", "from_file", "load_hdr",
            "memorial", "office", "corridor", "sunset", "tunnel", "static", "flat", "light", "paths",
-           "panorama", "transition", "REAL_SCENES"]
+           "panorama", "transition", "REAL_SCENES", "World", "from_map", "trajectories",
+           "world_spec"]
 
 
 def memorial(*, lux: float = 100.0, path: str | Path | None = None, **kwargs) -> Scene:
@@ -51,6 +59,23 @@ def memorial(*, lux: float = 100.0, path: str | Path | None = None, **kwargs) ->
 #: name -> scene builder ``fn(**params) -> Scene``.
 SCENE_METHODS = {"office": office, "corridor": corridor, "sunset": sunset, "tunnel": tunnel,
                  "static": static, "flat": flat, "memorial": memorial, **REAL_SCENES}
+
+
+def world_spec(map_file, path: str) -> str:
+    """The scene name of the world ``map_file`` seen along path kind ``path``
+    (``"MAP.hdr:walk"``), for :func:`get` and the CLI's ``--path``."""
+    if path not in trajectories.PATH_KINDS:
+        raise ValueError(f"path must be one of {', '.join(trajectories.PATH_KINDS)}, "
+                         f"got {path!r}")
+    return f"{map_file}:{path}"
+
+
+def _split_world(key: str):
+    """``(map file, path kind)`` of a world name ``"MAP.hdr:kind"``, or None."""
+    head, sep, kind = key.rpartition(":")
+    if sep and kind in trajectories.PATH_KINDS and Path(head).suffix.lower() in _MAP_SUFFIXES:
+        return head, kind
+    return None
 
 
 def names() -> tuple[str, ...]:
@@ -68,11 +93,16 @@ def get(name: str | Path, **params) -> Scene:
         If ``name`` is neither a registered scene nor an existing radiance-map file, or a
         parameter is not accepted by that scene.
     """
-    if isinstance(name, Scene):
+    if isinstance(name, (Scene, World)):
         return name.replace(**params) if params else name
     key = str(name)
-    if key not in SCENE_METHODS and (Path(key).suffix.lower() in (".hdr", ".pic", ".exr")
+    world = _split_world(key)
+    if world is not None:
+        return from_map(world[0], **{"path": world[1], **params})
+    if key not in SCENE_METHODS and (Path(key).suffix.lower() in _MAP_SUFFIXES
                                      or Path(key).is_file()):
+        if isinstance(params.get("path"), str) or callable(params.get("path")):
+            return from_map(key, **params)
         return from_file(key, **params)
     try:
         key = validate_method(key, names(), "scene")

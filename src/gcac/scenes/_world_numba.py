@@ -1,0 +1,183 @@
+"""numba kernels of :class:`gcac.scenes.world_render.Renderer`.
+
+``coordinates`` computes, per pixel and without branches (so LLVM vectorises it), the ray /
+proxy hit, the cube-map texel of the hit's direction, its texture texel, and on request its
+z-depth and image motion between two poses; ``cv2.remap`` then samples the atlases and
+``combine`` forms the radiance. Same formulas as the NumPy reference in
+:mod:`gcac.scenes.world_render` (``tests/test_world.py`` compares them). Loaded lazily by
+:func:`gcac._accel.kernels`.
+"""
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+__all__ = ["coordinates", "combine", "warmup"]
+
+_JIT = {"cache": True, "nogil": True, "boundscheck": False, "error_model": "numpy"}
+
+
+@numba.njit(inline="always", **_JIT)
+def _project(m, f, cx, cy, px, py, pz):
+    dx, dy, dz = px - m[0, 3], py - m[1, 3], pz - m[2, 3]
+    x = m[0, 0] * dx + m[1, 0] * dy + m[2, 0] * dz
+    y = m[0, 1] * dx + m[1, 1] * dy + m[2, 1] * dz
+    z = m[0, 2] * dx + m[1, 2] * dy + m[2, 2] * dz
+    return f * x / z + cx, f * y / z + cy
+
+
+@numba.njit(**_JIT)
+def _row(v, pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, rows, mips, tile_px, inv_tile,
+         mx, my, tx0, ty0, tx1, ty1, blend, depth):
+    """One image row: texel coordinates, and the z-depth into ``depth`` (float64 (W,))."""
+    w = mx.shape[1]
+    c0, c1, c2 = pose[0, 3], pose[1, 3], pose[2, 3]
+    cc = c0 * c0 + c1 * c1 + c2 * c2 - dome_r * dome_r
+    r00, r01, r02 = pose[0, 0], pose[0, 1], pose[0, 2]
+    r10, r11, r12 = pose[1, 0], pose[1, 1], pose[1, 2]
+    r20, r21, r22 = pose[2, 0], pose[2, 1], pose[2, 2]
+    lo0, lo1, lo2, hi0, hi1, hi2 = lo[0] - c0, lo[1] - c1, lo[2] - c2, hi[0] - c0, hi[1] - c1, \
+        hi[2] - c2
+    g1 = ground_y - c1
+    q0, q1, q2, q3, q4, q5, q6 = (float(rows[0]), float(rows[1]), float(rows[2]),
+                                  float(rows[3]), float(rows[4]), float(rows[5]),
+                                  float(rows[6]))
+    y = (v - cy) / f
+    half = 0.5 * n
+    stride = float(n + 2)
+    inf = np.inf
+    top = mips.shape[0] - 1
+    inv_texel = inv_tile * tile_px / f   # 1 / (f texel_m)
+    for u in range(w):
+        x = (u - cx) / f
+        d0 = r00 * x + r01 * y + r02
+        d1 = r10 * x + r11 * y + r12
+        d2 = r20 * x + r21 * y + r22
+        if mode == 0:
+            t0 = (hi0 if d0 > 0 else lo0) / d0
+            t1 = (hi1 if d1 > 0 else lo1) / d1
+            t2 = (hi2 if d2 > 0 else lo2) / d2
+            t0 = t0 if t0 > 0 else inf
+            t1 = t1 if t1 > 0 else inf
+            t2 = t2 if t2 > 0 else inf
+            on0 = (t0 <= t1) & (t0 <= t2)
+            on1 = (not on0) & (t1 <= t2)
+            t = min(t0, min(t1, t2))
+            row0 = ((q1 if d0 > 0 else q0) if on0 else
+                    ((q3 if d1 > 0 else q2) if on1 else (q5 if d2 > 0 else q4)))
+            dn = abs(d0) if on0 else (abs(d1) if on1 else abs(d2))
+        else:
+            tg = g1 / d1
+            tg = tg if tg > 0 else inf
+            a = d0 * d0 + d1 * d1 + d2 * d2
+            b = c0 * d0 + c1 * d1 + c2 * d2
+            ts = (-b + math.sqrt(b * b - a * cc)) / a
+            on0 = False
+            on1 = tg < ts
+            t = min(tg, ts)
+            row0 = q3 if on1 else q6
+            dn = abs(d1) if on1 else inf
+        p0 = c0 + t * d0
+        p1 = c1 + t * d1
+        p2 = c2 + t * d2
+        # cube-map texel of the direction P (gcac.scenes.cubemap)
+        a0, a1, a2 = abs(p0), abs(p1), abs(p2)
+        kx = (a0 >= a1) & (a0 >= a2)
+        ky = (not kx) & (a1 >= a2)
+        major = a0 if kx else (a1 if ky else a2)
+        ca = p1 if kx else p0
+        cb = p2 if (kx | ky) else p1
+        cf = ((1.0 if p0 > 0 else 0.0) if kx else
+              ((3.0 if p1 > 0 else 2.0) if ky else (5.0 if p2 > 0 else 4.0)))
+        inv = 1.0 / major
+        mx[v, u] = (ca * inv + 1.0) * half + 0.5
+        my[v, u] = cf * stride + (cb * inv + 1.0) * half + 0.5
+        # texture texel: walls (x normal) z / y, floors x / z, walls (z normal) x / y
+        qc = (p2 if on0 else p0) * inv_tile
+        qr = (p1 if on0 else (p2 if on1 else p1)) * inv_tile
+        # level of detail: log2 of the pixel's footprint in texels (trilinear mip-mapping)
+        lod = math.log2(max(t * math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) / dn * inv_texel,
+                            1.0))
+        lod = min(lod, float(top))
+        l0 = int(lod)
+        l1 = min(l0 + 1, top)
+        fc = qc - np.floor(qc)
+        fr = qr - np.floor(qr)
+        s0 = tile_px / (1 << l0)
+        s1 = tile_px / (1 << l1)
+        tx0[v, u] = fc * s0 + 0.5
+        ty0[v, u] = row0 + mips[l0] + fr * s0 + 0.5
+        tx1[v, u] = fc * s1 + 0.5
+        ty1[v, u] = row0 + mips[l1] + fr * s1 + 0.5
+        blend[v, u] = lod - l0
+        depth[u] = t
+
+
+@numba.njit(**_JIT)
+def _extras(v, pose, f, cx, cy, depth, pose_a, pose_b, want_flow, want_depth, dep, flow):
+    """The row's z-depth and image motion from ``pose_a`` to ``pose_b``."""
+    w = depth.shape[0]
+    y = (v - cy) / f
+    for u in range(w):
+        t = depth[u]
+        if want_depth:
+            dep[v, u] = t
+        if want_flow:
+            x = (u - cx) / f
+            p0 = pose[0, 3] + t * (pose[0, 0] * x + pose[0, 1] * y + pose[0, 2])
+            p1 = pose[1, 3] + t * (pose[1, 0] * x + pose[1, 1] * y + pose[1, 2])
+            p2 = pose[2, 3] + t * (pose[2, 0] * x + pose[2, 1] * y + pose[2, 2])
+            xa, ya = _project(pose_a, f, cx, cy, p0, p1, p2)
+            xb, yb = _project(pose_b, f, cx, cy, p0, p1, p2)
+            flow[0, v, u] = xb - xa
+            flow[1, v, u] = yb - ya
+
+
+@numba.njit(parallel=True, **_JIT)
+def coordinates(pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, tile_rows, mip_rows,
+                tile_px, tile_m, pose_a, pose_b, want_flow, want_depth, mx, my, tx0, ty0, tx1,
+                ty1, blend, dep, flow):
+    """Fill the cube (``mx``, ``my``) and the two mip levels' texture (``tx*``, ``ty*``)
+    texel coordinates and ``blend`` of every pixel, and ``dep`` / ``flow`` when asked
+    (module docstring)."""
+    inv_tile = 1.0 / tile_m
+    h, w = mx.shape
+    mips = mip_rows.astype(np.float64)
+    for v in numba.prange(h):
+        depth = np.empty(w)
+        _row(v, pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, tile_rows, mips,
+             float(tile_px), inv_tile, mx, my, tx0, ty0, tx1, ty1, blend, depth)
+        if want_flow or want_depth:
+            _extras(v, pose, f, cx, cy, depth, pose_a, pose_b, want_flow, want_depth, dep, flow)
+
+
+@numba.njit(parallel=True, **_JIT)
+def combine(out, lum, mod0, mod1, blend, weight, knee, add):
+    """``out (+)= weight (min(lum, knee) mod + max(lum - knee, 0))`` with ``mod = mod0 +
+    blend (mod1 - mod0)``, float32 in place."""
+    h, w = out.shape
+    wk = np.float32(weight)
+    k = np.float32(knee)
+    for v in numba.prange(h):
+        for u in range(w):
+            lv = lum[v, u]
+            lit = min(lv, k)
+            m0 = mod0[v, u]
+            mod = m0 + blend[v, u] * (mod1[v, u] - m0)
+            val = wk * (lit * mod + (lv - lit))
+            out[v, u] = out[v, u] + val if add else val
+
+
+def warmup() -> None:
+    """Compile (or load from the cache) the kernels on a tiny frame."""
+    pose = np.eye(4)
+    rows = np.zeros(7, np.int64)
+    a = [np.zeros((4, 4), np.float32) for _ in range(8)]
+    for mode in (0, 1):
+        coordinates(pose, 4.0, 1.5, 1.5, mode, -np.ones(3), np.ones(3), 1.0, 100.0, 4, rows,
+                    np.zeros(3, np.int64), 4, 1.0, pose, pose, True, True, *a,
+                    np.empty((2, 4, 4), np.float32))
+    for add in (False, True):
+        combine(a[0], a[1], a[2], a[3], a[4], 1.0, 1.0, add)

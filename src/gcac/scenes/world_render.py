@@ -1,0 +1,237 @@
+"""Rendering a :class:`~gcac.scenes.world.World`: per-pixel ray / proxy intersection, map and
+texture lookups, z-depth and the image motion over an exposure.
+
+For pixel ``(u, v)`` of a camera at ``pose_wc = [R, c]`` with intrinsics ``K``, the ray is
+``d = R K^-1 (u, v, 1)`` (camera z component 1, so the hit parameter ``t`` *is* the z-depth)
+and the surface point ``P = c + t d``:
+
+- in a :class:`~gcac.scenes.world.Room`, ``t`` is the nearest of the three box planes the
+  ray points at;
+- over a :class:`~gcac.scenes.world.Ground`, the ground plane ``y = capture_height_m`` if
+  the ray meets it inside the dome, else the dome sphere ``|P| = dome_radius_m``.
+
+The map radiance ``L`` is the cube-map texel in direction ``P`` (seen from the capture
+point; :mod:`gcac.scenes.cubemap`), the modulation ``M`` the surface's texture at ``P``'s two
+in-plane coordinates (1 on the dome), mip-mapped so distant or grazing surfaces do not
+alias (a moving camera would see the moire crawl, which breaks feature tracking): the
+pixel's footprint on the surface is ``t |d| / (f |d_n|)`` metres (``d_n`` the ray's
+component along the surface normal), its level of detail ``lod = log2(footprint / texel)``
+clamped to ``[0, MIP_LEVELS]``, and ``M`` is blended between levels ``floor(lod)`` and the
+next (trilinear). Per map layer of weight ``w`` (light script)::
+
+    radiance = sum_layers  w (min(L, knee) M + max(L - knee, 0))
+
+The image motion of ``P`` between two other poses (an exposure's start and end) is
+``pi(K, pose_end^-1 P) - pi(K, pose_start^-1 P)``, for the motion blur
+(:class:`~gcac.cameras.simulated.SimulatedCamera`). All of it is one numba kernel
+(``gcac.scenes._world_numba``) or, without numba, the NumPy / ``cv2.remap`` code here (the
+reference the kernel is tested against).
+"""
+from __future__ import annotations
+
+import numpy as np
+import cv2
+
+from .._accel import kernels
+from .cubemap import cube_coordinates
+from .panorama import intrinsics
+from .textures import modulation
+from .world import Room, World
+
+__all__ = ["Renderer", "COL_AXIS", "ROW_AXIS", "MIP_LEVELS"]
+
+#: Texture column / row axes of each box surface (walls: horizontal, y down; floors: x, z).
+COL_AXIS = np.array([2, 2, 0, 0, 0, 0, 0], dtype=np.int64)
+ROW_AXIS = np.array([1, 1, 2, 2, 1, 1, 1], dtype=np.int64)
+_ROOM_KINDS = ("walls", "walls", "ceiling", "floor", "walls", "walls")
+
+
+#: Tile sizes are a multiple of ``2**MIP_LEVELS`` texels: levels 0..MIP_LEVELS halve it.
+MIP_LEVELS = 6
+
+
+def _tiles(world: World):
+    """The texture atlas: per texture, its mip levels (tile ``tile_px >> l`` texels, wrap
+    padded) stacked vertically, then the same for a constant 1 (untextured surfaces, the
+    dome); each surface's first atlas row, and each level's row offset inside a stack."""
+    unit = 1 << MIP_LEVELS
+    tile_px = max(unit, int(round(world.tile_m / world.texel_m / unit)) * unit)
+    kinds = _ROOM_KINDS if isinstance(world.proxy, Room) else (None, None, None, "ground",
+                                                               None, None)
+    names = list(dict.fromkeys(world.surfaces[k] for k in kinds
+                               if k and world.surfaces.get(k) is not None))
+    sizes = [tile_px >> level for level in range(MIP_LEVELS + 1)]
+    offsets = np.cumsum([0] + [n + 2 for n in sizes[:-1]]).astype(np.int64)
+    stack = int(offsets[-1] + sizes[-1] + 2)
+    rows = np.full(7, len(names) * stack, dtype=np.int64)
+    for s, kind in enumerate(kinds):
+        tex = world.surfaces.get(kind) if kind else None
+        if tex is not None:
+            rows[s] = names.index(tex) * stack
+    atlas = np.ones(((len(names) + 1) * stack, tile_px + 2), np.float32)
+    for i, name in enumerate(names):
+        for level, n in enumerate(sizes):
+            r0 = i * stack + int(offsets[level])
+            atlas[r0:r0 + n + 2, :n + 2] = modulation(name, n)
+    return atlas, rows, offsets, tile_px
+
+
+class Renderer:
+    """Frames of one world at one image size (module docstring).
+
+    Parameters
+    ----------
+    world : World
+    width, height : int
+        Image size, pixels.
+    """
+
+    def __init__(self, world: World, width: int, height: int):
+        self.world = world
+        self.width, self.height = int(width), int(height)
+        self.K = intrinsics(world.hfov_deg, self.width, self.height)
+        self.cubes = world.cubes()
+        self.cube_n = self.cubes[0].shape[1] - 2
+        self.tiles, self.tile_rows, self.mip_rows, self.tile_px = _tiles(world)
+        proxy = world.proxy
+        if isinstance(proxy, Room):
+            self.mode = 0
+            self.lo, self.hi = proxy.bounds
+            self.ground_y, self.dome_r = 0.0, 0.0
+        else:
+            self.mode = 1
+            self.lo = self.hi = np.zeros(3)
+            self.ground_y, self.dome_r = float(proxy.capture_height_m), float(proxy.dome_radius_m)
+        u, v = np.meshgrid(np.arange(self.width, dtype=np.float64),
+                           np.arange(self.height, dtype=np.float64))
+        k = self.K
+        self._rays = np.stack([(u.ravel() - k[0, 2]) / k[0, 0], (v.ravel() - k[1, 2]) / k[1, 1],
+                               np.ones(u.size)])
+        self._shape = (self.height, self.width)
+        self._empty = np.zeros((1, 1), np.float32)
+        self._empty3 = np.zeros((2, 1, 1), np.float32)
+
+    # -- one frame -----------------------------------------------------------------------
+    def render(self, pose_wc, weights, *, flow_poses=None, depth: bool = False,
+               numba: bool = True):
+        """Radiance seen from ``pose_wc``, float32 (height, width), in white-diffuser units.
+
+        Parameters
+        ----------
+        pose_wc : ndarray (4, 4)
+            Camera-to-world pose.
+        weights : sequence of float
+            The map layers' factors (``light``, and ``emit`` when the world has emission).
+        flow_poses : (pose_a, pose_b), optional
+            Also return each pixel's image motion from ``pose_a`` to ``pose_b``, pixels,
+            float32 (2, height, width).
+        depth : bool
+            Also return the z-depth, metres, float32 (height, width).
+        numba : bool
+            Use the numba kernel when available (False: the NumPy reference).
+
+        Returns
+        -------
+        radiance, depth or None, flow or None
+        """
+        fast = kernels("gcac.scenes._world_numba") if numba else None
+        if fast is not None:
+            return self._render_numba(fast, pose_wc, weights, flow_poses, depth)
+        return self._render_numpy(pose_wc, weights, flow_poses, depth)
+
+    def _render_numba(self, fast, pose_wc, weights, flow_poses, depth):
+        h, w = self._shape
+        mx, my, tx0, ty0, tx1, ty1, blend = (np.empty(self._shape, np.float32)
+                                             for _ in range(7))
+        dep = np.empty(self._shape, np.float32) if depth else self._empty
+        flow = np.empty((2, h, w), np.float32) if flow_poses is not None else self._empty3
+        pa, pb = flow_poses if flow_poses is not None else (pose_wc, pose_wc)
+        k = self.K
+        fast.coordinates(np.ascontiguousarray(pose_wc, dtype=np.float64), k[0, 0], k[0, 2],
+                         k[1, 2], self.mode, self.lo, self.hi, self.ground_y, self.dome_r,
+                         self.cube_n, self.tile_rows, self.mip_rows, self.tile_px,
+                         float(self.world.tile_m), np.ascontiguousarray(pa, dtype=np.float64),
+                         np.ascontiguousarray(pb, dtype=np.float64), flow_poses is not None,
+                         depth, mx, my, tx0, ty0, tx1, ty1, blend, dep, flow)
+        flags = dict(interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        mod0 = cv2.remap(self.tiles, tx0, ty0, **flags)
+        mod1 = cv2.remap(self.tiles, tx1, ty1, **flags)
+        rad = tx0  # reused as the output buffer once the lookups are done
+        lums = [cv2.remap(cube, mx, my, **flags) for cube in self.cubes]
+        for i, (lum, wgt) in enumerate(zip(lums, weights)):
+            fast.combine(rad, lum, mod0, mod1, blend, float(wgt), float(self.world.knee), i > 0)
+        return rad, (dep if depth else None), (flow if flow_poses is not None else None)
+
+    def _hit(self, pose_wc):
+        """``(t, surface, P, d)`` of every pixel's ray: z-depth (N,), surface id (N,), the
+        world point (3, N) and the ray (3, N)."""
+        r, c = pose_wc[:3, :3], pose_wc[:3, 3]
+        d = r @ self._rays
+        with np.errstate(divide="ignore", invalid="ignore"):
+            if self.mode == 0:
+                planes = np.where(d > 0, self.hi[:, None], self.lo[:, None])
+                ts = (planes - c[:, None]) / d
+                ts[~np.isfinite(ts) | (ts <= 0)] = np.inf
+                axis = np.argmin(ts, axis=0)
+                t = np.take_along_axis(ts, axis[None], 0)[0]
+                side = np.take_along_axis(d, axis[None], 0)[0] > 0
+                surface = 2 * axis + side
+            else:
+                tg = np.where(d[1] > 0, (self.ground_y - c[1]) / d[1], np.inf)
+                a = np.einsum("ij,ij->j", d, d)
+                b = c @ d
+                cc = float(c @ c) - self.dome_r ** 2
+                ts = (-b + np.sqrt(b * b - a * cc)) / a
+                ground = tg < ts
+                t = np.where(ground, tg, ts)
+                surface = np.where(ground, 3, 6)
+        return t, surface, c[:, None] + t * d, d
+
+    def _render_numpy(self, pose_wc, weights, flow_poses, depth):
+        pose_wc = np.asarray(pose_wc, dtype=np.float64)
+        t, surface, p, d = self._hit(pose_wc)
+        mx, my = cube_coordinates(p, self.cube_n)
+        flags = dict(interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        mx = mx.reshape(self._shape).astype(np.float32)
+        my = my.reshape(self._shape).astype(np.float32)
+        # texture coordinates: the fractional tile position of P's in-plane coordinates
+        n = p.shape[1]
+        col = p[COL_AXIS[surface], np.arange(n)] / self.world.tile_m
+        row = p[ROW_AXIS[surface], np.arange(n)] / self.world.tile_m
+        normal = np.abs(d[np.minimum(surface // 2, 2), np.arange(n)])
+        footprint = t * np.linalg.norm(d, axis=0) / (self.K[0, 0] * normal)
+        texel = self.world.tile_m / self.tile_px
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lod = np.clip(np.nan_to_num(np.log2(footprint / texel), nan=0.0), 0, MIP_LEVELS)
+        lod[surface == 6] = 0.0
+        l0 = np.floor(lod).astype(np.int64)
+        l1 = np.minimum(l0 + 1, MIP_LEVELS)
+        blend = (lod - l0).reshape(self._shape).astype(np.float32)
+        mods = []
+        for level in (l0, l1):
+            size = self.tile_px >> level
+            tx = (col - np.floor(col)) * size + 0.5
+            ty = self.tile_rows[surface] + self.mip_rows[level] + (row - np.floor(row)) * size + 0.5
+            mods.append(cv2.remap(self.tiles, tx.reshape(self._shape).astype(np.float32),
+                                  ty.reshape(self._shape).astype(np.float32), **flags))
+        mod = mods[0] + blend * (mods[1] - mods[0])
+        knee = np.float32(self.world.knee)
+        rad = np.zeros(self._shape, np.float32)
+        for cube, wgt in zip(self.cubes, weights):
+            lum = cv2.remap(cube, mx, my, **flags)
+            lit = np.minimum(lum, knee)
+            rad += np.float32(wgt) * (lit * mod + (lum - lit))
+        dep = t.reshape(self._shape).astype(np.float32) if depth else None
+        flow = None
+        if flow_poses is not None:
+            ends = [self.project(q, p) for q in flow_poses]
+            flow = (ends[1] - ends[0]).reshape((2,) + self._shape).astype(np.float32)
+        return rad, dep, flow
+
+    def project(self, pose_wc, points) -> np.ndarray:
+        """Pixel coordinates (2, N) of world points (3, N) seen from ``pose_wc``."""
+        pose_wc = np.asarray(pose_wc, dtype=np.float64)
+        cam = pose_wc[:3, :3].T @ (np.asarray(points, dtype=np.float64)
+                                   - pose_wc[:3, 3][:, None])
+        uvw = self.K @ cam
+        return uvw[:2] / uvw[2]

@@ -1,0 +1,284 @@
+"""Worlds: the geometry of frames rendered while the camera moves (gcac.scenes.world)."""
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+import pytest
+
+import gcac.scenes as scenes
+from conftest import data_path
+from gcac.cameras.simulated import SimulatedCamera
+from gcac.scenes import trajectories
+from gcac.scenes.world import Ground, Room, World
+from gcac.scenes.world_render import Renderer
+from gcac.types import Bounds
+
+WIDE = Bounds(10.0, 100_000.0, 0.0, 24.0)
+ROOM = Room(8.0, 12.0, 3.5, 1.6)
+
+
+def _dir(lon_deg, lat_deg):
+    lon, lat = math.radians(lon_deg), math.radians(lat_deg)
+    return np.array([math.cos(lat) * math.sin(lon), -math.sin(lat), math.cos(lat) * math.cos(lon)])
+
+
+def _marker_map(markers, h=1024, sigma_px=1.2, level=0.2, peak=0.6):
+    """A flat 2:1 map with Gaussian spots at (lon, lat) degrees (panorama conventions)."""
+    w = 2 * h
+    jj, ii = np.meshgrid(np.arange(w), np.arange(h))
+    m = np.full((h, w), level, np.float32)
+    for lon, lat in markers:
+        j = (math.radians(lon) + math.pi) / (2 * math.pi) * w - 0.5
+        i = (math.pi / 2 - math.radians(lat)) / math.pi * h - 0.5
+        m += (peak * np.exp(-((jj - j) ** 2 + (ii - i) ** 2) / (2 * sigma_px ** 2))).astype(
+            np.float32)
+    return m
+
+
+def _box_point(direction, room=ROOM):
+    """Where the ray from the capture point along ``direction`` meets the room's box."""
+    lo, hi = room.bounds
+    ts = [((hi[k] if direction[k] > 0 else lo[k]) / direction[k]) for k in range(3)
+          if direction[k] != 0]
+    return direction * min(t for t in ts if t > 0)
+
+
+MARKERS = [(lon, lat) for lon in (-25, -12, 0, 12, 25) for lat in (-30, -12, 0, 10)]
+
+
+def _marker_world(path, **kw):
+    return World("markers", _marker_map(MARKERS), ROOM, path, lux=100.0, surfaces={}, **kw)
+
+
+def _centroid(img, x, y, r=6):
+    xi, yi = int(round(x)), int(round(y))
+    h, w = img.shape
+    if not (r <= xi < w - r and r <= yi < h - r):
+        return None
+    patch = img[yi - r:yi + r + 1, xi - r:xi + r + 1].astype(np.float64)
+    patch = np.maximum(patch - np.median(img[max(0, yi - 3 * r):yi + 3 * r,
+                                             max(0, xi - 3 * r):xi + 3 * r]), 0.0)
+    if patch.sum() <= 0:
+        return None
+    gy, gx = np.mgrid[-r:r + 1, -r:r + 1]
+    return xi + (gx * patch).sum() / patch.sum(), yi + (gy * patch).sum() / patch.sum()
+
+
+def test_markers_land_where_pose_and_k_project_them_over_a_walk():
+    path = trajectories.Walk(start=(0.0, 0.0, -4.5), speed_m_s=1.2, duration_s=6.0)
+    cam = SimulatedCamera(_marker_world(path), width=320, height=240, motion_blur=False,
+                          bounds=WIDE, noise=False)
+    points = np.array([_box_point(_dir(*m)) for m in MARKERS]).T
+    errors = []
+    for t in np.linspace(0.0, 6.0, 25):
+        rad, meta = cam.radiance(float(t), 1e-4)
+        pose, k = meta["pose_wc"], meta["K"]
+        cam_pts = pose[:3, :3].T @ (points - pose[:3, 3][:, None])
+        uvw = k @ cam_pts
+        for (u, v), z in zip((uvw[:2] / uvw[2]).T, cam_pts[2]):
+            if z <= 0.5:
+                continue
+            c = _centroid(rad, u, v)
+            if c is not None:
+                errors.append(math.hypot(c[0] - u, c[1] - v))
+    assert len(errors) > 200
+    assert max(errors) < 0.5, f"max {max(errors):.3f} px, median {np.median(errors):.3f}"
+
+
+def test_stereo_disparity_matches_depth():
+    world = scenes.get(str(data_path("hdri", "royal_esplanade_2k.hdr")), path="walk", lux=200.0)
+    cam = SimulatedCamera(world, width=640, height=480, motion_blur=False, bounds=WIDE,
+                          noise=False, depth=True, stereo_baseline_m=0.12, output_bits=16)
+    f = cam.capture(8000.0, 6.0, t_s=1.0)
+    left, right = f.image.astype(np.float32), f.meta["right_image"].astype(np.float32)
+    depth, k = f.meta["depth_m"], f.meta["K"]
+    assert np.allclose(f.meta["right_pose_wc"][:3, 3] - f.meta["pose_wc"][:3, 3],
+                       0.12 * f.meta["pose_wc"][:3, 0])
+    errs = []
+    r = 8
+    for y in range(40, 440, 16):
+        for x in range(80, 600, 16):
+            z = depth[y - r:y + r + 1, x - r:x + r + 1]
+            patch = left[y - r:y + r + 1, x - r:x + r + 1]
+            if z.max() / z.min() > 1.03 or patch.std() < 0.05 * patch.mean():
+                continue       # a depth edge or no texture: no disparity to measure
+            d_true = k[0, 0] * 0.12 / depth[y, x]
+            lo = int(x - d_true) - r - 6
+            strip = right[y - r:y + r + 1, max(lo, 0):x + r + 1]
+            score = cv2.matchTemplate(strip, patch, cv2.TM_CCOEFF_NORMED)[0]
+            i = int(np.argmax(score))
+            if not 0 < i < len(score) - 1 or score[i] < 0.9:
+                continue
+            a, b, c = score[i - 1], score[i], score[i + 1]
+            sub = i + 0.5 * (a - c) / (a - 2 * b + c)
+            errs.append((x - (max(lo, 0) + sub + r)) - d_true)
+    errs = np.abs(errs)
+    assert len(errs) > 60
+    assert np.percentile(errs, 95) < 0.5, (np.median(errs), np.percentile(errs, 95))
+
+
+def _streak_length(img, sharp, x, y, direction, r=30):
+    """Length of a box blur along ``direction`` from second moments (L^2 / 12 added)."""
+    def var(im):
+        xi, yi = int(round(x)), int(round(y))
+        p = im[yi - r:yi + r + 1, xi - r:xi + r + 1].astype(np.float64)
+        p = np.maximum(p - np.median(im), 0)
+        gy, gx = np.mgrid[-r:r + 1, -r:r + 1]
+        s = gx * direction[0] + gy * direction[1]
+        m = (s * p).sum() / p.sum()
+        return ((s - m) ** 2 * p).sum() / p.sum()
+    return math.sqrt(12 * max(var(img) - var(sharp), 0.0))
+
+
+@pytest.mark.parametrize("kind", ["turn", "walk"])
+def test_blur_length_is_image_speed_times_exposure(kind):
+    if kind == "turn":
+        path = trajectories.Turn(start=(0.0, 0.0, 0.0), amplitude_deg=30.0, speed_deg_s=60.0)
+        t_s, lon_lat = 0.0, (0, 0)
+    else:
+        # a side camera 2 m from the east wall, walking north at 3 m/s
+        path = trajectories.Walk(start=(2.0, -0.8, -4.5), speed_m_s=3.0, duration_s=2.0,
+                                 bob_m=0.0, sway_m=0.0, look_deg=90.0)
+        t_s = 0.5
+        wall = np.array([4.0, -0.8, -3.0])
+        lon_lat = (math.degrees(math.atan2(wall[0], wall[2])),
+                   math.degrees(math.atan2(-wall[1], math.hypot(wall[0], wall[2]))))
+    world = World("m", _marker_map([lon_lat]), ROOM, path, lux=100.0, surfaces={})
+    blur = SimulatedCamera(world, width=320, height=240, bounds=WIDE, noise=False)
+    sharp = SimulatedCamera(world, width=320, height=240, bounds=WIDE, noise=False,
+                            motion_blur=False)
+    exp_s = 0.03
+    rad, meta = blur.radiance(t_s - exp_s / 2, exp_s)
+    ref, _ = sharp.radiance(t_s - exp_s / 2, exp_s)
+    p = _box_point(_dir(*lon_lat))[:, None]
+    ren = Renderer(world, 320, 240)
+    dt = 1e-4
+    a, b = (ren.project(world.pose(t_s + s), p)[:, 0] for s in (-dt, dt))
+    speed = np.linalg.norm(b - a) / (2 * dt)
+    x, y = ren.project(meta["pose_wc"], p)[:, 0]
+    direction = (b - a) / np.linalg.norm(b - a)
+    length = _streak_length(rad, ref, x, y, direction)
+    assert speed * exp_s > 8.0       # a blur long enough to measure
+    assert length == pytest.approx(speed * exp_s, rel=0.10)
+
+
+def test_numba_kernel_matches_the_numpy_reference():
+    path = trajectories.Shake(start=(0.5, -0.2, 1.0))
+    world = World("m", _marker_map(MARKERS, h=256), ROOM, path, surfaces={"floor": "concrete",
+                                                                           "walls": "brick"})
+    pytest.importorskip("numba")
+    data_path("textures")
+    ren = Renderer(world, 160, 120)
+    for t in (0.0, 1.3):
+        pose = world.pose(t)
+        flows = (world.pose(t - 0.01), world.pose(t + 0.01))
+        a = ren.render(pose, (1.0,), depth=True, flow_poses=flows, numba=False)
+        b = ren.render(pose, (1.0,), depth=True, flow_poses=flows, numba=True)
+        for x, y in zip(a, b):
+            np.testing.assert_allclose(x, y, rtol=1e-5, atol=1e-5)
+
+
+def test_depth_is_the_z_distance_to_the_wall():
+    path = trajectories.Turn(start=(0.0, 0.0, 1.0), amplitude_deg=1e-6, speed_deg_s=1.0)
+    world = World("m", _marker_map([], h=64), ROOM, path, surfaces={})
+    cam = SimulatedCamera(world, width=64, height=48, depth=True, noise=False, bounds=WIDE)
+    depth = cam.grab().meta["depth_m"]
+    # looking north from z = 1 at the wall z = 6: every pixel that sees it is 5 m deep
+    assert depth.shape == (48, 64) and depth.dtype == np.float32
+    centre = depth[16:32, 20:44]
+    np.testing.assert_allclose(centre, 5.0, rtol=1e-5)
+
+
+def test_ground_world_sees_sky_above_and_ground_below():
+    sky, ground = 4.0, 0.1
+    m = np.full((64, 128), ground, np.float32)
+    m[:32] = sky
+    path = trajectories.Walk(start=(0.0, 0.0, 0.0))
+    world = World("g", m, Ground(1.7), path, surfaces={})
+    ren = Renderer(world, 80, 60)
+    rad, depth, _ = ren.render(world.pose(0.0), (1.0,), depth=True)
+    assert rad[:20].mean() == pytest.approx(sky, rel=0.01)
+    assert rad[-10:].mean() == pytest.approx(ground, rel=0.02)
+    # the bottom row looks down vfov / 2: the ground 1.7 m below
+    k = ren.K
+    ray_y = (59 - k[1, 2]) / k[1, 1]
+    assert depth[-1, 40] == pytest.approx(1.7 / ray_y, rel=0.03)
+
+
+def test_panorama_frames_carry_a_rotation_pose_and_k():
+    cam = SimulatedCamera("night", width=160, height=120)
+    f = cam.grab()
+    pose, k = f.meta["pose_wc"], f.meta["K"]
+    assert np.allclose(pose[:3, 3], 0) and np.allclose(pose[3], [0, 0, 0, 1])
+    np.testing.assert_allclose(k @ pose[:3, :3].T, f.meta["homography"], atol=1e-9)
+
+
+def test_world_frames_have_mid_exposure_pose_and_time():
+    path = trajectories.Walk(start=(0.0, 0.0, -4.0))
+    world = World("m", _marker_map([], h=64), ROOM, path, surfaces={})
+    cam = SimulatedCamera(world, width=64, height=48)
+    f0, f1 = cam.grab(), cam.grab()
+    for f in (f0, f1):
+        t_mid = f.stamp_ns * 1e-9 + f.exposure_us * 1e-6 / 2
+        assert f.meta["t_s"] == pytest.approx(t_mid)
+        np.testing.assert_allclose(f.meta["pose_wc"], world.pose(t_mid))
+        assert f.meta["K"].shape == (3, 3) and f.meta["pose_wc"].dtype == np.float64
+
+
+def test_stereo_right_image_has_its_own_noise():
+    path = trajectories.Turn()
+    world = World("m", _marker_map(MARKERS, h=128), ROOM, path, surfaces={})
+    cam = SimulatedCamera(world, width=64, height=48, stereo_baseline_m=0.12)
+    f = cam.grab()
+    right = f.meta["right_image"]
+    assert right.shape == f.image.shape and right.dtype == f.image.dtype
+    assert f.meta["baseline_m"] == 0.12
+    twin = SimulatedCamera(world, width=64, height=48, stereo_baseline_m=0.12, noise=False)
+    g = twin.grab()
+    assert not np.array_equal(f.meta["right_image"], g.meta["right_image"])
+
+
+@pytest.mark.parametrize("baseline", [0.0, -0.1, float("nan")])
+def test_stereo_baseline_must_be_positive(baseline):
+    world = World("m", _marker_map([], h=64), ROOM, trajectories.Turn(), surfaces={})
+    with pytest.raises(ValueError, match="stereo_baseline_m"):
+        SimulatedCamera(world, width=64, height=48, stereo_baseline_m=baseline)
+
+
+def test_stereo_and_depth_need_a_world():
+    with pytest.raises(ValueError, match="stereo_baseline_m"):
+        SimulatedCamera("corridor", width=64, height=48, stereo_baseline_m=0.12)
+    with pytest.raises(ValueError, match="depth"):
+        SimulatedCamera("corridor", width=64, height=48, depth=True)
+
+
+def test_a_map_that_is_not_2_to_1_is_refused(tmp_path):
+    with pytest.raises(ValueError, match="radiance"):
+        World("m", np.ones((64, 100), np.float32), ROOM, trajectories.Turn())
+    file = tmp_path / "flat.hdr"
+    cv2.imwrite(str(file), np.ones((40, 60, 3), np.float32))
+    with pytest.raises(ValueError, match="map"):
+        scenes.get(str(file), path="walk")
+
+
+def test_a_path_leaving_the_room_is_refused():
+    out = trajectories.Walk(start=(0.0, 0.0, -4.0), speed_m_s=2.0, duration_s=6.0)
+    with pytest.raises(ValueError, match="path.*leaves the world"):
+        World("m", _marker_map([], h=64), ROOM, out)
+    with pytest.raises(ValueError, match="path.*extent_m"):
+        World("m", _marker_map([], h=64), Ground(), trajectories.Drive(speed_m_s=30.0))
+
+
+def test_non_finite_poses_are_refused():
+    def bad(t):
+        p = np.eye(4)
+        p[0, 3] = np.nan if t > 1.0 else 0.0
+        return p
+    with pytest.raises(ValueError, match="path.*finite"):
+        World("m", _marker_map([], h=64), ROOM, bad)
+    with pytest.raises(ValueError, match="path.*rigid"):
+        World("m", _marker_map([], h=64), ROOM, lambda t: np.diag([2.0, 1, 1, 1]))
+    with pytest.raises(ValueError, match="start"):
+        trajectories.Walk(start=(0.0, float("inf"), 0.0))
