@@ -87,6 +87,46 @@ def test_markers_land_where_pose_and_k_project_them_over_a_walk():
     assert max(errors) < 0.5, f"max {max(errors):.3f} px, median {np.median(errors):.3f}"
 
 
+def _orb_translation_errors(cam, times, gap_s, exposure_us):
+    """Angle between the translation ORB + essential matrix recover between frames
+    ``gap_s`` apart and the true one (from the poses), degrees, per start time."""
+    orb = cv2.ORB_create(3000, fastThreshold=5)
+    bf = cv2.BFMatcher(cv2.NORM_HAMMING)
+    errs = []
+    for t in times:
+        f1 = cam.capture(exposure_us, 0.0, t_s=float(t))
+        f2 = cam.capture(exposure_us, 0.0, t_s=float(t) + gap_s)
+        k1, d1 = orb.detectAndCompute(f1.image, None)
+        k2, d2 = orb.detectAndCompute(f2.image, None)
+        good = [m for m, n in bf.knnMatch(d1, d2, k=2) if m.distance < 0.8 * n.distance]
+        pairs = np.unique(np.float64([k1[m.queryIdx].pt + k2[m.trainIdx].pt for m in good]),
+                          axis=0)          # ORB repeats keypoints; a repeat breaks RANSAC
+        p1, p2, k = pairs[:, :2], pairs[:, 2:], f1.meta["K"]
+        e, mask = cv2.findEssentialMat(p1, p2, k, cv2.USAC_MAGSAC, 0.9999, 1.0)
+        _, _, t_est, _ = cv2.recoverPose(e[:3], p1, p2, k, mask=mask)
+        rel = np.linalg.inv(f2.meta["pose_wc"]) @ f1.meta["pose_wc"]    # cam 1 -> cam 2
+        t_true = rel[:3, 3] / np.linalg.norm(rel[:3, 3])
+        errs.append(math.degrees(math.acos(float(np.clip(abs(t_est.ravel() @ t_true), 0, 1)))))
+    return np.array(errs)
+
+
+def test_essential_matrix_recovers_the_true_translation_direction():
+    # A car at 6 m/s, frames 10 apart at 30 fps (2 m). ORB's integer keypoints (0.5-1 px
+    # of localisation error) need that much parallax: on a 0.4 m walk even exact
+    # correspondences with 0.5 px of noise miss the direction by 1-9 degrees (forward
+    # motion confounds it with rotation at a 60-degree view; a wall seen square on is a
+    # plane). One pair in eight, where exact correspondences with that noise give 1.2
+    # degrees, reaches 3: seven of eight must be within 2 degrees.
+    path = trajectories.Drive(start=(-4.0, 0.3, -12.0), speed_m_s=6.0, duration_s=3.0,
+                              pitch_deg=-8.0)
+    world = scenes.get(str(data_path("hdri", "san_giuseppe_bridge_2k.hdr")), path=path,
+                       lux=1000.0)
+    cam = SimulatedCamera(world, width=640, height=480, motion_blur=False, bounds=WIDE,
+                          noise=False)
+    errs = _orb_translation_errors(cam, np.linspace(0.1, 2.4, 8), 10 / 30, 7000.0)
+    assert np.median(errs) < 1.0 and np.sum(errs < 2.0) >= 7, errs
+
+
 def test_stereo_disparity_matches_depth():
     world = scenes.get(str(data_path("hdri", "royal_esplanade_2k.hdr")), path="walk", lux=200.0)
     cam = SimulatedCamera(world, width=640, height=480, motion_blur=False, bounds=WIDE,
