@@ -43,7 +43,9 @@ def add_parser(sub) -> None:
     p.add_argument("--out", default="runs/bench", help="output folder (default runs/bench)")
     p.add_argument("--scenes", nargs="+", default=None, metavar="SCENE",
                    help="scene names or .hdr/.exr files (default: corridor office sunset "
-                   "tunnel hall sunrise cloud lights entrance dusk night bracketed:borealhdr)")
+                   "tunnel hall sunrise cloud lights entrance dusk night, the moving worlds "
+                   "hall-lights night-walk dusk-drive tunnel-drive cellar-walk window-turn "
+                   "sun-walk sun-glare steady-walk night-street, bracketed:borealhdr)")
     p.add_argument("--path", default=None, choices=("walk", "drive", "turn", "shake"),
                    help="every .hdr map in --scenes becomes a world seen along this path")
     p.add_argument("--controllers", nargs="+", default=None, metavar="NAME",

@@ -35,15 +35,18 @@ from .. import scenes as _scenes
 from .._files import data_dir
 from ..types import Bounds
 
-__all__ = ["SCENES", "QUICK_SCENES", "REAL_SCENES", "CONTROLLERS", "ControllerRun", "BenchResult",
+__all__ = ["SCENES", "QUICK_SCENES", "REAL_SCENES", "WORLD_SCENES", "CONTROLLERS", "ControllerRun", "BenchResult",
            "parse_variant",
            "bench", "bench_tasks", "run_controller", "variant_label", "optimizer_quality",
            "write_report", "to_markdown"]
 
 #: Real-map scenes (:mod:`gcac.scenes.real`: panoramas seen by a rotating camera).
 REAL_SCENES = tuple(_scenes.REAL_SCENES)
+#: Moving-world scenarios (:mod:`gcac.scenes.scenarios`: maps on proxy geometry, 6-DoF paths).
+WORLD_SCENES = tuple(_scenes.SCENARIOS)
 #: Built-in moving scenes of the full run (plus ``bracketed:borealhdr``).
-SCENES = ("corridor", "office", "sunset", "tunnel") + REAL_SCENES + ("bracketed:borealhdr",)
+SCENES = (("corridor", "office", "sunset", "tunnel") + REAL_SCENES + WORLD_SCENES
+          + ("bracketed:borealhdr",))
 #: Scenes of ``--quick``.
 QUICK_SCENES = ("corridor", "office", "entrance")
 #: Controllers benchmarked (``fixed``: the manual reference).
@@ -52,9 +55,12 @@ CONTROLLERS = ("GT", "T", "AE", "shim2014", "zhang2017", "fixed")
 VARIANTS = (("GT", {}), ("GT", {"preset": "paper"}), ("T", {}), ("AE", {}),
             ("shim2014", {}), ("zhang2017", {}), ("fixed", {}))
 #: The scenes whose light changes during the run.
-LIGHT_CHANGES = ("corridor", "sunset", "tunnel", "cloud", "lights", "entrance", "dusk")
+LIGHT_CHANGES = ("corridor", "sunset", "tunnel", "cloud", "lights", "entrance", "dusk",
+                 "hall-lights", "night-walk", "dusk-drive", "tunnel-drive", "cellar-walk",
+                 "sun-walk")
 #: The scenes with a window or the sun in view (issue 13's saturation target).
-WINDOW_SUN = ("office", "sunset", "sunrise", "entrance")
+WINDOW_SUN = ("office", "sunset", "sunrise", "entrance", "window-turn", "sun-glare",
+              "cellar-walk")
 
 _PAPER_BOX = (1_000.0, 20_000.0, 0.0, 12.0)
 _EXPOSURE_ONLY_GAIN_DB = 0.01

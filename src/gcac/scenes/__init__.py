@@ -35,6 +35,7 @@ from .corridor import corridor
 from .office import office
 from .radiance import from_file, load_hdr
 from .real import DATA as _DATA, REAL_SCENES, transition
+from .scenarios import SCENARIOS
 from .static import flat, static
 from .sunset import sunset
 from .tunnel import tunnel
@@ -45,7 +46,7 @@ _MAP_SUFFIXES = (".hdr", ".pic", ".exr")
 __all__ = ["Scene", "PHOTONS_PER_LUX_S", "SCENE_METHODS", "get", "names", "from_file", "load_hdr",
            "memorial", "office", "corridor", "sunset", "tunnel", "static", "flat", "light", "paths",
            "panorama", "transition", "REAL_SCENES", "World", "from_map", "trajectories",
-           "world_spec"]
+           "world_spec", "SCENARIOS"]
 
 
 def memorial(*, lux: float = 100.0, path: str | Path | None = None, **kwargs) -> Scene:
@@ -58,7 +59,8 @@ def memorial(*, lux: float = 100.0, path: str | Path | None = None, **kwargs) ->
 
 #: name -> scene builder ``fn(**params) -> Scene``.
 SCENE_METHODS = {"office": office, "corridor": corridor, "sunset": sunset, "tunnel": tunnel,
-                 "static": static, "flat": flat, "memorial": memorial, **REAL_SCENES}
+                 "static": static, "flat": flat, "memorial": memorial, **REAL_SCENES,
+                 **SCENARIOS}
 
 
 def world_spec(map_file, path: str) -> str:
