@@ -210,6 +210,8 @@ def test_numba_kernel_matches_the_numpy_reference():
                                                                            "walls": "brick"})
     pytest.importorskip("numba")
     data_path("textures")
+    from gcac._accel import kernels
+    assert kernels("gcac.scenes._world_numba") is not None   # compiled, not the fallback
     ren = Renderer(world, 160, 120)
     for t in (0.0, 1.3):
         pose = world.pose(t)

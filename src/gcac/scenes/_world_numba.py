@@ -29,7 +29,7 @@ def _project(m, f, cx, cy, px, py, pz):
 
 
 @numba.njit(**_JIT)
-def _row(v, pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, rows, mips, tile_px, inv_tile,
+def _row(v, pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, rows, levels, tile_px, inv_tile,
          mx, my, tx0, ty0, tx1, ty1, blend, depth):
     """One image row: texel coordinates, and the z-depth into ``depth`` (float64 (W,))."""
     w = mx.shape[1]
@@ -48,7 +48,6 @@ def _row(v, pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, rows, mips, tile
     half = 0.5 * n
     stride = float(n + 2)
     inf = np.inf
-    top = mips.shape[0] - 1
     inv_texel = inv_tile * tile_px / f   # 1 / (f texel_m)
     for u in range(w):
         x = (u - cx) / f
@@ -97,21 +96,28 @@ def _row(v, pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, rows, mips, tile
         # texture texel: walls (x normal) z / y, floors x / z, walls (z normal) x / y
         qc = (p2 if on0 else p0) * inv_tile
         qr = (p1 if on0 else (p2 if on1 else p1)) * inv_tile
-        # level of detail: log2 of the pixel's footprint in texels (trilinear mip-mapping)
-        lod = math.log2(max(t * math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) / dn * inv_texel,
-                            1.0))
-        lod = min(lod, float(top))
-        l0 = int(lod)
-        l1 = min(l0 + 1, top)
+        # level of detail from the pixel's footprint in texels (trilinear mip-mapping:
+        # level floor(log2 r), blended linearly in r within the octave)
+        r = t * math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) / dn * inv_texel
+        # l0 = floor(log2 r) in [0, 6] by comparisons (a loop here stops vectorisation)
+        l0 = ((1.0 if r >= 2.0 else 0.0) + (1.0 if r >= 4.0 else 0.0)
+              + (1.0 if r >= 8.0 else 0.0) + (1.0 if r >= 16.0 else 0.0)
+              + (1.0 if r >= 32.0 else 0.0) + (1.0 if r >= 64.0 else 0.0))
+        p0 = ((2.0 if r >= 2.0 else 1.0) * (2.0 if r >= 4.0 else 1.0)
+              * (2.0 if r >= 8.0 else 1.0) * (2.0 if r >= 16.0 else 1.0)
+              * (2.0 if r >= 32.0 else 1.0) * (2.0 if r >= 64.0 else 1.0))
+        full = l0 >= 6.0
+        wl = 0.0 if full else min(max(r / p0 - 1.0, 0.0), 1.0)
+        s0 = tile_px / p0
+        s1 = s0 if full else 0.5 * s0
         fc = qc - np.floor(qc)
         fr = qr - np.floor(qr)
-        s0 = tile_px / (1 << l0)
-        s1 = tile_px / (1 << l1)
         tx0[v, u] = fc * s0 + 0.5
-        ty0[v, u] = row0 + mips[l0] + fr * s0 + 0.5
+        ty0[v, u] = row0 + (2.0 * tile_px - 2.0 * s0 + 2.0 * l0) + fr * s0 + 0.5
+        l1 = l0 if full else l0 + 1.0
         tx1[v, u] = fc * s1 + 0.5
-        ty1[v, u] = row0 + mips[l1] + fr * s1 + 0.5
-        blend[v, u] = lod - l0
+        ty1[v, u] = row0 + (2.0 * tile_px - 2.0 * s1 + 2.0 * l1) + fr * s1 + 0.5
+        blend[v, u] = wl
         depth[u] = t
 
 
@@ -144,10 +150,12 @@ def coordinates(pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, tile_rows, m
     (module docstring)."""
     inv_tile = 1.0 / tile_m
     h, w = mx.shape
-    mips = mip_rows.astype(np.float64)
+    levels = mip_rows.shape[0] - 1   # mip level l starts 2 tile_px - 2 (tile_px >> l) + 2 l
+    if levels != 6:
+        raise ValueError("the kernel is unrolled for MIP_LEVELS = 6")
     for v in numba.prange(h):
         depth = np.empty(w)
-        _row(v, pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, tile_rows, mips,
+        _row(v, pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, tile_rows, levels,
              float(tile_px), inv_tile, mx, my, tx0, ty0, tx1, ty1, blend, depth)
         if want_flow or want_depth:
             _extras(v, pose, f, cx, cy, depth, pose_a, pose_b, want_flow, want_depth, dep, flow)
@@ -177,7 +185,7 @@ def warmup() -> None:
     a = [np.zeros((4, 4), np.float32) for _ in range(8)]
     for mode in (0, 1):
         coordinates(pose, 4.0, 1.5, 1.5, mode, -np.ones(3), np.ones(3), 1.0, 100.0, 4, rows,
-                    np.zeros(3, np.int64), 4, 1.0, pose, pose, True, True, *a,
+                    np.zeros(7, np.int64), 64, 1.0, pose, pose, True, True, *a,
                     np.empty((2, 4, 4), np.float32))
     for add in (False, True):
         combine(a[0], a[1], a[2], a[3], a[4], 1.0, 1.0, add)

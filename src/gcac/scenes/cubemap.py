@@ -10,8 +10,9 @@ bilinear lookups across a face edge read the true neighbours):
 
 (texel centres at integers). Directions follow :mod:`gcac.scenes.panorama` (x east, y down,
 z north; map column = longitude ``atan2(d_x, d_z)``, row = latitude). ``n`` defaults to
-``W / 2`` of a ``W``-wide map: 1.6 cube texels per map texel at a face's centre, so the
-second resampling adds little blur to the first.
+``W / 3`` of a ``W``-wide map: 1.33 cube texels per map texel at a face's centre (the
+second resampling adds little blur), 11 MB for a 2k map (``W / 2`` took 25 MB and made
+``cv2.remap`` 5x slower from cache misses, bench/worlds.py).
 """
 from __future__ import annotations
 
@@ -37,7 +38,7 @@ def _equirect_coords(d: np.ndarray, width: int, height: int):
 def build_cube(equirect: np.ndarray, n: int | None = None) -> np.ndarray:
     """The cube-map atlas of a 2:1 map (module docstring), float32 (6 (n + 2), n + 2)."""
     h, w = equirect.shape
-    n = int(n or w // 2)
+    n = int(n or w // 3)
     idx = (np.arange(n + 2, dtype=np.float64) - 0.5) * 2.0 / n - 1.0   # texel centre -> a
     a, b = np.meshgrid(idx, idx)
     # Polar rows: the map's row -0.5 / H - 0.5 lie outside; pad a wrapped copy for remap.

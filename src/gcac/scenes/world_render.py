@@ -15,9 +15,9 @@ point; :mod:`gcac.scenes.cubemap`), the modulation ``M`` the surface's texture a
 in-plane coordinates (1 on the dome), mip-mapped so distant or grazing surfaces do not
 alias (a moving camera would see the moire crawl, which breaks feature tracking): the
 pixel's footprint on the surface is ``t |d| / (f |d_n|)`` metres (``d_n`` the ray's
-component along the surface normal), its level of detail ``lod = log2(footprint / texel)``
-clamped to ``[0, MIP_LEVELS]``, and ``M`` is blended between levels ``floor(lod)`` and the
-next (trilinear). Per map layer of weight ``w`` (light script)::
+component along the surface normal), ``r = footprint / texel``; ``M`` blends level
+``l = floor(log2 r)`` (clamped to ``[0, MIP_LEVELS]``) and ``l + 1`` with weight
+``r / 2**l - 1`` (linear in the footprint within an octave: no logarithm per pixel). Per map layer of weight ``w`` (light script)::
 
     radiance = sum_layers  w (min(L, knee) M + max(L - knee, 0))
 
@@ -202,11 +202,15 @@ class Renderer:
         footprint = t * np.linalg.norm(d, axis=0) / (self.K[0, 0] * normal)
         texel = self.world.tile_m / self.tile_px
         with np.errstate(divide="ignore", invalid="ignore"):
-            lod = np.clip(np.nan_to_num(np.log2(footprint / texel), nan=0.0), 0, MIP_LEVELS)
-        lod[surface == 6] = 0.0
-        l0 = np.floor(lod).astype(np.int64)
-        l1 = np.minimum(l0 + 1, MIP_LEVELS)
-        blend = (lod - l0).reshape(self._shape).astype(np.float32)
+            ratio = np.nan_to_num(footprint / texel, nan=0.0, posinf=0.0)
+        ratio[surface == 6] = 0.0
+        l0 = np.zeros(n, np.int64)
+        for j in range(1, MIP_LEVELS + 1):
+            l0 += ratio >= 2.0 ** j
+        full = l0 >= MIP_LEVELS
+        l1 = np.where(full, l0, l0 + 1)
+        blend = np.where(full, 0.0, np.clip(ratio / 2.0 ** l0 - 1.0, 0.0, 1.0))
+        blend = blend.reshape(self._shape).astype(np.float32)
         mods = []
         for level in (l0, l1):
             size = self.tile_px >> level
