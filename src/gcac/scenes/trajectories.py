@@ -92,7 +92,7 @@ class Walk:
     bob_m, sway_m : float
         Vertical bob (once per step) and lateral sway (once per stride) amplitudes, metres.
     step_hz : float
-        Steps per second (> 0).
+        Steps per second (> 0), rounded to whole strides (two steps) per cycle.
     pitch_deg : float
         Mean pitch, degrees (up positive).
     look_deg : float
@@ -138,7 +138,9 @@ class Walk:
         h = math.radians(self.heading_deg)
         fwd, right = np.array([math.sin(h), 0.0, math.cos(h)]), np.array([math.cos(h), 0.0,
                                                                            -math.sin(h)])
-        phase = 2.0 * math.pi * self.step_hz * t_s
+        # whole strides per cycle, so the path repeats exactly with period_s
+        strides = max(1.0, round(self.step_hz * self.period_s / 2.0))
+        phase = 2.0 * math.pi * (2.0 * strides / self.period_s) * t_s
         gait = 1.0 if walking else 0.2
         bob = -self.bob_m * gait * abs(math.sin(phase / 2.0)) * 2.0 + self.bob_m * gait
         sway = self.sway_m * gait * math.sin(phase / 2.0)
@@ -165,7 +167,7 @@ class Drive:
     radius_m : float
         Radius of the turns, metres (> 0); the loop turns right.
     vibration_m : float
-        Engine vibration amplitude (vertical, 11 Hz), metres.
+        Engine vibration amplitude (vertical, about 11 Hz: whole cycles per lap), metres.
     pitch_deg : float
         Mean pitch, degrees.
     """
@@ -207,7 +209,8 @@ class Drive:
         h = math.radians(self.heading_deg)
         fwd, right = np.array([math.sin(h), 0.0, math.cos(h)]), np.array([math.cos(h), 0.0,
                                                                            -math.sin(h)])
-        shake = self.vibration_m * math.sin(2.0 * math.pi * 11.0 * t_s)
+        cycles = max(1.0, round(11.0 * self.period_s))   # ~11 Hz, whole cycles per lap
+        shake = self.vibration_m * math.sin(2.0 * math.pi * cycles / self.period_s * t_s)
         pos = np.array(self.start) + b * fwd + a * right + np.array([0.0, shake, 0.0])
         return pose(pos, self.heading_deg + yaw, self.pitch_deg)
 
