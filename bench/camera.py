@@ -24,7 +24,7 @@ one_thread()
 import numpy as np  # noqa: E402
 
 from gcac.cameras.simulated import SimulatedCamera  # noqa: E402
-from gcac.scenes import REAL_SCENES, get as get_scene, names  # noqa: E402
+from gcac.scenes import REAL_SCENES, SCENARIOS, get as get_scene, names  # noqa: E402
 from gcac.synthesis import SATURATION  # noqa: E402
 from gcac.types import Command  # noqa: E402
 
@@ -35,7 +35,8 @@ PAPER = {10: (19.5, 9), 50: (12.5, 0), 80: (5.5, 0), 100: (5.0, 0), 320: (7.0, 1
 
 def frame_times():
     """Rows (scene, kind, cv2 ms, numpy ms), every scene in one run, interleaved rounds."""
-    order = ([n for n in names() if n != "memorial" and n not in REAL_SCENES] + ["memorial"]
+    order = ([n for n in names() if n != "memorial" and n not in REAL_SCENES
+              and n not in SCENARIOS] + ["memorial"]
              + list(REAL_SCENES))
     rows = []
     for name in order:

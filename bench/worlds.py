@@ -1,6 +1,7 @@
 """Moving worlds: frame time, stereo pair time, and ORB features per frame.
 
-Run:  nice python bench/worlds.py [--threads 1|2]     (writes bench/results/worlds.md)
+Run:  nice python bench/worlds.py [--threads 1|2]
+      (writes bench/results/worlds.md; with 2 threads worlds_2threads.md)
 
 1. Speed: SimulatedCamera.grab() at 640x480, 10 ms / 6 dB, motion blur and noise on, on
    world scenarios (a room, a ground under a dome, a world with an emitter layer), a
@@ -24,7 +25,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import machine, median_time_s, one_thread  # noqa: E402
 
-OUT = Path(__file__).resolve().parent / "results" / "worlds.md"
+RESULTS = Path(__file__).resolve().parent / "results"
 SPEED_WORLDS = ("steady-walk", "night-walk", "night-street", "tunnel-drive")
 
 
@@ -153,7 +154,8 @@ def main() -> int:
               f"photographs give {min(gain):.1f}-{max(gain):.1f}x the ORB features of the "
               "panorama rendering (median over the scenarios "
               f"{sorted(gain)[len(gain) // 2]:.1f}x).", ""]
-    OUT.write_text("\n".join(lines))
+    out = RESULTS / ("worlds.md" if args.threads == 1 else "worlds_2threads.md")
+    out.write_text("\n".join(lines))
     print("\n".join(lines))
     return 0
 

@@ -324,3 +324,14 @@ def test_non_finite_poses_are_refused():
         World("m", _marker_map([], h=64), ROOM, lambda t: np.diag([2.0, 1, 1, 1]))
     with pytest.raises(ValueError, match="start"):
         trajectories.Walk(start=(0.0, float("inf"), 0.0))
+
+
+def test_motion_bound_is_an_upper_bound_of_the_image_motion():
+    world = World("m", _marker_map([], h=64), ROOM, trajectories.Shake(speed=3.0), surfaces={})
+    ren = Renderer(world, 80, 60)
+    for t in np.linspace(0.0, 5.0, 11):
+        a, b = world.pose(t), world.pose(t + 0.02)
+        _, _, flow = ren.render(a, (1.0,), flow_poses=(a, b), numba=False)
+        assert np.hypot(*flow).max() <= ren.motion_bound_px(a, b)
+    still = world.pose(1.0)
+    assert ren.motion_bound_px(still, still) == 0.0

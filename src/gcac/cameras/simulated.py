@@ -51,6 +51,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from functools import lru_cache
 
 import cv2
 import numpy as np
@@ -347,8 +348,9 @@ class SimulatedCamera(CameraBase):
         tm = t0_s + exp_s / 2
         poses = [self._shifted(self.scene.pose(t), baseline_m) for t in (tm, t0_s, t0_s + exp_s)]
         light, emit = self._factors(t0_s, exp_s)
+        moving = self.motion_blur and self._world.motion_bound_px(*poses[1:]) >= 1.0
         rad, depth, flow = self._world.render(poses[0], (light, emit), depth=self.depth,
-                                              flow_poses=poses[1:] if self.motion_blur else None)
+                                              flow_poses=poses[1:] if moving else None)
         cy, cx = (self.height - 1) // 2, (self.width - 1) // 2
         blur = (0.0, 0.0) if flow is None else (float(flow[0, cy, cx]), float(flow[1, cy, cx]))
         if flow is not None:
@@ -445,6 +447,14 @@ class SimulatedCamera(CameraBase):
         return self._lut[codes]
 
 
+@lru_cache(maxsize=4)
+def _pixel_grid(h: int, w: int) -> tuple[np.ndarray, np.ndarray]:
+    gx, gy = np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
+    gx.setflags(write=False)
+    gy.setflags(write=False)
+    return gx, gy
+
+
 def _blur_along(rad: np.ndarray, flow: np.ndarray) -> np.ndarray:
     """The mean of ``rad`` over each pixel's motion ``flow`` (2, H, W), centred on it
     (module docstring, step 2); ``rad`` unchanged below a pixel of motion."""
@@ -454,7 +464,7 @@ def _blur_along(rad: np.ndarray, flow: np.ndarray) -> np.ndarray:
         return rad
     n = 1 << math.ceil(math.log2(min(length, 4.0 * max(h, w))))
     step = flow / np.float32(n)
-    gx, gy = np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
+    gx, gy = _pixel_grid(h, w)
     flags = dict(interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     back = np.float32(-(n - 1) / 2.0)
     rad = cv2.remap(rad, gx + back * step[0], gy + back * step[1], **flags)

@@ -68,6 +68,12 @@ def _start(start) -> tuple:
     return tuple(float(v) for v in arr)
 
 
+def _ground_axes(heading_deg: float) -> tuple[np.ndarray, np.ndarray]:
+    """Unit vectors forward and to the right of a heading, in the ground plane."""
+    h = math.radians(heading_deg)
+    return np.array([math.sin(h), 0.0, math.cos(h)]), np.array([math.cos(h), 0.0, -math.sin(h)])
+
+
 def _smoothstep(a: float) -> float:
     a = min(max(a, 0.0), 1.0)
     return a * a * (3.0 - 2.0 * a)
@@ -135,9 +141,7 @@ class Walk:
             s, yaw, walking = length - self.speed_m_s * (u - leg - turn), 180.0, True
         else:
             s, yaw, walking = 0.0, 180.0 + 180.0 * _smoothstep((u - 2 * leg - turn) / turn), False
-        h = math.radians(self.heading_deg)
-        fwd, right = np.array([math.sin(h), 0.0, math.cos(h)]), np.array([math.cos(h), 0.0,
-                                                                           -math.sin(h)])
+        fwd, right = _ground_axes(self.heading_deg)
         # whole strides per cycle, so the path repeats exactly with period_s
         strides = max(1.0, round(self.step_hz * self.period_s / 2.0))
         phase = 2.0 * math.pi * (2.0 * strides / self.period_s) * t_s
@@ -206,9 +210,7 @@ class Drive:
         else:
             phi = (s - 2 * straight - arc) / r
             a, b, yaw = r + r * math.cos(phi), -r * math.sin(phi), 180.0 + math.degrees(phi)
-        h = math.radians(self.heading_deg)
-        fwd, right = np.array([math.sin(h), 0.0, math.cos(h)]), np.array([math.cos(h), 0.0,
-                                                                           -math.sin(h)])
+        fwd, right = _ground_axes(self.heading_deg)
         cycles = max(1.0, round(11.0 * self.period_s))   # ~11 Hz, whole cycles per lap
         shake = self.vibration_m * math.sin(2.0 * math.pi * cycles / self.period_s * t_s)
         pos = np.array(self.start) + b * fwd + a * right + np.array([0.0, shake, 0.0])

@@ -232,6 +232,24 @@ class Renderer:
             flow = (ends[1] - ends[0]).reshape((2,) + self._shape).astype(np.float32)
         return rad, dep, flow
 
+    def motion_bound_px(self, pose_a, pose_b) -> float:
+        """An upper bound of any pixel's image motion from ``pose_a`` to ``pose_b``, pixels:
+        ``f (1 + r^2) (theta + |dc| sqrt(1 + r^2) / d)`` with ``theta`` the rotation angle,
+        ``r`` the corner's normalised radius and ``d`` the camera's distance to the nearest
+        proxy surface (so a still or slow camera skips the motion pass)."""
+        a, b = np.asarray(pose_a, dtype=np.float64), np.asarray(pose_b, dtype=np.float64)
+        cos = (np.trace(a[:3, :3].T @ b[:3, :3]) - 1.0) / 2.0
+        theta = float(np.arccos(np.clip(cos, -1.0, 1.0)))
+        c = a[:3, 3]
+        if self.mode == 0:
+            d = float(min(np.min(c - self.lo), np.min(self.hi - c)))
+        else:
+            d = float(self.ground_y - c[1])
+        k = self.K
+        r2 = ((self.width - 1 - k[0, 2]) ** 2 + (self.height - 1 - k[1, 2]) ** 2) / k[0, 0] ** 2
+        shift = float(np.linalg.norm(b[:3, 3] - c))
+        return k[0, 0] * (1.0 + r2) * (theta + shift * np.sqrt(1.0 + r2) / max(d, 1e-6))
+
     def project(self, pose_wc, points) -> np.ndarray:
         """Pixel coordinates (2, N) of world points (3, N) seen from ``pose_wc``."""
         pose_wc = np.asarray(pose_wc, dtype=np.float64)
