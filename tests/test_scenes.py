@@ -16,7 +16,8 @@ PROCEDURAL = ("office", "corridor", "sunset", "tunnel", "static")
 
 
 def test_registry():
-    assert set(PROCEDURAL) | {"flat", "memorial"} | set(scenes.REAL_SCENES) == set(scenes.names())
+    assert (set(PROCEDURAL) | {"flat", "memorial"} | set(scenes.REAL_SCENES)
+            | set(scenes.SCENARIOS)) == set(scenes.names())
     with pytest.raises(ValueError, match="unknown scene"):
         scenes.get("moon")
     with pytest.raises(ValueError, match="office"):
