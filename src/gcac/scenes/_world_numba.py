@@ -141,7 +141,7 @@ def _extras(v, pose, f, cx, cy, depth, pose_a, pose_b, want_flow, want_depth, de
             flow[1, v, u] = yb - ya
 
 
-@numba.njit(parallel=True, **_JIT)
+@numba.njit(**_JIT)
 def coordinates(pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, tile_rows, mip_rows,
                 tile_px, tile_m, pose_a, pose_b, want_flow, want_depth, mx, my, tx0, ty0, tx1,
                 ty1, blend, dep, flow):
@@ -153,7 +153,7 @@ def coordinates(pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, tile_rows, m
     levels = mip_rows.shape[0] - 1   # mip level l starts 2 tile_px - 2 (tile_px >> l) + 2 l
     if levels != 6:
         raise ValueError("the kernel is unrolled for MIP_LEVELS = 6")
-    for v in numba.prange(h):
+    for v in range(h):
         depth = np.empty(w)
         _row(v, pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, tile_rows, levels,
              float(tile_px), inv_tile, mx, my, tx0, ty0, tx1, ty1, blend, depth)
@@ -161,14 +161,14 @@ def coordinates(pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, tile_rows, m
             _extras(v, pose, f, cx, cy, depth, pose_a, pose_b, want_flow, want_depth, dep, flow)
 
 
-@numba.njit(parallel=True, **_JIT)
+@numba.njit(**_JIT)
 def combine(out, lum, mod0, mod1, blend, weight, knee, add):
     """``out (+)= weight (min(lum, knee) mod + max(lum - knee, 0))`` with ``mod = mod0 +
     blend (mod1 - mod0)``, float32 in place."""
     h, w = out.shape
     wk = np.float32(weight)
     k = np.float32(knee)
-    for v in numba.prange(h):
+    for v in range(h):
         for u in range(w):
             lv = lum[v, u]
             lit = min(lv, k)
