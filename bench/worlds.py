@@ -112,7 +112,7 @@ def main() -> int:
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--threads", type=int, default=1, choices=(1, 2),
-                   help="numba / OpenCV threads for the speed part (default 1)")
+                   help="OpenCV threads for the speed part (default 1; the world kernels are serial)")
     args = p.parse_args()
     if args.threads == 1:
         one_thread()

@@ -10,7 +10,7 @@ the sky) change apart, the map is split at the knee (1 = a white diffuser) into 
 ==============  =====================  =====  ==================================================
 scenario        map                    lux    what happens
 ==============  =====================  =====  ==================================================
-hall-lights     royal_esplanade_2k     60     a hall at night, walking; the lights go off
+hall-lights     royal_esplanade_2k     150    a hall at night, walking; the lights go off
                                               (-4.6 stops) at 2 s and on at 4 s, every 6 s
 night-walk      san_giuseppe_bridge    40     right after sunset: a brisk walk (1.6 m/s),
                 _2k                           the light fading 1 stop over 8 s: blur vs noise
@@ -114,7 +114,7 @@ def _map_world(file, *, lux, path, folder=None, **kw) -> World:
     return from_map(_hdri(file, folder), path=path, lux=lux, **kw)
 
 
-def hall_lights(*, lux: float = 60.0, folder=None, path=None) -> World:
+def hall_lights(*, lux: float = 150.0, folder=None, path=None) -> World:
     """A hall at night, walking; the lights go off and on (module table)."""
     light = Steps((2.0, 4.0), (1.0, 0.04, 1.0), period_s=6.0)
     return _map_world("royal_esplanade_2k.hdr", lux=lux, path=path or "walk", folder=folder,
