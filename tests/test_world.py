@@ -211,7 +211,10 @@ def test_numba_kernel_matches_the_numpy_reference():
     pytest.importorskip("numba")
     data_path("textures")
     from gcac._accel import kernels
-    assert kernels("gcac.scenes._world_numba") is not None   # compiled, not the fallback
+    fast = kernels("gcac.scenes._world_numba")
+    assert fast is not None                       # compiled, not the fallback
+    from gcac.scenes.world_render import FLOW_STEP
+    assert fast.FLOW_STEP == FLOW_STEP
     ren = Renderer(world, 160, 120)
     for t in (0.0, 1.3):
         pose = world.pose(t)

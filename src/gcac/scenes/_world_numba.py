@@ -14,9 +14,11 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["coordinates", "combine", "warmup"]
+__all__ = ["coordinates", "combine", "warmup", "FLOW_STEP"]
 
 _JIT = {"cache": True, "nogil": True, "boundscheck": False, "error_model": "numpy"}
+#: The image motion is computed every FLOW_STEP pixels (it is smooth) and upsampled.
+FLOW_STEP = 4
 
 
 @numba.njit(inline="always", **_JIT)
@@ -123,22 +125,25 @@ def _row(v, pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, rows, levels, ti
 
 @numba.njit(**_JIT)
 def _extras(v, pose, f, cx, cy, depth, pose_a, pose_b, want_flow, want_depth, dep, flow):
-    """The row's z-depth and image motion from ``pose_a`` to ``pose_b``."""
+    """The row's z-depth, and on rows and columns that are multiples of ``FLOW_STEP`` the
+    image motion from ``pose_a`` to ``pose_b`` into ``flow[:, v // step, u // step]``."""
     w = depth.shape[0]
     y = (v - cy) / f
-    for u in range(w):
+    if want_depth:
+        for u in range(w):
+            dep[v, u] = depth[u]
+    if not want_flow or v % FLOW_STEP != 0:
+        return
+    for u in range(0, w, FLOW_STEP):
         t = depth[u]
-        if want_depth:
-            dep[v, u] = t
-        if want_flow:
-            x = (u - cx) / f
-            p0 = pose[0, 3] + t * (pose[0, 0] * x + pose[0, 1] * y + pose[0, 2])
-            p1 = pose[1, 3] + t * (pose[1, 0] * x + pose[1, 1] * y + pose[1, 2])
-            p2 = pose[2, 3] + t * (pose[2, 0] * x + pose[2, 1] * y + pose[2, 2])
-            xa, ya = _project(pose_a, f, cx, cy, p0, p1, p2)
-            xb, yb = _project(pose_b, f, cx, cy, p0, p1, p2)
-            flow[0, v, u] = xb - xa
-            flow[1, v, u] = yb - ya
+        x = (u - cx) / f
+        p0 = pose[0, 3] + t * (pose[0, 0] * x + pose[0, 1] * y + pose[0, 2])
+        p1 = pose[1, 3] + t * (pose[1, 0] * x + pose[1, 1] * y + pose[1, 2])
+        p2 = pose[2, 3] + t * (pose[2, 0] * x + pose[2, 1] * y + pose[2, 2])
+        xa, ya = _project(pose_a, f, cx, cy, p0, p1, p2)
+        xb, yb = _project(pose_b, f, cx, cy, p0, p1, p2)
+        flow[0, v // FLOW_STEP, u // FLOW_STEP] = xb - xa
+        flow[1, v // FLOW_STEP, u // FLOW_STEP] = yb - ya
 
 
 @numba.njit(**_JIT)
@@ -186,6 +191,6 @@ def warmup() -> None:
     for mode in (0, 1):
         coordinates(pose, 4.0, 1.5, 1.5, mode, -np.ones(3), np.ones(3), 1.0, 100.0, 4, rows,
                     np.zeros(7, np.int64), 64, 1.0, pose, pose, True, True, *a,
-                    np.empty((2, 4, 4), np.float32))
+                    np.empty((2, 1, 1), np.float32))
     for add in (False, True):
         combine(a[0], a[1], a[2], a[3], a[4], 1.0, 1.0, add)

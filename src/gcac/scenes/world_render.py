@@ -22,7 +22,9 @@ component along the surface normal), ``r = footprint / texel``; ``M`` blends lev
     radiance = sum_layers  w (min(L, knee) M + max(L - knee, 0))
 
 The image motion of ``P`` between two other poses (an exposure's start and end) is
-``pi(K, pose_end^-1 P) - pi(K, pose_start^-1 P)``, for the motion blur
+``pi(K, pose_end^-1 P) - pi(K, pose_start^-1 P)``, computed every ``FLOW_STEP`` pixels
+and upsampled bilinearly (it is smooth but at the horizon of a ground world), for the
+motion blur
 (:class:`~gcac.cameras.simulated.SimulatedCamera`). All of it is one numba kernel
 (``gcac.scenes._world_numba``) or, without numba, the NumPy / ``cv2.remap`` code here (the
 reference the kernel is tested against).
@@ -38,7 +40,11 @@ from .panorama import intrinsics
 from .textures import modulation
 from .world import Room, World
 
-__all__ = ["Renderer", "COL_AXIS", "ROW_AXIS", "MIP_LEVELS"]
+__all__ = ["Renderer", "COL_AXIS", "ROW_AXIS", "MIP_LEVELS", "FLOW_STEP"]
+
+#: The image motion is computed every FLOW_STEP pixels (it is smooth) and upsampled
+#: bilinearly (the kernel's constant of the same name).
+FLOW_STEP = 4
 
 #: Texture column / row axes of each box surface (walls: horizontal, y down; floors: x, z).
 COL_AXIS = np.array([2, 2, 0, 0, 0, 0, 0], dtype=np.int64)
@@ -144,7 +150,8 @@ class Renderer:
         mx, my, tx0, ty0, tx1, ty1, blend = (np.empty(self._shape, np.float32)
                                              for _ in range(7))
         dep = np.empty(self._shape, np.float32) if depth else self._empty
-        flow = np.empty((2, h, w), np.float32) if flow_poses is not None else self._empty3
+        coarse = (2, -(-h // FLOW_STEP), -(-w // FLOW_STEP))
+        flow = np.empty(coarse, np.float32) if flow_poses is not None else self._empty3
         pa, pb = flow_poses if flow_poses is not None else (pose_wc, pose_wc)
         k = self.K
         fast.coordinates(np.ascontiguousarray(pose_wc, dtype=np.float64), k[0, 0], k[0, 2],
@@ -160,7 +167,18 @@ class Renderer:
         lums = [cv2.remap(cube, mx, my, **flags) for cube in self.cubes]
         for i, (lum, wgt) in enumerate(zip(lums, weights)):
             fast.combine(rad, lum, mod0, mod1, blend, float(wgt), float(self.world.knee), i > 0)
-        return rad, (dep if depth else None), (flow if flow_poses is not None else None)
+        return rad, (dep if depth else None), (self._upsample(flow) if flow_poses is not None
+                                                else None)
+
+    def _upsample(self, coarse: np.ndarray) -> np.ndarray:
+        """Image motion on the ``FLOW_STEP`` grid (2, h', w') -> every pixel (2, H, W),
+        bilinear: grid point ``(i, j)`` is pixel ``(FLOW_STEP j, FLOW_STEP i)``."""
+        up = np.array([[1.0 / FLOW_STEP, 0.0, 0.0], [0.0, 1.0 / FLOW_STEP, 0.0]])
+        flags = dict(flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+                     borderMode=cv2.BORDER_REPLICATE)
+        size = (self.width, self.height)
+        return np.stack([cv2.warpAffine(np.ascontiguousarray(c), up, size, **flags)
+                         for c in coarse])
 
     def _hit(self, pose_wc):
         """``(t, surface, P, d)`` of every pixel's ray: z-depth (N,), surface id (N,), the
@@ -229,7 +247,8 @@ class Renderer:
         flow = None
         if flow_poses is not None:
             ends = [self.project(q, p) for q in flow_poses]
-            flow = (ends[1] - ends[0]).reshape((2,) + self._shape).astype(np.float32)
+            full = (ends[1] - ends[0]).reshape((2,) + self._shape).astype(np.float32)
+            flow = self._upsample(full[:, ::FLOW_STEP, ::FLOW_STEP])
         return rad, dep, flow
 
     def motion_bound_px(self, pose_a, pose_b) -> float:
