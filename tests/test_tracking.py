@@ -123,11 +123,19 @@ def test_wrong_true_h_gives_large_motion_error(pair):
 def test_failed_thresholds():
     r = PairResult(n_keypoints=100, keypoints=(100, 120), n_matches=50, n_inliers=40,
                    homography=np.eye(3), motion_error_px=float("nan"))
-    assert not r.failed()
-    assert r.failed(min_inliers=41)
+    assert not r.failed() and not r.failed(rule="grid")
+    assert r.failed(min_inliers=41) and r.failed(rule="grid", min_inliers=41)
     inf = PairResult(n_keypoints=100, keypoints=(100, 120), n_matches=50, n_inliers=40,
-                     homography=None, motion_error_px=float("inf"))
-    assert inf.failed()
+                     homography=None, motion_error_px=float("inf"),
+                     support_error_px=float("inf"))
+    assert inf.failed() and inf.failed(rule="grid")
+    # the rules judge different numbers: far off on the grid, right on the inliers
+    far = PairResult(n_keypoints=100, keypoints=(100, 120), n_matches=50, n_inliers=40,
+                     homography=np.eye(3), motion_error_px=13.0, support_error_px=0.4)
+    assert not far.failed() and far.failed(rule="grid")
+    assert far.failed(max_support_error_px=0.3)
+    with pytest.raises(ValueError, match="rule"):
+        far.failed(rule="corners")
 
 
 @pytest.mark.parametrize("kind", ["uint8", "uint16", "float32", "float64", "bgr"])

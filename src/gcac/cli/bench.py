@@ -56,6 +56,11 @@ def add_parser(sub) -> None:
                    help="N: seeds 0..N-1; or a list of seeds (overrides --seed)")
     p.add_argument("--no-optimizer", action="store_true",
                    help="skip the optimizer quality on the metric grids")
+    p.add_argument("--judge", nargs="+", default=None, metavar="NAME",
+                   help="frame-pair judges (gcac.evaluate.tracking.JUDGES): the first scores "
+                   "the report, the others are recorded beside it in the JSON (default "
+                   "orbslam: FAST 20 with fallback 7, SPEC section 7's pair rule; "
+                   "fast5-grid: the earlier FAST 5 and 5 x 5 grid rule)")
     p.add_argument("--no-plots", action="store_true", help="skip the plots")
     p.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
     add_engine_args(p)
@@ -75,7 +80,8 @@ def run(args) -> int:
                     else None)
         result = bench(quick=args.quick, scenes=args.scenes, variants=variants,
                        frames=args.frames, sizes=sizes, seed=args.seed, seeds=seeds,
-                       optimizer=not args.no_optimizer, **engine_options(args))
+                       optimizer=not args.no_optimizer, **engine_options(args),
+                       **({"judges": args.judge} if args.judge else {}))
     except RayMissing as exc:
         raise ValueError(str(exc)) from None
     command = _command(args)
@@ -105,4 +111,6 @@ def _command(args) -> str:
         command += " --seeds " + " ".join(args.seeds)
     elif args.seed:
         command += f" --seed {args.seed}"
+    if args.judge:
+        command += " --judge " + " ".join(args.judge)
     return command

@@ -35,8 +35,8 @@ from .. import scenes as _scenes
 from .._files import data_dir
 from ..types import Bounds
 
-__all__ = ["SCENES", "QUICK_SCENES", "REAL_SCENES", "CONTROLLERS", "ControllerRun", "BenchResult",
-           "parse_variant",
+__all__ = ["SCENES", "QUICK_SCENES", "REAL_SCENES", "CONTROLLERS", "DEFAULT_JUDGE",
+           "ControllerRun", "BenchResult", "parse_variant", "score_frames",
            "bench", "bench_tasks", "run_controller", "variant_label", "optimizer_quality",
            "write_report", "to_markdown"]
 
@@ -55,6 +55,10 @@ VARIANTS = (("GT", {}), ("GT", {"preset": "paper"}), ("T", {}), ("AE", {}),
 LIGHT_CHANGES = ("corridor", "sunset", "tunnel", "cloud", "lights", "entrance", "dusk")
 #: The scenes with a window or the sun in view (issue 13's saturation target).
 WINDOW_SUN = ("office", "sunset", "sunrise", "entrance")
+
+#: The judge scoring the report (:data:`gcac.evaluate.tracking.JUDGES`): ORB-SLAM's FAST
+#: threshold and SPEC section 7's pair rule.
+DEFAULT_JUDGE = "orbslam"
 
 _PAPER_BOX = (1_000.0, 20_000.0, 0.0, 12.0)
 _EXPOSURE_ONLY_GAIN_DB = 0.01
@@ -90,6 +94,10 @@ class ControllerRun:
         Simulated image size, pixels (a bracketed data set: its own size).
     options : dict
         Controller options given beyond the defaults (JSON-ready; ``bounds`` not included).
+    judge : str
+        The judge of ``stats`` (a :data:`gcac.evaluate.tracking.JUDGES` name).
+    other_stats : dict of str -> TrackingStats
+        The same frames scored by further judges (their KLT not run).
     """
 
     scene: str
@@ -108,6 +116,8 @@ class ControllerRun:
     width: int = 0
     height: int = 0
     options: dict = field(default_factory=dict)
+    judge: str = DEFAULT_JUDGE
+    other_stats: dict = field(default_factory=dict)
 
     @property
     def variant(self) -> str:
@@ -144,7 +154,11 @@ class ControllerRun:
                 "mean_saturated": float(np.mean(self.saturated)),
                 "photometric_step": self.photometric_step,
                 "median_gain_db": float(np.median(self.gain_db)),
-                "timing": self.timing, "seconds": self.seconds, "error": self.error}
+                "timing": self.timing, "seconds": self.seconds, "error": self.error,
+                "judge": self.judge,
+                "judges": {name: st.to_dict(per_frame=False) for name, st in
+                           ([(self.judge, self.stats)] if self.stats is not None else [])
+                           + list(self.other_stats.items())}}
 
 
 @dataclass
@@ -245,7 +259,7 @@ def _saturated(frame) -> float:
 def run_controller(scene: str, controller: str, *, frames: int, width: int = 640,
                    height: int = 480, seed: int = 0, lux: float | None = None,
                    options: dict | None = None, on_frame=None, keep_frames: bool = False,
-                   score: bool = True):
+                   score: bool = True, judges=(DEFAULT_JUDGE,)):
     """Run one controller on a fresh camera of ``scene`` and score its frames.
 
     Parameters
@@ -272,6 +286,9 @@ def run_controller(scene: str, controller: str, *, frames: int, width: int = 640
     score : bool
         Score the stream by tracking (``False``: ``stats`` is None; for behaviour checks
         that only need the settings and intensities).
+    judges : sequence of str
+        :data:`gcac.evaluate.tracking.JUDGES` names: the first scores ``stats``, the others
+        ``other_stats`` (default: ORB-SLAM's FAST threshold and SPEC section 7's rule).
 
     Returns
     -------
@@ -280,10 +297,9 @@ def run_controller(scene: str, controller: str, *, frames: int, width: int = 640
     from .. import control
     from ..cameras.base import CameraDisconnected
     from .loop import run_loop
-    from .tracking import evaluate_stream, relative_homographies
-
     if frames < 2:
         raise ValueError(f"frames must be >= 2 (tracking scores pairs), got {frames}")
+    judges = _judges(judges)
     t0 = time.perf_counter()
     camera = _Recorder(_open(scene, width=width, height=height, seed=seed, lux=lux))
     try:
@@ -299,18 +315,48 @@ def run_controller(scene: str, controller: str, *, frames: int, width: int = 640
     shot = camera.frames[:len(trace.rows)]
     if len(shot) < 2:
         raise ValueError(f"{scene}: only {len(shot)} frame(s) grabbed; need >= 2")
-    hs = [f.meta.get("homography") for f in shot]
-    true_h = relative_homographies(hs) if all(h is not None for h in hs) else None
-    stats = evaluate_stream(shot, true_h=true_h) if score else None
+    stats = {j: score_frames(shot, j, klt=k == 0) for k, j in enumerate(judges)} if score else {}
     run = ControllerRun(
-        scene=scene, controller=ctl.name, frames=len(shot), stats=stats,
+        scene=scene, controller=ctl.name, frames=len(shot), stats=stats.get(judges[0]),
         light=trace.column("light"), exposure_us=trace.column("exposure_us"),
         gain_db=trace.column("gain_db"), mean_intensity=trace.column("mean_intensity"),
         saturated=np.array([_saturated(f) for f in shot]), timing=_timing(trace),
         seconds=seconds, error=trace.error, seed=int(seed),
         width=int(shot[0].image.shape[1]), height=int(shot[0].image.shape[0]),
-        options=dict(options or {}))
+        options=dict(options or {}), judge=judges[0],
+        other_stats={j: stats[j] for j in judges[1:] if j in stats})
     return (run, shot) if keep_frames else run
+
+
+def _judges(judges) -> tuple:
+    from .tracking import JUDGES
+    names = tuple(dict.fromkeys([judges] if isinstance(judges, str) else judges))
+    bad = [j for j in names if j not in JUDGES]
+    if not names or bad:
+        raise ValueError(f"judges must name one or more of {sorted(JUDGES)}, got {judges!r}")
+    return names
+
+
+def score_frames(frames, judge: str = DEFAULT_JUDGE, *, klt: bool = True):
+    """A run's frames scored by one judge against the truth in their ``meta``.
+
+    Parameters
+    ----------
+    frames : sequence of Frame
+    judge : str
+        A :data:`gcac.evaluate.tracking.JUDGES` name.
+    klt : bool
+        Also run the KLT tracks (the same for every judge).
+
+    Returns
+    -------
+    TrackingStats
+    """
+    from .tracking import JUDGES, evaluate_stream, make_orb, truth_from_frames
+    spec = JUDGES[_judges(judge)[0]]
+    return evaluate_stream(frames, detector=make_orb(fast_threshold=spec["fast_threshold"]),
+                           rule=spec["rule"], klt=None if klt else False,
+                           **truth_from_frames(frames))
 
 
 def _option_value(text: str):
@@ -444,7 +490,8 @@ def _seeds(seeds) -> tuple:
     return tuple(dict.fromkeys(out))
 
 
-def bench_tasks(*, scenes, variants, seeds, sizes, frames: int) -> list:
+def bench_tasks(*, scenes, variants, seeds, sizes, frames: int,
+                judges=(DEFAULT_JUDGE,)) -> list:
     """The benchmark as independent tasks: scene x size x (controller, options) x seed.
 
     A bracketed data set is one real sequence at its own size: it gets one task per
@@ -459,6 +506,8 @@ def bench_tasks(*, scenes, variants, seeds, sizes, frames: int) -> list:
     sizes : sequence of (int, int)
         Simulated image sizes ``(width, height)``, pixels.
     frames : int
+    judges : sequence of str
+        As in :func:`run_controller`.
 
     Returns
     -------
@@ -478,7 +527,8 @@ def bench_tasks(*, scenes, variants, seeds, sizes, frames: int) -> list:
                         params["options"] = variant_label(opts)
                     tasks.append(Task(run_controller, {
                         "scene": scene, "controller": name, "frames": frames, "width": w,
-                        "height": h, "seed": seed, "options": dict(opts)}, params,
+                        "height": h, "seed": seed, "options": dict(opts),
+                        "judges": tuple(judges)}, params,
                         cost=float(frames * w * h)))   # rendering and tracking scale so
     return tasks
 
@@ -486,7 +536,8 @@ def bench_tasks(*, scenes, variants, seeds, sizes, frames: int) -> list:
 def bench(*, quick: bool = False, scenes=None, controllers=None, frames: int | None = None,
           width: int | None = None, height: int | None = None, seed: int = 0, seeds=None,
           sizes=None, variants=None, optimizer: bool = True, progress: bool | None = None,
-          workers: int | None = 1, address: str | None = None) -> BenchResult:
+          workers: int | None = 1, address: str | None = None,
+          judges=(DEFAULT_JUDGE,)) -> BenchResult:
     """Run the controller benchmark (module docstring) as independent tasks.
 
     Parameters
@@ -521,6 +572,9 @@ def bench(*, quick: bool = False, scenes=None, controllers=None, frames: int | N
         (:func:`gcac.evaluate.tasks.run_tasks`).
     address : str, optional
         A running Ray cluster to use.
+    judges : sequence of str
+        :data:`gcac.evaluate.tracking.JUDGES` names: the first scores the report, the
+        others are recorded beside it (``summary()["judges"]``).
 
     Returns
     -------
@@ -540,8 +594,9 @@ def bench(*, quick: bool = False, scenes=None, controllers=None, frames: int | N
         raise ValueError(f"frames must be >= 2, got {frames}")
     sizes = _sizes(sizes, width, height, quick)
     seeds = _seeds([seed] if seeds is None else seeds)
+    judges = _judges(judges)
     tasks = bench_tasks(scenes=scenes, variants=variants, seeds=seeds, sizes=sizes,
-                        frames=frames)
+                        frames=frames, judges=judges)
     if optimizer:
         tasks.insert(0, Task(optimizer_quality, {"step": 7 if quick else 1},
                              {"task": "optimizer quality"},
@@ -555,7 +610,7 @@ def bench(*, quick: bool = False, scenes=None, controllers=None, frames: int | N
                "controllers": list(dict.fromkeys(c for c, _ in variants)),
                "frames": frames, "width": sizes[0][0], "height": sizes[0][1],
                "sizes": [list(s) for s in sizes], "seed": seeds[0], "seeds": list(seeds),
-               "workers": workers, "address": address}
+               "workers": workers, "address": address, "judges": list(judges)}
     return BenchResult(runs=runs, options=options, optimizer=opt[0] if opt else [],
                        seconds=time.perf_counter() - t0,
                        failed=[r.failure() for r in results if not r.ok])
@@ -617,6 +672,21 @@ def _run_table(result: BenchResult, *, several_sizes: bool) -> list:
     return lines
 
 
+def _judge_text(judge: str) -> str:
+    """One sentence naming what a judge does (report text)."""
+    if judge == "fast5-grid":
+        return ("Judge `fast5-grid`: ORB (1000 features, FAST 5) + ratio test 0.8 + RANSAC "
+                "homography 3 px between consecutive frames; a pair fails with < 30 inliers "
+                "or a motion error > 5 px on a 5 x 5 grid spanning the image, against the "
+                "simulated camera's true motion (BorealHDR: no truth, inliers only).")
+    return (f"Judge `{judge}`: ORB (1000 features, FAST 20 per ~30 px cell, 7 where a cell "
+            "finds none, as ORB-SLAM) + ratio test 0.8 + RANSAC homography 3 px (an essential "
+            "matrix, 1 px, where the camera moves); a pair fails with < 30 inliers or when "
+            "the estimate is wrong where it has support: mean error over the inliers' own "
+            "points > 3 px (essential matrix: the inliers' mean Sampson distance under the "
+            "true one > 1 px) (BorealHDR: no truth, inliers only; SPEC section 7).")
+
+
 def _seed_text(seeds) -> str:
     if len(seeds) == 1:
         return f"noise seed {seeds[0]}"
@@ -640,9 +710,7 @@ def to_markdown(result: BenchResult, *, command: str = "gcac bench") -> str:
              f"Command: `{command}` ({o['frames']} frames per run at {size_text}, "
              f"{_seed_text(seeds)}; each controller on its own camera, same scene and seed).",
              "", "## Downstream tracking per scene and controller", "",
-             "ORB (1000 features, FAST 5) + ratio test 0.8 + RANSAC homography 3 px between "
-             "consecutive frames; a pair fails with < 30 inliers or a motion error > 5 px against "
-             "the simulated camera's true motion (BorealHDR: no truth, inliers only). KLT: "
+             _judge_text(o.get("judges", ["fast5-grid"])[0]) + " KLT: "
              "`goodFeaturesToTrack` + pyramidal LK with a forward-backward check.", ""]
     if len(seeds) > 1:
         from .seeds import seed_tables

@@ -1,28 +1,33 @@
 """Downstream tracking quality: how well a standard feature pipeline tracks through frames.
 
 The question a camera controller answers to a vision user: do my frames let a tracker
-keep its lock? This module scores a frame stream with a fixed, standard OpenCV pipeline
-and deliberately does not adapt it per image (it measures what the image gives the
-pipeline, not what a cleverer pipeline could extract):
+keep its lock? This module scores a frame stream with a fixed, standard pipeline and
+deliberately does not adapt it per image (it measures what the image gives the pipeline,
+not what a cleverer pipeline could extract):
 
-1. **ORB matching** between consecutive frames (:func:`track_pair`): ``cv2.ORB`` with
-   ``n_features = 1000`` and a FAST threshold lowered from OpenCV's 20 to ``5`` (fixed, so
-   that dim images still get keypoints when they hold texture), brute-force Hamming
-   ``knnMatch`` (k = 2) with Lowe's ratio test (``ratio = 0.8``), and a RANSAC homography
-   (``cv2.findHomography``, reprojection threshold ``3 px``) from the matches.
-   Inliers = matches consistent with that homography.
-2. **Motion error** against ground truth: given the true homography ``H`` mapping
-   previous-frame pixel coordinates ``(x, y)`` to current-frame ones, the mean distance in
-   pixels between ``H_est p`` and ``H p`` over a 5 x 5 grid of points spanning the image
-   (corners included). ``inf`` when estimation failed, ``NaN`` when no truth is given.
+1. **ORB matching** between consecutive frames (:func:`track_pair`): 1000 ORB features
+   detected as ORB-SLAM does (:class:`gcac.evaluate.orb.GridFastORB`: FAST 20 per ~30 px
+   cell, 7 in cells where 20 finds none; ``fast_threshold=5`` gives the plain ``cv2.ORB``
+   with a fixed threshold of 5 instead), brute-force Hamming ``knnMatch`` (k = 2) with
+   Lowe's ratio test (``ratio = 0.8``), then RANSAC: a homography
+   (``cv2.findHomography``, 3 px) where the views only turn, an essential matrix
+   (``cv2.findEssentialMat`` with ``K``, 1 px) where the camera also moves (truth given as
+   poses with a translation).
+2. **The pair rule** (:mod:`gcac.evaluate.pair_rule`, SPEC section 7): a pair fails with
+   fewer than 30 inliers, or when the estimate is wrong where it has support (homography:
+   mean error over the inliers' own points > 3 px; essential matrix: the inliers' mean
+   Sampson distance under the true essential matrix > 1 px). Reported beside it, not
+   judged: the homography's mean error on a 5 x 5 grid spanning the image
+   (``motion_error_px``, the earlier rule's quantity: ``rule="grid"`` fails pairs on it
+   above 5 px) and, with ``K``, the whole-image error of the rotation fitted to the inliers.
 3. **KLT tracks** (:class:`KLTTracker`): ``cv2.goodFeaturesToTrack`` corners followed with
    pyramidal Lucas-Kanade (``cv2.calcOpticalFlowPyrLK``) and a forward-backward check;
    corners are re-detected when fewer than ``min_tracks`` tracks remain. Reports tracks per
    frame and the mean track length in frames.
 
 :func:`evaluate_stream` runs all three over a sequence and summarises them in
-:class:`TrackingStats`: a pair of frames *fails* when it has fewer than ``min_inliers``
-RANSAC inliers or (with ground truth) a motion error above ``max_motion_error_px``.
+:class:`TrackingStats`; :func:`truth_from_frames` reads the ground truth a simulated
+camera puts in ``Frame.meta`` (``homography``; ``pose_wc`` and ``K``).
 
 Every step is deterministic: ORB, the matcher and KLT are deterministic given the image,
 and OpenCV's RANSAC draws from a generator with a fixed internal seed (checked by the
@@ -37,15 +42,23 @@ import cv2
 import numpy as np
 
 from .._image import check_image, to_float, to_gray
+from . import pair_rule as rule_
+from .orb import GridFastORB
 
-__all__ = ["PairResult", "TrackingStats", "KLTTracker", "make_orb", "to_uint8", "track_pair",
-           "evaluate_stream", "relative_homographies"]
+__all__ = ["PairResult", "PairTruth", "TrackingStats", "KLTTracker", "JUDGES", "make_orb",
+           "to_uint8", "track_pair", "evaluate_stream", "relative_homographies",
+           "truth_from_frames"]
 
 ORB_FEATURES = 1000
-ORB_FAST_THRESHOLD = 5
 RATIO = 0.8
 RANSAC_PX = 3.0
-GRID = 5
+ESSENTIAL_RANSAC_PX = 1.0
+#: The pair rules: ``"support"`` (SPEC section 7) and ``"grid"`` (the earlier one).
+RULES = ("support", "grid")
+#: Named judges: FAST threshold (None: ORB-SLAM's 20 with fallback 7) and pair rule.
+JUDGES = {"orbslam": {"fast_threshold": None, "rule": "support"},
+          "fast5-grid": {"fast_threshold": 5, "rule": "grid"}}
+_MIN_TRANSLATION_M = 1e-9
 
 
 # ----------------------------------------------------------------------------- inputs
@@ -99,24 +112,52 @@ def _check_h(h, name: str) -> np.ndarray:
     return arr
 
 
-def make_orb(*, n_features: int = ORB_FEATURES, fast_threshold: int = ORB_FAST_THRESHOLD):
-    """The standard ORB detector of this module (a fresh ``cv2.ORB``).
+def make_orb(*, n_features: int = ORB_FEATURES, fast_threshold: int | None = None):
+    """The ORB detector of this module.
 
     Parameters
     ----------
     n_features : int
         Maximum number of keypoints kept per image (default 1000).
-    fast_threshold : int
-        FAST intensity threshold in uint8 levels (default 5, OpenCV's is 20). Fixed for
-        every image on purpose.
+    fast_threshold : int, optional
+        None (default): ORB-SLAM's FAST threshold, 20 per ~30 px cell and 7 in cells where
+        20 finds none (:class:`~gcac.evaluate.orb.GridFastORB`). An int: a plain
+        ``cv2.ORB`` with that FAST threshold for every pixel (5 is what the bench used
+        before; it finds corners in noise and in dim regions, which flatters dark frames;
+        why: docs/decisions/080-pair-rule.md).
     """
-    if n_features < 1 or fast_threshold < 1:
+    if n_features < 1 or (fast_threshold is not None and fast_threshold < 1):
         raise ValueError(f"n_features and fast_threshold must be >= 1, got {n_features}, "
                          f"{fast_threshold}")
+    if fast_threshold is None:
+        return GridFastORB(n_features=int(n_features))
     return cv2.ORB_create(nfeatures=int(n_features), fastThreshold=int(fast_threshold))
 
 
 # ----------------------------------------------------------------------------- ORB pairs
+
+@dataclass(frozen=True)
+class PairTruth:
+    """What is known of a pair's true motion.
+
+    Attributes
+    ----------
+    homography : ndarray of shape (3, 3) or None
+        Previous-frame pixels -> current-frame pixels (views that only turn).
+    essential : ndarray of shape (3, 3) or None
+        ``x1^T E x0 = 0`` for calibrated points (the camera moved: judged by an essential
+        matrix instead of a homography).
+    K : ndarray of shape (3, 3) or None
+        Pinhole intrinsics, pixels.
+    """
+
+    homography: np.ndarray | None = None
+    essential: np.ndarray | None = None
+    K: np.ndarray | None = None
+
+
+_NO_TRUTH = PairTruth()
+
 
 @dataclass(frozen=True)
 class PairResult:
@@ -131,14 +172,25 @@ class PairResult:
     n_matches : int
         Matches passing the ratio test.
     n_inliers : int
-        Matches consistent with the RANSAC homography (0 when estimation failed).
+        Matches consistent with the RANSAC model (0 when estimation failed).
     homography : ndarray of shape (3, 3) or None
         Estimated homography, previous-frame pixels -> current-frame pixels (H[2, 2] = 1);
-        None when fewer than 4 matches or RANSAC found none.
+        None when fewer than 4 matches, RANSAC found none, or the pair was judged by an
+        essential matrix.
     motion_error_px : float
         Mean distance (pixels) between the estimated and true homography's images of a 5 x 5
         grid spanning the previous frame; ``inf`` when estimation failed, ``NaN`` without
-        ``true_h``.
+        a true homography.
+    support_error_px : float
+        The same distance averaged over the inliers' own points (what the rule judges).
+    rotation_error_px : float
+        Whole-image error on the 5 x 5 grid of the 3-parameter rotation fitted to the
+        inliers (needs ``K``; ``NaN`` otherwise). A number, not a failure.
+    sampson_px : float
+        Essential-matrix pairs: the inliers' mean Sampson distance under the true essential
+        matrix, pixels (``NaN`` for homography pairs).
+    model : {"homography", "essential"}
+        The model RANSAC fitted.
     """
 
     n_keypoints: int
@@ -147,16 +199,37 @@ class PairResult:
     n_inliers: int
     homography: np.ndarray | None
     motion_error_px: float
+    support_error_px: float = float("nan")
+    rotation_error_px: float = float("nan")
+    sampson_px: float = float("nan")
+    model: str = "homography"
 
-    def failed(self, *, min_inliers: int = 30, max_motion_error_px: float = 5.0) -> bool:
-        """True when inliers < ``min_inliers`` or the motion error exceeds the threshold.
+    def failed(self, *, rule: str = "support", min_inliers: int = rule_.MIN_INLIERS,
+               max_support_error_px: float = rule_.MAX_SUPPORT_ERROR_PX,
+               max_sampson_px: float = rule_.MAX_SAMPSON_PX,
+               max_motion_error_px: float = rule_.MAX_GRID_ERROR_PX) -> bool:
+        """Whether the pair fails under ``rule`` (:mod:`gcac.evaluate.pair_rule`).
 
-        A ``NaN`` motion error (no ground truth) does not count as a failure; ``inf`` does.
+        ``"support"``: < ``min_inliers`` inliers, or wrong where supported (homography:
+        ``support_error_px > max_support_error_px``; essential matrix:
+        ``sampson_px > max_sampson_px``). ``"grid"``: < ``min_inliers`` inliers or
+        ``motion_error_px > max_motion_error_px``. ``NaN`` (no truth) passes, ``inf`` fails.
         """
-        if self.n_inliers < min_inliers:
+        _check_rule(rule)
+        if rule == "grid":
+            return rule_.grid_rule_failed(self.n_inliers, self.motion_error_px,
+                                          min_inliers=min_inliers,
+                                          max_grid_error_px=max_motion_error_px)
+        if rule_.too_few_inliers(self.n_inliers, min_inliers):
             return True
-        err = self.motion_error_px
-        return not math.isnan(err) and err > max_motion_error_px
+        if self.model == "essential":
+            return rule_.off_true_epipolar_geometry(self.sampson_px, max_sampson_px)
+        return rule_.wrong_where_supported(self.support_error_px, max_support_error_px)
+
+
+def _check_rule(rule: str) -> None:
+    if rule not in RULES:
+        raise ValueError(f"rule must be one of {RULES}, got {rule!r}")
 
 
 def _detect(gray: np.ndarray, detector):
@@ -180,42 +253,46 @@ def _ratio_matches(desc0, desc1, ratio: float) -> np.ndarray:
     return np.array(good, dtype=np.intp).reshape(-1, 2)
 
 
-def _grid(shape) -> np.ndarray:
-    h, w = shape
-    xs, ys = np.meshgrid(np.linspace(0.0, w - 1.0, GRID), np.linspace(0.0, h - 1.0, GRID))
-    return np.stack([xs.ravel(), ys.ravel(), np.ones(GRID * GRID)])
-
-
-def _project(h: np.ndarray, pts: np.ndarray) -> np.ndarray:
-    q = h @ pts
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return q[:2] / q[2]
-
-
-def _motion_error(h_est, true_h, shape) -> float:
-    if true_h is None:
-        return float("nan")
-    if h_est is None:
-        return float("inf")
-    pts = _grid(shape)
-    d = np.hypot(*(_project(h_est, pts) - _project(true_h, pts)))
-    err = float(d.mean())
-    return err if math.isfinite(err) else float("inf")
-
-
-def _match_features(f0, f1, shape, true_h, *, ratio: float, ransac_px: float) -> PairResult:
-    (p0, d0), (p1, d1) = f0, f1
-    idx = _ratio_matches(d0, d1, ratio)
-    h_est, n_in = None, 0
-    if len(idx) >= 4:
-        h_est, mask = cv2.findHomography(p0[idx[:, 0]], p1[idx[:, 1]], cv2.RANSAC, ransac_px)
+def _homography_pair(a, b, truth: PairTruth, shape, ransac_px: float) -> dict:
+    """RANSAC homography of matched points ``a -> b`` and its errors against the truth."""
+    h_est, inl = None, np.zeros(len(a), bool)
+    if len(a) >= 4:
+        h_est, mask = cv2.findHomography(a, b, cv2.RANSAC, ransac_px)
         if h_est is not None and mask is not None and np.all(np.isfinite(h_est)):
-            n_in = int(mask.sum())
+            inl = mask.ravel().astype(bool)
         else:
             h_est = None
+    h = truth.homography
+    return {"n_inliers": int(inl.sum()), "homography": h_est, "model": "homography",
+            "motion_error_px": rule_.grid_error_px(h_est, h, shape),
+            "support_error_px": rule_.support_error_px(h_est, h, a[inl]),
+            "rotation_error_px": rule_.rotation_grid_error_px(truth.K, a[inl], b[inl], h,
+                                                              shape)}
+
+
+def _essential_pair(a, b, truth: PairTruth) -> dict:
+    """RANSAC essential matrix (calibrated by ``K``) of ``a -> b``; the inliers' Sampson
+    distance under the true essential matrix."""
+    inl = np.zeros(len(a), bool)
+    if len(a) >= 5:
+        e, mask = cv2.findEssentialMat(a, b, truth.K, cv2.RANSAC, 0.999, ESSENTIAL_RANSAC_PX)
+        if e is not None and mask is not None and np.all(np.isfinite(e)):
+            inl = mask.ravel().astype(bool)
+    return {"n_inliers": int(inl.sum()), "homography": None, "model": "essential",
+            "motion_error_px": float("nan"),
+            "sampson_px": rule_.mean_sampson_px(truth.essential, truth.K, a[inl], b[inl])}
+
+
+def _match_features(f0, f1, shape, truth: PairTruth, *, ratio: float,
+                    ransac_px: float) -> PairResult:
+    (p0, d0), (p1, d1) = f0, f1
+    idx = _ratio_matches(d0, d1, ratio)
+    a = p0[idx[:, 0]].astype(np.float64)
+    b = p1[idx[:, 1]].astype(np.float64)
+    fit = (_essential_pair(a, b, truth) if truth.essential is not None
+           else _homography_pair(a, b, truth, shape, ransac_px))
     return PairResult(n_keypoints=min(len(p0), len(p1)), keypoints=(len(p0), len(p1)),
-                      n_matches=len(idx), n_inliers=n_in, homography=h_est,
-                      motion_error_px=_motion_error(h_est, true_h, shape))
+                      n_matches=len(idx), **fit)
 
 
 def _check_ratio_ransac(ratio: float, ransac_px: float) -> None:
@@ -225,9 +302,10 @@ def _check_ratio_ransac(ratio: float, ransac_px: float) -> None:
         raise ValueError(f"ransac_px must be > 0, got {ransac_px}")
 
 
-def track_pair(prev, curr, *, true_h=None, detector=None, bits: int | None = None,
-               ratio: float = RATIO, ransac_px: float = RANSAC_PX) -> PairResult:
-    """Match ORB features between two frames and fit a RANSAC homography.
+def track_pair(prev, curr, *, true_h=None, truth: PairTruth | None = None, detector=None,
+               bits: int | None = None, ratio: float = RATIO,
+               ransac_px: float = RANSAC_PX) -> PairResult:
+    """Match ORB features between two frames and fit a RANSAC model.
 
     Parameters
     ----------
@@ -235,15 +313,18 @@ def track_pair(prev, curr, *, true_h=None, detector=None, bits: int | None = Non
         Consecutive frames, same size; any accepted gcac image (converted to uint8 gray).
     true_h : array_like of shape (3, 3), optional
         True homography mapping ``prev`` pixel coordinates (x, y) to ``curr`` ones.
+    truth : PairTruth, optional
+        The full truth instead (an essential matrix and ``K`` make it an essential-matrix
+        pair; ``K`` with a homography adds the fitted rotation's whole-image error).
     detector : cv2.Feature2D, optional
         Feature detector + descriptor (default :func:`make_orb`: 1000 ORB features, FAST
-        threshold 5).
+        20 with fallback 7 per cell).
     bits : int, optional
         Significant bits of uint16 input.
     ratio : float
         Lowe's ratio-test threshold (default 0.8).
     ransac_px : float
-        RANSAC reprojection threshold in pixels (default 3).
+        RANSAC reprojection threshold of the homography in pixels (default 3).
 
     Returns
     -------
@@ -255,9 +336,11 @@ def track_pair(prev, curr, *, true_h=None, detector=None, bits: int | None = Non
     if g0.shape != g1.shape:
         raise ValueError(f"prev and curr differ in size: {g0.shape} vs {g1.shape}; "
                          "accepted: frames of one size")
-    h = None if true_h is None else _check_h(true_h, "true_h")
+    if truth is None:
+        truth = _NO_TRUTH if true_h is None else PairTruth(homography=_check_h(true_h,
+                                                                               "true_h"))
     det = make_orb() if detector is None else detector
-    return _match_features(_detect(g0, det), _detect(g1, det), g0.shape, h,
+    return _match_features(_detect(g0, det), _detect(g1, det), g0.shape, truth,
                            ratio=ratio, ransac_px=ransac_px)
 
 
@@ -397,6 +480,10 @@ def _json(x: float):
     return float(x) if math.isfinite(x) else None
 
 
+#: Per-pair float arrays of :class:`TrackingStats` (PairResult attribute of the same name).
+_PAIR_ERRORS = ("motion_error_px", "support_error_px", "rotation_error_px", "sampson_px")
+
+
 @dataclass(frozen=True)
 class TrackingStats:
     """Summary of :func:`evaluate_stream` over ``n_frames`` frames (``n_frames - 1`` pairs).
@@ -406,24 +493,26 @@ class TrackingStats:
     n_frames : int
     inliers, matches, keypoints : ndarray of shape (n_frames - 1,), int
         Per pair ``(i, i + 1)``: RANSAC inliers, ratio-test matches, fewer keypoints.
-    motion_error_px : ndarray of shape (n_frames - 1,), float
-        Per pair; ``inf`` where estimation failed, ``NaN`` without ground truth.
+    motion_error_px, support_error_px, rotation_error_px, sampson_px : ndarray of shape (n_frames - 1,), float
+        Per pair, as in :class:`PairResult`; ``inf`` where estimation failed, ``NaN``
+        where not measured (no truth, no ``K``, the other model).
     failed : ndarray of shape (n_frames - 1,), bool
-        Pairs with fewer than ``min_inliers`` inliers or a motion error above
-        ``max_motion_error_px``.
+        Pairs failing under ``rule`` (:meth:`PairResult.failed`).
     klt_tracks : ndarray of shape (n_frames,), int
-        KLT tracks alive after each frame.
+        KLT tracks alive after each frame (empty when KLT was not run).
     failures : int
     failure_rate : float
         ``failures / (n_frames - 1)``.
     mean_inliers, median_inliers : float
     mean_track_length : float
-        Mean KLT track length, frames (NaN if no corner was ever found).
-    mean_motion_error_px : float
-        Mean of the finite motion errors (NaN when none).
+        Mean KLT track length, frames (NaN if no corner was ever found or KLT not run).
+    mean_motion_error_px, mean_support_error_px, mean_rotation_error_px, mean_sampson_px : float
+        Means of the finite per-pair values (NaN when none).
     min_inliers : int
-    max_motion_error_px : float
+    max_motion_error_px, max_support_error_px, max_sampson_px : float
         The failure thresholds used.
+    rule : str
+        The pair rule, ``"support"`` or ``"grid"``.
     """
 
     n_frames: int
@@ -441,6 +530,15 @@ class TrackingStats:
     mean_motion_error_px: float
     min_inliers: int
     max_motion_error_px: float
+    support_error_px: np.ndarray = field(default_factory=lambda: np.empty(0))
+    rotation_error_px: np.ndarray = field(default_factory=lambda: np.empty(0))
+    sampson_px: np.ndarray = field(default_factory=lambda: np.empty(0))
+    mean_support_error_px: float = float("nan")
+    mean_rotation_error_px: float = float("nan")
+    mean_sampson_px: float = float("nan")
+    max_support_error_px: float = rule_.MAX_SUPPORT_ERROR_PX
+    max_sampson_px: float = rule_.MAX_SAMPSON_PX
+    rule: str = "support"
     pairs: tuple = field(default=(), repr=False)
 
     def to_dict(self, *, per_frame: bool = True) -> dict:
@@ -452,14 +550,17 @@ class TrackingStats:
                "failure_rate": _json(self.failure_rate), "mean_inliers": _json(self.mean_inliers),
                "median_inliers": _json(self.median_inliers),
                "mean_track_length": _json(self.mean_track_length),
-               "mean_motion_error_px": _json(self.mean_motion_error_px),
-               "min_inliers": self.min_inliers,
-               "max_motion_error_px": _json(self.max_motion_error_px)}
+               **{f"mean_{k}": _json(getattr(self, f"mean_{k}")) for k in _PAIR_ERRORS},
+               "rule": self.rule, "min_inliers": self.min_inliers,
+               "max_motion_error_px": _json(self.max_motion_error_px),
+               "max_support_error_px": _json(self.max_support_error_px),
+               "max_sampson_px": _json(self.max_sampson_px)}
         if per_frame:
             out.update(inliers=self.inliers.tolist(), matches=self.matches.tolist(),
                        keypoints=self.keypoints.tolist(), failed=self.failed.tolist(),
-                       motion_error_px=[_json(e) for e in self.motion_error_px.tolist()],
-                       klt_tracks=self.klt_tracks.tolist())
+                       klt_tracks=self.klt_tracks.tolist(),
+                       **{k: [_json(e) for e in getattr(self, k).tolist()]
+                          for k in _PAIR_ERRORS})
         return out
 
 
@@ -482,6 +583,30 @@ def relative_homographies(map_to_image) -> list:
     return [b @ np.linalg.inv(a) for a, b in zip(mats, mats[1:])]
 
 
+def truth_from_frames(frames) -> dict:
+    """The ground truth a simulated camera leaves in ``Frame.meta``, as
+    :func:`evaluate_stream` keywords.
+
+    ``meta["homography"]`` on every frame gives ``true_h``; ``meta["pose_wc"]`` on every
+    frame with ``meta["K"]`` gives ``poses_wc`` and ``K`` (the moving worlds). Frames
+    without them give no truth (pairs are then judged on inliers only).
+
+    Returns
+    -------
+    dict
+        A subset of ``{"true_h", "poses_wc", "K"}``.
+    """
+    metas = [getattr(f, "meta", None) or {} for f in frames]
+    out = {}
+    hs = [m.get("homography") for m in metas]
+    if hs and all(h is not None for h in hs):
+        out["true_h"] = relative_homographies(hs)
+    poses = [m.get("pose_wc") for m in metas]
+    if poses and all(p is not None for p in poses) and metas[0].get("K") is not None:
+        out["poses_wc"], out["K"] = poses, metas[0]["K"]
+    return out
+
+
 def _check_true_h(true_h, n_pairs: int) -> list:
     if true_h is None:
         return [None] * n_pairs
@@ -495,11 +620,56 @@ def _check_true_h(true_h, n_pairs: int) -> list:
     return [_check_h(h, f"true_h[{i}]") for i, h in enumerate(hs)]
 
 
-def evaluate_stream(frames, *, true_h=None, min_inliers: int = 30,
-                    max_motion_error_px: float = 5.0, bits: int | None = None, detector=None,
-                    klt: KLTTracker | None = None, ratio: float = RATIO,
+def _check_poses(poses_wc, k, n_frames: int):
+    if poses_wc is None:
+        return None, None if k is None else _check_k(k)
+    if k is None:
+        raise ValueError("poses_wc needs K (3x3 pinhole intrinsics, pixels) to judge pairs "
+                         "in calibrated coordinates")
+    poses = [np.asarray(p, np.float64) for p in poses_wc]
+    if len(poses) != n_frames:
+        raise ValueError(f"poses_wc holds {len(poses)} poses for {n_frames} frames; accepted: "
+                         "one 4x4 camera-to-world pose per frame")
+    for i, p in enumerate(poses):
+        if p.shape != (4, 4) or not np.all(np.isfinite(p)) or abs(np.linalg.det(p[:3, :3])) < 0.5:
+            raise ValueError(f"poses_wc[{i}] must be a finite 4x4 rigid camera-to-world "
+                             f"transform, got shape {p.shape}")
+    return poses, _check_k(k)
+
+
+def _check_k(k) -> np.ndarray:
+    arr = np.asarray(k, np.float64)
+    if arr.shape != (3, 3) or not np.all(np.isfinite(arr)) or abs(np.linalg.det(arr)) < 1e-12:
+        raise ValueError(f"K must be finite, invertible 3x3 pinhole intrinsics (pixels), got "
+                         f"shape {arr.shape}")
+    return arr
+
+
+def _pair_truths(hs: list, poses, k) -> list:
+    """Per pair: the essential matrix where the camera moved between the two poses, else
+    the homography (given, or ``K R K^-1`` of the poses' rotation)."""
+    out = []
+    for i, h in enumerate(hs):
+        if poses is None:
+            out.append(PairTruth(homography=h, K=k))
+            continue
+        r, t = rule_.relative_pose(poses[i], poses[i + 1])
+        if np.linalg.norm(t) > _MIN_TRANSLATION_M:
+            out.append(PairTruth(essential=rule_.true_essential(poses[i], poses[i + 1]), K=k))
+        else:
+            out.append(PairTruth(homography=rule_.rotation_homography(k, r) if h is None
+                                 else h, K=k))
+    return out
+
+
+def evaluate_stream(frames, *, true_h=None, poses_wc=None, K=None, rule: str = "support",
+                    min_inliers: int = rule_.MIN_INLIERS,
+                    max_support_error_px: float = rule_.MAX_SUPPORT_ERROR_PX,
+                    max_sampson_px: float = rule_.MAX_SAMPSON_PX,
+                    max_motion_error_px: float = rule_.MAX_GRID_ERROR_PX,
+                    bits: int | None = None, detector=None, klt=None, ratio: float = RATIO,
                     ransac_px: float = RANSAC_PX, keep_pairs: bool = False) -> TrackingStats:
-    """Score a frame stream by ORB/RANSAC inliers, motion error and KLT track length.
+    """Score a frame stream by ORB/RANSAC inliers, the pair rule and KLT track length.
 
     Each frame is detected once; pair ``(i, i + 1)`` is matched as in :func:`track_pair`.
 
@@ -512,16 +682,26 @@ def evaluate_stream(frames, *, true_h=None, min_inliers: int = 30,
     true_h : sequence of array_like of shape (3, 3), optional
         ``len(frames) - 1`` true homographies; ``true_h[i]`` maps frame ``i`` pixel
         coordinates (x, y) to frame ``i + 1``'s.
+    poses_wc : sequence of array_like of shape (4, 4), optional
+        One camera-to-world pose per frame (metres, OpenCV camera axes). A pair whose
+        camera moved is judged by an essential matrix; one that only turned by a
+        homography (``true_h[i]``, else ``K R K^-1``).
+    K : array_like of shape (3, 3), optional
+        Pinhole intrinsics, pixels; needed with ``poses_wc``; with homographies it adds
+        the fitted rotation's whole-image error (``rotation_error_px``).
+    rule : {"support", "grid"}
+        The pair rule (:meth:`PairResult.failed`): SPEC section 7's (default), or the
+        earlier 5 x 5 grid rule kept for comparisons.
     min_inliers : int
         A pair with fewer RANSAC inliers is a failure (default 30).
-    max_motion_error_px : float
-        A pair with a larger motion error (pixels) is a failure (default 5).
+    max_support_error_px, max_sampson_px, max_motion_error_px : float
+        The rules' error thresholds, pixels (3, 1 and 5).
     bits : int, optional
         Significant bits of uint16 input (a Frame's own ``bits`` wins).
     detector : cv2.Feature2D, optional
-        Default :func:`make_orb`.
-    klt : KLTTracker, optional
-        Tracker to use (it is reset first); default ``KLTTracker()``.
+        Default :func:`make_orb` (ORB-SLAM's FAST 20 with fallback 7).
+    klt : KLTTracker or False, optional
+        Tracker to use (it is reset first); default ``KLTTracker()``; ``False`` skips KLT.
     ratio, ransac_px : float
         As in :func:`track_pair`.
     keep_pairs : bool
@@ -532,17 +712,22 @@ def evaluate_stream(frames, *, true_h=None, min_inliers: int = 30,
     TrackingStats
     """
     _check_ratio_ransac(ratio, ransac_px)
-    if min_inliers < 0 or not max_motion_error_px > 0:
-        raise ValueError(f"min_inliers must be >= 0 and max_motion_error_px > 0, got "
-                         f"{min_inliers}, {max_motion_error_px}")
+    _check_rule(rule)
+    if min_inliers < 0 or not (max_motion_error_px > 0 and max_support_error_px > 0
+                               and max_sampson_px > 0):
+        raise ValueError(f"min_inliers must be >= 0 and max_motion_error_px, "
+                         f"max_support_error_px, max_sampson_px > 0, got {min_inliers}, "
+                         f"{max_motion_error_px}, {max_support_error_px}, {max_sampson_px}")
     items = list(frames)
     if len(items) < 2:
         raise ValueError(f"frames holds {len(items)} frame(s); accepted: a sequence of at "
                          "least 2 images of one size")
-    hs = _check_true_h(true_h, len(items) - 1)
+    poses, k = _check_poses(poses_wc, K, len(items))
+    truths = _pair_truths(_check_true_h(true_h, len(items) - 1), poses, k)
     det = make_orb() if detector is None else detector
-    tracker = KLTTracker() if klt is None else klt
-    tracker.reset()
+    tracker = KLTTracker() if klt is None else (klt or None)
+    if tracker is not None:
+        tracker.reset()
     pairs, feats, shape = [], None, None
     for i, item in enumerate(items):
         image, b = _frame_image(item, bits)
@@ -553,25 +738,32 @@ def evaluate_stream(frames, *, true_h=None, min_inliers: int = 30,
         shape = gray.shape
         f = _detect(gray, det)
         if feats is not None:
-            pairs.append(_match_features(feats, f, shape, hs[i - 1], ratio=ratio,
+            pairs.append(_match_features(feats, f, shape, truths[i - 1], ratio=ratio,
                                          ransac_px=ransac_px))
         feats = f
-        tracker.update(gray)
-    return _summarise(pairs, tracker, min_inliers, max_motion_error_px, keep_pairs)
+        if tracker is not None:
+            tracker.update(gray)
+    limits = dict(rule=rule, min_inliers=int(min_inliers),
+                  max_support_error_px=float(max_support_error_px),
+                  max_sampson_px=float(max_sampson_px),
+                  max_motion_error_px=float(max_motion_error_px))
+    return _summarise(pairs, tracker, limits, keep_pairs)
 
 
-def _summarise(pairs, tracker, min_inliers, max_err, keep_pairs) -> TrackingStats:
+def _summarise(pairs, tracker, limits: dict, keep_pairs: bool) -> TrackingStats:
     inl = np.array([p.n_inliers for p in pairs], np.int64)
-    err = np.array([p.motion_error_px for p in pairs], np.float64)
-    failed = np.array([p.failed(min_inliers=min_inliers, max_motion_error_px=max_err)
-                       for p in pairs], bool)
+    errs = {k: np.array([getattr(p, k) for p in pairs], np.float64) for k in _PAIR_ERRORS}
+    failed = np.array([p.failed(**limits) for p in pairs], bool)
     return TrackingStats(
         n_frames=len(pairs) + 1, inliers=inl,
         matches=np.array([p.n_matches for p in pairs], np.int64),
         keypoints=np.array([p.n_keypoints for p in pairs], np.int64),
-        motion_error_px=err, failed=failed, klt_tracks=tracker.tracks_per_frame,
+        failed=failed,
+        klt_tracks=(tracker.tracks_per_frame if tracker is not None
+                    else np.empty(0, np.int64)),
         failures=int(failed.sum()), failure_rate=float(failed.mean()),
         mean_inliers=float(inl.mean()), median_inliers=float(np.median(inl)),
-        mean_track_length=tracker.mean_track_length, mean_motion_error_px=_nan_mean(err),
-        min_inliers=int(min_inliers), max_motion_error_px=float(max_err),
+        mean_track_length=(tracker.mean_track_length if tracker is not None
+                           else float("nan")),
+        **errs, **{f"mean_{k}": _nan_mean(v) for k, v in errs.items()}, **limits,
         pairs=tuple(pairs) if keep_pairs else ())

@@ -1,0 +1,327 @@
+"""The frame-pair judge tested like code: its false failures where the answer is known.
+
+    nice -n 10 python bench/judge.py noise-free --size 320 240 --workers 2
+    nice -n 10 python bench/judge.py verdicts runs/judge_*/controllers.json
+    python bench/judge.py report
+
+Two judges score the same frames (``gcac.evaluate.tracking.JUDGES``):
+
+- **old** (``fast5-grid``): ORB with a fixed FAST threshold of 5, RANSAC homography; a pair
+  fails with < 30 inliers or a mean error > 5 px of the 8-parameter homography on a 5 x 5
+  grid spanning the image (corners included);
+- **new** (``orbslam``, SPEC section 7): ORB with ORB-SLAM's FAST threshold (20 per ~30 px
+  cell, 7 where a cell finds none); a pair fails with < 30 inliers or when the estimate is
+  wrong where it has support (mean error over the inliers' own points > 3 px).
+
+``noise-free``: every simulated bench scene rendered without sensor noise
+(``SimulatedCamera(noise=False)``; blur, light and motion as in the bench) at a grid of
+fixed settings (whole-stop exposure amounts from 1 ms to the paper box's 20 ms x 12 dB,
+exposure first as AE spends them). The motion is known exactly and the frames hold no
+noise, so a pair the judge fails at a scene's best setting is a false failure: the
+judge's error, not the image's. The best setting of a scene is the one with the most
+mean inliers under that judge (chosen by inliers, not by the failures it is tested on).
+Failures are split into *inliers* (< 30) and *error* (enough inliers, the error test
+failed); the four combinations of detector and rule say which part moves the count.
+
+``verdicts``: the bench's controller comparisons (``gcac bench ... --judge orbslam
+fast5-grid``: both judges on the same frames) as tables of failures and inliers per
+judge, mean +- Student-t 95 % interval over seeds and paired against AE.
+
+``report`` writes bench/results/judge.md from the JSON files the other two leave in
+bench/results (judge_noise_free_<W>x<H>.json, judge_verdicts.json).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import subprocess
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import machine, one_thread  # noqa: E402
+
+one_thread()
+
+import numpy as np  # noqa: E402
+
+from gcac._progress import Progress  # noqa: E402
+from gcac.evaluate.bench import _PAPER_BOX as BOX  # noqa: E402  (the bench's box)
+from gcac.evaluate.bench import SCENES  # noqa: E402
+
+RESULTS = Path(__file__).resolve().parent / "results"
+OLD, NEW = "fast5-grid", "orbslam"
+#: (detector judge, rule): the four combinations scored on the noise-free frames.
+COMBOS = {"old": (OLD, "grid"), "FAST 5 + support rule": (OLD, "support"),
+          "FAST 20/7 + grid rule": (NEW, "grid"), "new": (NEW, "support")}
+
+
+def settings(box=BOX) -> list:
+    """(exposure_us, gain_db): whole-stop amounts from the box's shortest exposure to its
+    longest exposure at its highest gain, exposure first (gain only past the longest)."""
+    lo_e, hi_e, _, hi_g = box
+    top = hi_e * 10.0 ** (hi_g / 20.0)
+    amounts = [lo_e * 2.0 ** j for j in range(20) if lo_e * 2.0 ** j < top * 0.99] + [top]
+    return [(min(a, hi_e), 20.0 * math.log10(a / min(a, hi_e))) for a in amounts]
+
+
+def _noise_free_task(args) -> dict:
+    """One scene at one fixed setting, noise-free: per pair, inliers and failure per combo."""
+    scene, (e, g), size, frames = args
+    one_thread()
+    from gcac.cameras import open_camera
+    from gcac.evaluate.bench import score_frames
+    from gcac.types import Command
+    cam = open_camera("sim", scene=scene, width=size[0], height=size[1], seed=0, noise=False,
+                      initial=Command(e, g))
+    try:
+        cam.set(Command(e, g))
+        shot = [cam.grab() for _ in range(frames)]
+    finally:
+        cam.close()
+    out = {"scene": scene, "exposure_us": e, "gain_db": g}
+    stats = {}
+    for j in (OLD, NEW):
+        st = score_frames(shot, j, klt=False)
+        stats[j] = st
+        out[f"inliers_{j}"] = st.inliers.tolist()
+    for name, (j, rule) in COMBOS.items():
+        st = stats[j]
+        out[f"failed_{name}"] = [bool(x) for x in _failed(st, rule)]
+        out[f"error_failed_{name}"] = [bool(f and n >= 30) for f, n in
+                                       zip(out[f"failed_{name}"], st.inliers)]
+    out["support_error_px"] = np.round(stats[NEW].support_error_px, 4).tolist()
+    out["grid_error_px"] = np.round(stats[OLD].motion_error_px, 4).tolist()
+    return out
+
+
+def _failed(stats, rule: str) -> np.ndarray:
+    """Per pair, the failure under ``rule`` of a stream scored with the other rule's
+    numbers (both rules' quantities are in every TrackingStats)."""
+    from gcac.evaluate import pair_rule
+    if rule == "grid":
+        return np.array([pair_rule.grid_rule_failed(n, e) for n, e in
+                         zip(stats.inliers, stats.motion_error_px)])
+    return np.array([pair_rule.too_few_inliers(n) or pair_rule.wrong_where_supported(e)
+                     for n, e in zip(stats.inliers, stats.support_error_px)])
+
+
+def noise_free(a) -> int:
+    size = tuple(a.size)
+    scenes = a.scenes or [s for s in SCENES if not s.startswith("bracketed:")]
+    todo = [(sc, s, size, a.frames) for sc in scenes for s in settings()]
+    t0 = time.perf_counter()
+    rows = []
+    with Progress(total=len(todo), label="noise-free") as bar, \
+            ProcessPoolExecutor(max_workers=a.workers) as pool:
+        for r in pool.map(_noise_free_task, todo):
+            rows.append(r)
+            bar.update(1, status=f"{r['scene']} {r['exposure_us'] / 1000:.3g} ms")
+    meta = {"command": "python bench/judge.py " + " ".join(sys.argv[1:]),
+            "seconds": round(time.perf_counter() - t0), "size": list(size),
+            "frames": a.frames, "settings": len(settings()), "machine": machine(),
+            "uptime": _uptime()}
+    path = RESULTS / f"judge_noise_free_{size[0]}x{size[1]}.json"
+    path.write_text(json.dumps({"meta": meta, "rows": rows}, separators=(",", ":")))
+    print(f"wrote {path}")
+    return report(a)
+
+
+def _uptime() -> str:
+    return subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
+
+
+def _setting_label(r) -> str:
+    return f"{r['exposure_us'] / 1000:.3g} ms {r['gain_db']:.1f} dB"
+
+
+def noise_free_tables(data: dict) -> list:
+    """Markdown lines for one noise-free JSON."""
+    meta, rows = data["meta"], data["rows"]
+    by = {}
+    for r in rows:
+        by.setdefault(r["scene"], []).append(r)
+    n_pairs = sum(len(r["inliers_orbslam"]) for r in rows if r is by[r["scene"]][0])
+    lines = [f"### Noise-free renders, {meta['size'][0]}x{meta['size'][1]}", "",
+             f"Command: `{meta['command']}` ({meta['seconds']} s; {meta['frames']} frames per "
+             f"run, {meta['settings']} fixed settings per scene; {meta['machine']}; load at "
+             f"the end `{meta['uptime']}`).", "",
+             "False failures at each scene's best fixed setting (most mean inliers under that "
+             "judge's detector), total (of which error failures: >= 30 inliers, error test "
+             "failed); pairs per scene: "
+             f"{len(rows[0]['inliers_orbslam'])}.", "",
+             "| scene | best setting old (FAST 5) | mean inliers | old rule | FAST 5 + "
+             "support rule | best setting new (FAST 20/7) | mean inliers | FAST 20/7 + grid "
+             "rule | new rule |", "|---|---|---:|---:|---:|---|---:|---:|---:|"]
+    totals = dict.fromkeys(COMBOS, 0)
+    for scene, rs in by.items():
+        cells = [scene]
+        for j in (OLD, NEW):
+            best = max(rs, key=lambda r: np.mean(r[f"inliers_{j}"]))
+            cells += [_setting_label(best), f"{np.mean(best[f'inliers_{j}']):.0f}"]
+            for name, (jj, _) in COMBOS.items():
+                if jj != j:
+                    continue
+                n, ne = sum(best[f"failed_{name}"]), sum(best[f"error_failed_{name}"])
+                totals[name] += n
+                cells.append(f"{n} ({ne})")
+        lines.append("| " + " | ".join(cells) + " |")
+    lines.append(f"| **all {len(by)} scenes** ({n_pairs} pairs) | | | **{totals['old']}** | "
+                 f"{totals['FAST 5 + support rule']} | | | {totals['FAST 20/7 + grid rule']} | "
+                 f"**{totals['new']}** |")
+    lines += ["", "Failures at every grid setting (rows: scene; per setting old / new; a dark "
+              "or clipped setting can fail for want of texture, which is no false failure):",
+              ""]
+    labels = [_setting_label(r) for r in next(iter(by.values()))]
+    lines += ["| scene | " + " | ".join(labels) + " |", "|---|" + "---:|" * len(labels)]
+    for scene, rs in by.items():
+        lines.append(f"| {scene} | " + " | ".join(
+            f"{sum(r['failed_old'])} / {sum(r['failed_new'])}" for r in rs) + " |")
+    sup = np.array([e for r in rows for e, n in zip(r["support_error_px"], r["inliers_orbslam"])
+                    if n >= 30 and e is not None and math.isfinite(e)])
+    grid = np.array([e for r in rows for e, n in zip(r["grid_error_px"], r["inliers_fast5-grid"])
+                     if n >= 30 and e is not None and math.isfinite(e)])
+    if sup.size and grid.size:
+        lines += ["", f"Over every pair with >= 30 inliers at every setting: the new rule's "
+                  f"support error median {np.median(sup):.2f} px, 99.9th percentile "
+                  f"{np.percentile(sup, 99.9):.2f} px, max {sup.max():.2f} px (threshold 3); "
+                  f"the old rule's grid error median {np.median(grid):.2f} px, 99.9th "
+                  f"percentile {np.percentile(grid, 99.9):.2f} px, max {grid.max():.2f} px "
+                  "(threshold 5)."]
+    return lines
+
+
+# ----------------------------------------------------------------------------- verdicts
+
+def verdicts(a) -> int:
+    runs, meta = [], []
+    for path in a.json:
+        d = json.loads(Path(path).read_text())
+        runs += d["runs"]
+        meta.append({"path": str(path), "options": d["options"], "seconds": d["seconds"],
+                     "failed": d.get("failed", [])})
+    out = {"meta": meta, "runs": runs, "command": a.command, "uptime": _uptime(),
+           "machine": machine()}
+    path = RESULTS / "judge_verdicts.json"
+    path.write_text(json.dumps(out, default=float))
+    print(f"wrote {path}")
+    return report(a)
+
+
+def _rows_for(runs: list, judge: str) -> list:
+    """Bench run summaries with the metrics of ``judge`` in place of the report's."""
+    out = []
+    for r in runs:
+        j = (r.get("judges") or {}).get(judge)
+        if j is None:
+            continue
+        out.append({**r, "failures": j["failures"], "mean_inliers": j["mean_inliers"]})
+    return out
+
+
+def verdict_tables(data: dict) -> list:
+    from gcac.evaluate.seeds import compare_to, summarise_seeds
+    runs = data["runs"]
+    opts = data["meta"][0]["options"]
+    secs = sum(m["seconds"] for m in data["meta"])
+    lines = ["## Verdicts under the old and the new judge", "",
+             f"Command: `{data['command']}` ({opts['frames']} frames per run at "
+             f"{opts['width']}x{opts['height']}, seeds {opts['seeds']}; {secs:.0f} s over "
+             f"{len(data['meta'])} invocations; {data['machine']}; load at the end "
+             f"`{data['uptime']}`). Both judges score the same frames.", "",
+             "Failures per run and mean inliers, mean ± Student-t 95 % half-width over seeds; "
+             "Δ vs AE: paired by seed (**bold**: the interval excludes 0).", "",
+             "| scene | controller | failures old | failures new | Δ failures vs AE old | "
+             "Δ vs AE new | inliers old | inliers new | Δ inliers vs AE old | Δ vs AE new |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    summ = {j: {(s["scene"], s["controller"], s["variant"]): s
+                for s in summarise_seeds(_rows_for(runs, j))} for j in (OLD, NEW)}
+    comp = {j: {(c["scene"], c["controller"], c["variant"]): c
+                for c in compare_to(_rows_for(runs, j), ("AE", ""))} for j in (OLD, NEW)}
+    flips = []
+    for key in summ[NEW]:
+        name = key[1] + (f" ({key[2]})" if key[2] else "")
+        cells = [key[0], name]
+        for m, nd in (("failures", 1), ("mean_inliers", 0)):
+            cells += [_ci(summ[j][key][m], nd) for j in (OLD, NEW)]
+            cells += [_diff(comp[j].get(key, {}).get(m), nd) for j in (OLD, NEW)]
+            d_old, d_new = (comp[j].get(key, {}).get(m) for j in (OLD, NEW))
+            if d_old and d_new and _sign(d_old) != _sign(d_new):
+                flips.append(f"{key[0]} {name} {m}: old {_diff(d_old, nd)}, new "
+                             f"{_diff(d_new, nd)}")
+        lines.append("| " + " | ".join(cells[:2] + [cells[2], cells[3], cells[4], cells[5],
+                                                     cells[6], cells[7], cells[8], cells[9]])
+                     + " |")
+    lines += ["", "Verdicts against AE that the judge changes (a supported difference under one "
+              "judge and not, or the other way, under the other):", ""]
+    lines += [f"- {f}" for f in flips] or ["- none"]
+    return lines
+
+
+def _sign(d: dict) -> int:
+    """+1 / -1 for a supported difference, 0 for none."""
+    return int(np.sign(d["diff"])) if d["differs"] else 0
+
+
+def _ci(stat: dict, nd: int) -> str:
+    m, h = stat["mean"], stat["half_width"]
+    if not math.isfinite(m):
+        return "-"
+    return f"{m:.{nd}f}" + (f" ± {h:.{nd}f}" if math.isfinite(h) else "")
+
+
+def _diff(p, nd: int) -> str:
+    if not p or not math.isfinite(p["diff"]):
+        return "-"
+    text = f"{p['diff']:+.{nd}f}" + (f" ± {p['half_width']:.{nd}f}"
+                                     if math.isfinite(p["half_width"]) else "")
+    return f"**{text}**" if p["differs"] else text
+
+
+# ----------------------------------------------------------------------------- report
+
+def report(a=None) -> int:
+    head = __doc__.split("\n\n", 2)
+    lines = ["# The frame-pair judge tested like code (`bench/judge.py`)", "",
+             head[2].split("``report``")[0].strip(), ""]
+    lines += ["## False failures on noise-free renders", ""]
+    for path in sorted(RESULTS.glob("judge_noise_free_*.json")):
+        lines += noise_free_tables(json.loads(path.read_text())) + [""]
+    for extra in sorted(RESULTS.glob("judge_oracle*.md")):
+        lines += [f"See also [{extra.name}]({extra.name}).", ""]
+    path = RESULTS / "judge_verdicts.json"
+    if path.exists():
+        lines += verdict_tables(json.loads(path.read_text())) + [""]
+    verdict = RESULTS / "judge_verdict.txt"
+    if verdict.exists():
+        lines += ["## Verdict", "", verdict.read_text().strip(), ""]
+    out = RESULTS / "judge.md"
+    out.write_text("\n".join(lines))
+    print(out.read_text())
+    return 0
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="what", required=True)
+    nf = sub.add_parser("noise-free", help="false failures on noise-free renders")
+    nf.add_argument("--size", type=int, nargs=2, default=(320, 240))
+    nf.add_argument("--frames", type=int, default=200)
+    nf.add_argument("--scenes", nargs="+", default=None)
+    nf.add_argument("--workers", type=int, default=2)
+    nf.set_defaults(func=noise_free)
+    v = sub.add_parser("verdicts", help="tabulate bench JSONs scored by both judges")
+    v.add_argument("json", nargs="+")
+    v.add_argument("--command", default="gcac bench --judge orbslam fast5-grid")
+    v.set_defaults(func=verdicts)
+    r = sub.add_parser("report", help="write judge.md from the JSON files")
+    r.set_defaults(func=report)
+    a = p.parse_args(argv)
+    return a.func(a)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
