@@ -281,6 +281,56 @@ def _diff(p, nd: int) -> str:
     return f"**{text}**" if p["differs"] else text
 
 
+# ----------------------------------------------------------------------------- oracle
+
+def oracle_tables(data: dict) -> list:
+    """Markdown lines: the frame-pair oracle (per-pair best of the fixed grid) under each
+    judge beside AE and GT, from bench/oracle.py's JSON run with both judges."""
+    meta, runs = data["meta"], data["runs"]
+    judges = meta.get("judges", [NEW])
+
+    def per_judge(r, j):
+        return r if r.get("judge", j) == j else r["judges"][j]
+
+    by = {}
+    for r in runs:
+        by.setdefault(r["scene"], {}).setdefault(r["seed"], []).append(r)
+    lines = ["## The frame-pair oracle under each judge", "",
+             f"`{meta['command']}` ({meta['seconds']} s; {meta['settings']} fixed settings; "
+             f"{meta['size'][0]}x{meta['size'][1]}, {meta['frames']} frames, seeds "
+             f"{meta['seeds']}; load at the end `{meta['uptime']}`). Oracle: per pair, the most "
+             "inliers any fixed setting gives; an oracle failure is a pair failing at every "
+             "setting (failures no exposure avoids). Mean over seeds (min-max).", "",
+             "| scene | judge | failures AE | GT | oracle | best constant | inliers AE | GT | "
+             "oracle |", "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for scene, seeds in by.items():
+        for j in judges:
+            cols = {k: [] for k in ("AE_f", "GT_f", "O_f", "C_f", "AE_i", "GT_i", "O_i")}
+            for rs in seeds.values():
+                ctl = {r["label"]: per_judge(r, j) for r in rs if r["label"] in ("AE", "GT")}
+                fixed = [per_judge(r, j) for r in rs if r["label"].startswith("fixed")]
+                inl = np.array([f["inliers"] for f in fixed], float)
+                failed = np.array([f["failed"] for f in fixed], bool)
+                cols["O_f"].append(int(failed.all(axis=0).sum()))
+                cols["C_f"].append(int(failed.sum(axis=1)[np.argmax(inl.mean(axis=1))]))
+                cols["O_i"].append(float(inl.max(axis=0).mean()))
+                for name in ("AE", "GT"):
+                    cols[f"{name}_f"].append(int(np.sum(ctl[name]["failed"])))
+                    cols[f"{name}_i"].append(float(np.mean(ctl[name]["inliers"])))
+            lines.append(f"| {scene} | {'old' if j == OLD else 'new' if j == NEW else j} | "
+                         + " | ".join(_mm(cols[k], nd) for k, nd in
+                                      (("AE_f", 1), ("GT_f", 1), ("O_f", 1), ("C_f", 1),
+                                       ("AE_i", 0), ("GT_i", 0), ("O_i", 0))) + " |")
+    return lines
+
+
+def _mm(values, nd: int) -> str:
+    v = np.asarray(values, float)
+    if len(v) == 1:
+        return f"{v[0]:.{nd}f}"
+    return f"{v.mean():.{nd}f} ({v.min():.{nd}f}-{v.max():.{nd}f})"
+
+
 # ----------------------------------------------------------------------------- report
 
 def report(a=None) -> int:
@@ -290,8 +340,13 @@ def report(a=None) -> int:
     lines += ["## False failures on noise-free renders", ""]
     for path in sorted(RESULTS.glob("judge_noise_free_*.json")):
         lines += noise_free_tables(json.loads(path.read_text())) + [""]
-    for extra in sorted(RESULTS.glob("judge_oracle*.md")):
-        lines += [f"See also [{extra.name}]({extra.name}).", ""]
+    oracle = RESULTS / "judge_oracle.json.gz"
+    if oracle.exists():
+        import gzip
+        with gzip.open(oracle, "rt") as f:
+            lines += oracle_tables(json.load(f)) + ["", "Per-scene detail under the new "
+                                                    "judge: [judge_oracle.md](judge_oracle.md).",
+                                                    ""]
     path = RESULTS / "judge_verdicts.json"
     if path.exists():
         lines += verdict_tables(json.loads(path.read_text())) + [""]

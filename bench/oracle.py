@@ -14,8 +14,9 @@ consecutive frames ``(k-1, k)``:
   brightness step on top, so this bounds what a controller in the box can get, up to
   the grid's half-stop spacing; the maximum over noisy runs errs high, and the held-out
   pick below measures by how much);
-- an oracle **failure** is a pair that fails (the bench's rule: < 30 inliers or motion
-  error > 5 px) at every grid setting.
+- an oracle **failure** is a pair that fails (under the judge's pair rule, SPEC section 7
+  by default: < 30 inliers or a mean error over the inliers' own points > 3 px) at every
+  grid setting.
 
 Reported per scene (mean over seeds, min-max): AE's, GT's and the oracle's mean inliers and
 failures, the oracle / AE inlier ratio (issue 13 asks GT >= 1.2x AE on the light-change
@@ -52,11 +53,13 @@ RESULTS = Path(__file__).resolve().parent / "results"
 
 
 
-def grid(box=BOX) -> list:
-    """(exposure_us, gain_db) settings: half-stop amounts, exposure-first and gain-first."""
+def grid(box=BOX, step: int = 1) -> list:
+    """(exposure_us, gain_db) settings: amounts ``step`` half-stops apart (1: half stops),
+    exposure-first and gain-first."""
     lo_e, hi_e, lo_g, hi_g = box
     top = hi_e * 10.0 ** (hi_g / 20.0)
-    amounts = [lo_e * 2.0 ** (j / 2.0) for j in range(40) if lo_e * 2.0 ** (j / 2.0) < top]
+    amounts = [lo_e * 2.0 ** (j / 2.0) for j in range(0, 40, step)
+               if lo_e * 2.0 ** (j / 2.0) < top]
     amounts.append(top)
     out = []
     for a in amounts:
@@ -69,11 +72,13 @@ def grid(box=BOX) -> list:
 
 
 def _task(args) -> dict:
-    scene, seed, label, controller, options, size, frames = args
+    scene, seed, label, controller, options, size, frames, judges = args
     one_thread()
     r = run_controller(scene, controller, frames=frames, width=size[0], height=size[1],
-                       seed=seed, options=options)
-    return {"scene": scene, "seed": seed, "label": label,
+                       seed=seed, options=options, judges=judges)
+    others = {j: {"inliers": st.inliers.tolist(), "failed": st.failed.tolist()}
+              for j, st in r.other_stats.items()}
+    return {"scene": scene, "seed": seed, "label": label, "judge": r.judge, "judges": others,
             "inliers": r.stats.inliers.tolist(), "failed": r.stats.failed.tolist(),
             "saturated": np.round(r.saturated, 5).tolist(),
             "mean": np.round(r.mean_intensity, 5).tolist(),
@@ -81,15 +86,16 @@ def _task(args) -> dict:
             "failures": int(r.stats.failures), "mean_inliers": float(r.stats.mean_inliers)}
 
 
-def tasks(scenes, seeds, size, frames) -> list:
+def tasks(scenes, seeds, size, frames, judges=("orbslam",), step: int = 1) -> list:
     out = []
+    judges = tuple(judges)
     for scene in scenes:
         for seed in seeds:
-            out.append((scene, seed, "AE", "AE", {}, size, frames))
-            out.append((scene, seed, "GT", "GT", {}, size, frames))
-            for e, g in grid():
+            out.append((scene, seed, "AE", "AE", {}, size, frames, judges))
+            out.append((scene, seed, "GT", "GT", {}, size, frames, judges))
+            for e, g in grid(step=step):
                 out.append((scene, seed, f"fixed {e / 1000:.3g} ms {g:.2g} dB", "fixed",
-                            {"exposure_us": e, "gain_db": g}, size, frames))
+                            {"exposure_us": e, "gain_db": g}, size, frames, judges))
     return out
 
 
@@ -227,7 +233,7 @@ def against_targets(summary: dict) -> list:
            f"every pair (the held-out pick) fails {tot_held:.1f} times per seed over these "
            f"scenes against AE's {tot_ae:.1f}, and more than AE on "
            f"{', '.join(worse_held) or 'no scene'}: what is left are failures no exposure "
-           "choice avoids for sure (RANSAC motion-error failures at hundreds of inliers), so "
+           "choice avoids for sure, so "
            "a scene's mean over a few seeds can go either way.",
            f"- *saturated pixels <= AE + 2 points on the window / sun scenes*: the frames "
            f"that give the trackers the most inliers saturate, in points over AE's: "
@@ -280,19 +286,25 @@ def main(argv=None) -> int:
     p.add_argument("--scenes", nargs="+",
                    default=[s for s in SCENES if not s.startswith("bracketed:")])
     p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--judge", nargs="+", default=["orbslam"],
+                   help="frame-pair judges (gcac.evaluate.tracking.JUDGES): the first is "
+                   "reported here; the others are kept per run in the JSON")
+    p.add_argument("--step", type=int, default=1,
+                   help="grid spacing in half stops (1: every half stop, 2: whole stops)")
     p.add_argument("--out", default=str(RESULTS / "oracle.md"))
     p.add_argument("--reuse", action="store_true",
                    help="keep the fixed-setting and AE runs of --out's JSON (same size and "
                    "frames; their code does not depend on GT's) and run only the rest")
     a = p.parse_args(argv)
-    todo = tasks(a.scenes, a.seeds, tuple(a.size), a.frames)
+    todo = tasks(a.scenes, a.seeds, tuple(a.size), a.frames, a.judge, a.step)
     t0 = time.perf_counter()
     rows, first = [], None
     old = Path(a.out).with_suffix(".json.gz")
     if a.reuse and old.exists():
         with gzip.open(old, "rt") as f:
             prev = json.load(f)
-        if (prev["meta"]["size"] == list(a.size) and prev["meta"]["frames"] == a.frames):
+        if (prev["meta"]["size"] == list(a.size) and prev["meta"]["frames"] == a.frames
+                and prev["meta"].get("judges", ["fast5-grid"]) == list(a.judge)):
             have = {(r["scene"], r["seed"], r["label"]): r for r in prev["runs"]
                     if r["label"] != "GT"}
             rows = [have[(t[0], t[1], t[2])] for t in todo if (t[0], t[1], t[2]) in have]
@@ -305,7 +317,8 @@ def main(argv=None) -> int:
             bar.update(1, status=f"{r['scene']} s{r['seed']} {r['label']}")
     meta = {"command": "python bench/oracle.py " + " ".join(sys.argv[1:] if argv is None
                                                            else argv),
-            "seconds": round(time.perf_counter() - t0), "settings": len(grid()),
+            "seconds": round(time.perf_counter() - t0), "settings": len(grid(step=a.step)),
+            "judges": list(a.judge),
             "size": list(a.size), "frames": a.frames, "seeds": a.seeds,
             "reused": len(rows) - len(todo) if a.reuse else 0,
             **({"first": first} if a.reuse and rows else {}),

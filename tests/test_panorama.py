@@ -11,7 +11,7 @@ from scipy import ndimage
 import gcac.scenes as scenes
 from conftest import data_path
 from gcac.cameras.simulated import SimulatedCamera
-from gcac.evaluate.tracking import relative_homographies, track_pair
+from gcac.evaluate.tracking import PairTruth, make_orb, relative_homographies, track_pair
 from gcac.scenes import PHOTONS_PER_LUX_S, panorama
 from gcac.scenes.paths import Sweep
 from gcac.types import Bounds, Command
@@ -103,9 +103,11 @@ def test_orb_on_two_noise_free_views_recovers_the_true_homography():
         frames.append(cam.grab())
     for a, b in ((frames[0], frames[1]), (frames[1], frames[-1])):
         true_h = relative_homographies([a.meta["homography"], b.meta["homography"]])[0]
-        res = track_pair(a.image, b.image, true_h=true_h)
+        k = panorama.intrinsics(60, 640, 480)
+        res = track_pair(a.image, b.image, detector=make_orb(fast_threshold=5),
+                         truth=PairTruth(homography=true_h, K=k))
         assert res.n_inliers > 100
-        assert res.motion_error_px < 0.5
+        assert res.motion_error_px < 0.5 and res.rotation_error_px < 0.5
     # and the truth is a real rotation, not the identity
     moved = relative_homographies([frames[1].meta["homography"], frames[-1].meta["homography"]])[0]
     assert np.abs(moved @ [320, 240, 1] / (moved @ [320, 240, 1])[2] - [320, 240, 1]).max() > 20

@@ -27,7 +27,12 @@ def _newg(frame) -> float:
 @pytest.fixture(scope="module")
 def corridor():
     return {c: run_controller("corridor", c, frames=CORRIDOR_FRAMES, width=W, height=H,
-                              keep_frames=True) for c in ("GT", "T", "AE")}
+                              keep_frames=True, judges=("orbslam", "fast5-grid"))
+            for c in ("GT", "T", "AE")}
+
+
+def _stats(run, judge):
+    return run.stats if run.judge == judge else run.other_stats[judge]
 
 
 def _switch(run) -> int:
@@ -117,12 +122,18 @@ def test_gt_without_the_caps_fails_no_more_than_ae_on_corridor_tuning_seed(corri
     assert off.stats.failures <= corridor["AE"][0].stats.failures
 
 
-def test_claim_gt_fails_no_more_than_ae_on_corridor_tuning_seed(corridor):
-    """Corridor seed 0, 200 frames: GT 1 failure, AE 2 since the trigger's frame metric
-    lost the synthetic motion blur (session 4; GT 3 before, a strict xfail then). One seed
+@pytest.mark.parametrize("judge", [
+    "fast5-grid",
+    pytest.param("orbslam", marks=pytest.mark.xfail(strict=True, reason=(
+        "under ORB-SLAM's FAST threshold GT fails 4 pairs (frames 179-182, the lights going "
+        "off: 10-24 inliers), AE 2 (bench/results/judge.md)")))])
+def test_claim_gt_fails_no_more_than_ae_on_corridor_tuning_seed(corridor, judge):
+    """Corridor seed 0, 200 frames, judge fast5-grid (FAST 5, grid rule): GT 1 failure, AE 2
+    since the trigger's frame metric lost the synthetic motion blur (GT 3 before). One seed
     is a regression check, not a verdict: over 7 seeds that change moved the corridor's
     failures by -0.14 per run (bench/results/held_frame_metric.md)."""
-    assert corridor["GT"][0].stats.failures <= corridor["AE"][0].stats.failures
+    assert (_stats(corridor["GT"][0], judge).failures
+            <= _stats(corridor["AE"][0], judge).failures)
 
 
 def test_claim_gt_fails_no_more_than_ae_on_corridor_held_out_seed():

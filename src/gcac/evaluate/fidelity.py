@@ -9,7 +9,8 @@ readout)`` as the camera's own frame period) and scores the setting twice:
   RANSAC homography) between consecutive frames, with the true frame-to-frame homography
   (:func:`~gcac.evaluate.tracking.relative_homographies` of ``Frame.meta["homography"]``);
   the setting's tracking quality is the mean inlier count over the pairs (and the fraction
-  of failed pairs: < ``min_inliers`` inliers or motion error > ``max_motion_error_px``);
+  of failed pairs: < ``min_inliers`` inliers or motion error on the 5 x 5 image grid >
+  ``max_motion_error_px``, the pair judge's ``rule="grid"``);
 - by **each metric**, averaged over the same frames. NEWG is stored as its pieces
   (``G_t``, ``e_bar`` and the mean linear level per frame), so any SNR definition, ``L_ref``
   and ``kappa`` is evaluated afterwards without capturing again
@@ -180,7 +181,8 @@ def _setting(cam, t_us, g_db, t_s, n_pairs, detector, max_side, min_inliers, max
     pairs = [track_pair(a.image, b.image, true_h=h, detector=detector, bits=a.bits)
              for a, b, h in zip(frames, frames[1:], hs)]
     inl = float(np.mean([p.n_inliers for p in pairs]))
-    fail = float(np.mean([p.failed(min_inliers=min_inliers, max_motion_error_px=max_err)
+    fail = float(np.mean([p.failed(rule="grid", min_inliers=min_inliers,
+                                   max_motion_error_px=max_err)
                           for p in pairs]))
     err = float(np.median([p.motion_error_px for p in pairs]))
     per = [_frame_pieces(f, cam.response, max_side) for f in frames]
@@ -193,7 +195,7 @@ def fidelity(scene="office", *, lux: float | None = None, t_s: float = 0.0,
              n_pairs: int = 3, width: int = 640, height: int = 480,
              sensor: SensorModel | None = None, min_inliers: int = 30,
              max_motion_error_px: float = 5.0, n_features: int = 1000,
-             max_side: int | None = 320, seed: int = 0,
+             fast_threshold: int | None = 5, max_side: int | None = 320, seed: int = 0,
              progress: bool | None = None) -> FidelityGrid:
     """Score an exposure x gain grid by tracking quality and by the metrics' pieces.
 
@@ -223,6 +225,10 @@ def fidelity(scene="office", *, lux: float | None = None, t_s: float = 0.0,
         well-exposed frame and the cap is spent wherever texture is left, so it hardly
         falls with saturation; a larger cap (e.g. 4000) lets it measure how much of the
         image is trackable.
+    fast_threshold : int or None
+        ORB's FAST threshold (:func:`~gcac.evaluate.tracking.make_orb`): 5, the fixed
+        threshold this grid's published results were measured with (bench/results/
+        fidelity.md); None for ORB-SLAM's 20 with fallback 7, the bench judge's.
     max_side : int or None
         Working size of the metrics.
     seed : int
@@ -245,7 +251,7 @@ def fidelity(scene="office", *, lux: float | None = None, t_s: float = 0.0,
     shape = (n_gain, n_exposure)
     inl, fail, err = np.zeros(shape), np.zeros(shape), np.zeros(shape)
     pieces: dict = {}
-    detector = make_orb(n_features=int(n_features))
+    detector = make_orb(n_features=int(n_features), fast_threshold=fast_threshold)
     bar = Progress(n_gain * n_exposure, f"fidelity {cam.scene.name}", enabled=progress)
     try:
         for i, g in enumerate(gain_axis):

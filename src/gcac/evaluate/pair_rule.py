@@ -31,7 +31,8 @@ import numpy as np
 
 __all__ = ["MIN_INLIERS", "MAX_SUPPORT_ERROR_PX", "MAX_SAMPSON_PX", "MAX_GRID_ERROR_PX",
            "too_few_inliers", "support_error_px", "wrong_where_supported", "true_essential",
-           "sampson_px", "mean_sampson_px", "off_true_epipolar_geometry", "fit_rotation", "rotation_homography",
+           "sampson_px", "mean_sampson_px", "off_true_epipolar_geometry", "fit_rotation",
+           "rotation_homography",
            "grid_error_px", "rotation_grid_error_px", "grid_rule_failed", "relative_pose"]
 
 MIN_INLIERS = 30

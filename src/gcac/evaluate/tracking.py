@@ -493,7 +493,7 @@ class TrackingStats:
     n_frames : int
     inliers, matches, keypoints : ndarray of shape (n_frames - 1,), int
         Per pair ``(i, i + 1)``: RANSAC inliers, ratio-test matches, fewer keypoints.
-    motion_error_px, support_error_px, rotation_error_px, sampson_px : ndarray of shape (n_frames - 1,), float
+    motion_error_px, support_error_px, rotation_error_px, sampson_px : ndarray of shape (n - 1,)
         Per pair, as in :class:`PairResult`; ``inf`` where estimation failed, ``NaN``
         where not measured (no truth, no ``K``, the other model).
     failed : ndarray of shape (n_frames - 1,), bool
