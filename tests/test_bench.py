@@ -181,3 +181,20 @@ def test_bench_frames_must_be_an_integer_of_at_least_two():
     for bad in (0, 1, 2.5, True):
         with pytest.raises(ValueError, match="frames must be an integer >= 2"):
             B.bench(scenes=["static"], controllers=["fixed"], frames=bad, progress=False)
+
+
+def test_run_scored_by_two_judges():
+    run = B.run_controller("static", "fixed", frames=6, width=160, height=120,
+                           judges=("orbslam", "fast5-grid"))
+    assert run.judge == "orbslam" and run.stats.rule == "support"
+    old = run.other_stats["fast5-grid"]
+    assert old.rule == "grid" and old.n_frames == 6 and old.klt_tracks.size == 0
+    # the same frames: FAST 5 finds more corners than ORB-SLAM's 20 with fallback 7
+    assert old.keypoints.sum() > run.stats.keypoints.sum()
+    s = run.summary()
+    assert set(s["judges"]) == {"orbslam", "fast5-grid"} and s["judge"] == "orbslam"
+    assert s["judges"]["fast5-grid"]["failures"] == old.failures
+    json.dumps(s)
+    with pytest.raises(ValueError, match="judges"):
+        B.run_controller("static", "fixed", frames=3, width=160, height=120,
+                         judges=("fast7",))

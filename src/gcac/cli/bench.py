@@ -3,8 +3,9 @@
 Runs GT, T, AE, shim2014, zhang2017 and fixed (the manual reference) on the moving
 simulated scenes (procedural: corridor, office, sunset, tunnel; real-map panoramas: hall,
 sunrise, cloud, lights, entrance, dusk, night) and the BorealHDR emulation (exposure only), each controller on its own camera with the same scene and noise seed,
-and scores the frame streams by downstream tracking (ORB + RANSAC inliers, failures,
-KLT track length, motion error against the true motion); adds each controller's
+and scores the frame streams by downstream tracking (ORB + RANSAC inliers, failures under
+the pair rule of ``--judge``, KLT track length, errors against the true motion; see
+docs/judge.md); adds each controller's
 decision time per module and the optimizer's quality on the authors' metric grids.
 Writes ``DIR/controllers.md`` (BENCHMARKS.md-ready tables), ``DIR/controllers.json`` and
 plots (``controllers_<scene>.png``: inliers per frame with the light; and

@@ -2,9 +2,12 @@
 
 For each scene and controller, a fresh camera (same scene, same noise seed: the
 controllers see the same world, like ``gcac run``) is driven by the controller through
-:func:`gcac.evaluate.loop.run_loop`; the frames it produced are scored with
-:func:`gcac.evaluate.tracking.evaluate_stream` against the simulated camera's true motion
-(``relative_homographies`` of ``Frame.meta["homography"]``). The BorealHDR emulation
+:func:`gcac.evaluate.loop.run_loop`; the frames it produced are scored by a frame-pair
+judge (:func:`score_frames`: :func:`gcac.evaluate.tracking.evaluate_stream` with a
+:data:`~gcac.evaluate.tracking.JUDGES` entry, by default ORB-SLAM's FAST threshold and
+SPEC section 7's pair rule) against the simulated camera's true motion
+(:func:`~gcac.evaluate.tracking.truth_from_frames` of ``Frame.meta``); further judges can
+score the same frames beside it (``judges``). The BorealHDR emulation
 (``bracketed:borealhdr``) has no ground-truth motion (a real walk): its pairs fail only on
 inliers, and its controllers get a gain box of ``[0, 0.01]`` dB (exposure only: the data
 set was recorded at one gain).
