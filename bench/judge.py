@@ -82,7 +82,11 @@ def _noise_free_task(args) -> dict:
         shot = [cam.grab() for _ in range(frames)]
     finally:
         cam.close()
-    out = {"scene": scene, "exposure_us": e, "gain_db": g}
+    from gcac.evaluate.tracking import to_uint8
+    out = {"scene": scene, "exposure_us": e, "gain_db": g,
+           "mean": [round(float(to_uint8(f.image, bits=f.bits).mean()) / 255.0, 4)
+                    for f in shot],
+           "light": [float(f.meta.get("light", 1.0)) for f in shot]}
     stats = {}
     for j in (OLD, NEW):
         st = score_frames(shot, j, klt=False)
@@ -125,6 +129,14 @@ def noise_free(a) -> int:
             "frames": a.frames, "settings": len(settings()), "machine": machine(),
             "uptime": _uptime()}
     path = RESULTS / f"judge_noise_free_{size[0]}x{size[1]}.json"
+    if a.scenes and path.exists():        # replace these scenes' rows, keep the others'
+        old = json.loads(path.read_text())
+        if old["meta"]["frames"] == a.frames:
+            rows = [r for r in old["rows"] if r["scene"] not in a.scenes] + rows
+            meta = {**old["meta"], "also": old["meta"].get("also", []) + [
+                {k: meta[k] for k in ("command", "seconds", "uptime")}]}
+    order = {sc: i for i, sc in enumerate(SCENES)}
+    rows.sort(key=lambda r: order.get(r["scene"], len(order)))
     path.write_text(json.dumps({"meta": meta, "rows": rows}, separators=(",", ":")))
     print(f"wrote {path}")
     return report(a)
@@ -132,6 +144,26 @@ def noise_free(a) -> int:
 
 def _uptime() -> str:
     return subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
+
+
+#: A failing pair is *explained* (no false failure) when a frame of it is badly exposed
+#: (mean intensity below / above these) or the scene light steps by more than a stop
+#: between its two frames.
+DARK, BRIGHT, STEP_STOPS = 0.10, 0.90, 1.0
+
+
+def explained(r, k: int) -> str:
+    """Why pair ``k`` of a noise-free run may fail: ``"dark"``, ``"clipped"``,
+    ``"light step"``, or ``""`` (its frames are fine: a failure is a false failure)."""
+    if "mean" not in r:
+        return ""
+    m = r["mean"][k:k + 2]
+    light = r["light"][k:k + 2]
+    if light[0] > 0 and light[1] > 0 and abs(math.log2(light[1] / light[0])) > STEP_STOPS:
+        return "light step"
+    if min(m) < DARK:
+        return "dark"
+    return "clipped" if max(m) > BRIGHT else ""
 
 
 def _setting_label(r) -> str:
@@ -148,15 +180,21 @@ def noise_free_tables(data: dict) -> list:
     lines = [f"### Noise-free renders, {meta['size'][0]}x{meta['size'][1]}", "",
              f"Command: `{meta['command']}` ({meta['seconds']} s; {meta['frames']} frames per "
              f"run, {meta['settings']} fixed settings per scene; {meta['machine']}; load at "
-             f"the end `{meta['uptime']}`).", "",
-             "False failures at each scene's best fixed setting (most mean inliers under that "
-             "judge's detector), total (of which error failures: >= 30 inliers, error test "
-             "failed); pairs per scene: "
+             f"the end `{meta['uptime']}`)"
+             + "".join(f"; then `{m['command']}` ({m['seconds']} s, load `{m['uptime']}`)"
+                       for m in meta.get("also", [])) + ".", "",
+             "Failures at each scene's best fixed setting (most mean inliers under that "
+             "judge's detector): **false failures** (both frames exposed within "
+             f"[{DARK}, {BRIGHT}] mean intensity and the scene light steady within "
+             f"{STEP_STOPS:g} stop between them) / all failures (of which error failures: "
+             ">= 30 inliers, error test failed); pairs per scene: "
              f"{len(rows[0]['inliers_orbslam'])}.", "",
              "| scene | best setting old (FAST 5) | mean inliers | old rule | FAST 5 + "
              "support rule | best setting new (FAST 20/7) | mean inliers | FAST 20/7 + grid "
              "rule | new rule |", "|---|---|---:|---:|---:|---|---:|---:|---:|"]
     totals = dict.fromkeys(COMBOS, 0)
+    false_totals = dict.fromkeys(COMBOS, 0)
+    why = []
     for scene, rs in by.items():
         cells = [scene]
         for j in (OLD, NEW):
@@ -166,12 +204,27 @@ def noise_free_tables(data: dict) -> list:
                 if jj != j:
                     continue
                 n, ne = sum(best[f"failed_{name}"]), sum(best[f"error_failed_{name}"])
+                reasons = [explained(best, k) for k, f in enumerate(best[f"failed_{name}"])
+                           if f]
+                nf = sum(1 for x in reasons if not x)
                 totals[name] += n
-                cells.append(f"{n} ({ne})")
+                false_totals[name] += nf
+                cells.append(f"**{nf}** / {n} ({ne})")
+                if name in ("old", "new") and n:
+                    kinds = {x or "false": reasons.count(x) for x in dict.fromkeys(reasons)}
+                    why.append(f"{scene}, {name} rule at {_setting_label(best)}: "
+                               + ", ".join(f"{v} {k}" for k, v in kinds.items()))
         lines.append("| " + " | ".join(cells) + " |")
-    lines.append(f"| **all {len(by)} scenes** ({n_pairs} pairs) | | | **{totals['old']}** | "
-                 f"{totals['FAST 5 + support rule']} | | | {totals['FAST 20/7 + grid rule']} | "
-                 f"**{totals['new']}** |")
+    cell = {k: f"**{false_totals[k]}** / {totals[k]}" for k in COMBOS}
+    lines.append(f"| **all {len(by)} scenes** ({n_pairs} pairs) | | | {cell['old']} | "
+                 f"{cell['FAST 5 + support rule']} | | | {cell['FAST 20/7 + grid rule']} | "
+                 f"{cell['new']} |")
+    if why:
+        lines += ["", "The failures at the best settings, by kind: " + "; ".join(why) + "."]
+    oracle = {name: sum(int(np.all([r[f"failed_{name}"] for r in rs], axis=0).sum())
+                        for rs in by.values()) for name in ("old", "new")}
+    lines += ["", f"Pairs that fail at every fixed setting (the noise-free frame-pair oracle's "
+              f"failures): old rule {oracle['old']}, new rule {oracle['new']} of {n_pairs}."]
     lines += ["", "Failures at every grid setting (rows: scene; per setting old / new; a dark "
               "or clipped setting can fail for want of texture, which is no false failure):",
               ""]
@@ -365,7 +418,8 @@ def main(argv=None) -> int:
     nf = sub.add_parser("noise-free", help="false failures on noise-free renders")
     nf.add_argument("--size", type=int, nargs=2, default=(320, 240))
     nf.add_argument("--frames", type=int, default=200)
-    nf.add_argument("--scenes", nargs="+", default=None)
+    nf.add_argument("--scenes", nargs="+", default=None,
+                    help="only these scenes (their rows replace those in the JSON)")
     nf.add_argument("--workers", type=int, default=2)
     nf.set_defaults(func=noise_free)
     v = sub.add_parser("verdicts", help="tabulate bench JSONs scored by both judges")
