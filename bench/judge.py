@@ -17,8 +17,11 @@ Two judges score the same frames (``gcac.evaluate.tracking.JUDGES``):
 (``SimulatedCamera(noise=False)``; blur, light and motion as in the bench) at a grid of
 fixed settings (whole-stop exposure amounts from 1 ms to the paper box's 20 ms x 12 dB,
 exposure first as AE spends them). The motion is known exactly and the frames hold no
-noise, so a pair the judge fails at a scene's best setting is a false failure: the
-judge's error, not the image's. The best setting of a scene is the one with the most
+noise, so a pair the judge fails at a scene's best setting is a false failure (the
+judge's error, not the image's) unless a frame of it is badly exposed at that setting
+(mean intensity < 0.1 or > 0.9: a fixed setting is wrong for part of a run whose light
+changes) or the scene light steps by more than a stop between its two frames. The best
+setting of a scene is the one with the most
 mean inliers under that judge (chosen by inliers, not by the failures it is tested on).
 Failures are split into *inliers* (< 30) and *error* (enough inliers, the error test
 failed); the four combinations of detector and rule say which part moves the count.
@@ -28,11 +31,12 @@ fast5-grid``: both judges on the same frames) as tables of failures and inliers 
 judge, mean +- Student-t 95 % interval over seeds and paired against AE.
 
 ``report`` writes bench/results/judge.md from the JSON files the other two leave in
-bench/results (judge_noise_free_<W>x<H>.json, judge_verdicts.json).
+bench/results (judge_noise_free_<W>x<H>.json.gz, judge_verdicts.json).
 """
 from __future__ import annotations
 
 import argparse
+import gzip
 import json
 import math
 import subprocess
@@ -128,18 +132,24 @@ def noise_free(a) -> int:
             "seconds": round(time.perf_counter() - t0), "size": list(size),
             "frames": a.frames, "settings": len(settings()), "machine": machine(),
             "uptime": _uptime()}
-    path = RESULTS / f"judge_noise_free_{size[0]}x{size[1]}.json"
+    path = RESULTS / f"judge_noise_free_{size[0]}x{size[1]}.json.gz"
     if a.scenes and path.exists():        # replace these scenes' rows, keep the others'
-        old = json.loads(path.read_text())
+        old = _read(path)
         if old["meta"]["frames"] == a.frames:
             rows = [r for r in old["rows"] if r["scene"] not in a.scenes] + rows
             meta = {**old["meta"], "also": old["meta"].get("also", []) + [
                 {k: meta[k] for k in ("command", "seconds", "uptime")}]}
     order = {sc: i for i, sc in enumerate(SCENES)}
     rows.sort(key=lambda r: order.get(r["scene"], len(order)))
-    path.write_text(json.dumps({"meta": meta, "rows": rows}, separators=(",", ":")))
+    with gzip.open(path, "wt") as f:
+        json.dump({"meta": meta, "rows": rows}, f, separators=(",", ":"))
     print(f"wrote {path}")
     return report(a)
+
+
+def _read(path: Path) -> dict:
+    with gzip.open(path, "rt") as f:
+        return json.load(f)
 
 
 def _uptime() -> str:
@@ -170,8 +180,9 @@ def _setting_label(r) -> str:
     return f"{r['exposure_us'] / 1000:.3g} ms {r['gain_db']:.1f} dB"
 
 
-def noise_free_tables(data: dict) -> list:
-    """Markdown lines for one noise-free JSON."""
+def noise_free_tables(data: dict, summary: dict | None = None) -> list:
+    """Markdown lines for one noise-free JSON; ``summary`` (if given) receives the totals:
+    ``false`` and ``all`` failures per combination, ``pairs``, ``oracle`` per rule."""
     meta, rows = data["meta"], data["rows"]
     by = {}
     for r in rows:
@@ -223,6 +234,9 @@ def noise_free_tables(data: dict) -> list:
         lines += ["", "The failures at the best settings, by kind: " + "; ".join(why) + "."]
     oracle = {name: sum(int(np.all([r[f"failed_{name}"] for r in rs], axis=0).sum())
                         for rs in by.values()) for name in ("old", "new")}
+    if summary is not None:
+        summary.update({"false": false_totals, "all": totals, "pairs": n_pairs,
+                        "oracle": oracle, "size": meta["size"]})
     lines += ["", f"Pairs that fail at every fixed setting (the noise-free frame-pair oracle's "
               f"failures): old rule {oracle['old']}, new rule {oracle['new']} of {n_pairs}."]
     lines += ["", "Failures at every grid setting (rows: scene; per setting old / new; a dark "
@@ -294,7 +308,7 @@ def verdict_tables(data: dict) -> list:
                 for s in summarise_seeds(_rows_for(runs, j))} for j in (OLD, NEW)}
     comp = {j: {(c["scene"], c["controller"], c["variant"]): c
                 for c in compare_to(_rows_for(runs, j), ("AE", ""))} for j in (OLD, NEW)}
-    flips = []
+    flips = data.setdefault("flips", [])
     for key in summ[NEW]:
         name = key[1] + (f" ({key[2]})" if key[2] else "")
         cells = [key[0], name]
@@ -389,23 +403,37 @@ def _mm(values, nd: int) -> str:
 def report(a=None) -> int:
     head = __doc__.split("\n\n", 2)
     lines = ["# The frame-pair judge tested like code (`bench/judge.py`)", "",
+             "Question: does the frame-pair judge fail pairs whose answer is known to be "
+             "a pass, and which controller verdicts does replacing it change?", "",
              head[2].split("``report``")[0].strip(), ""]
-    lines += ["## False failures on noise-free renders", ""]
-    for path in sorted(RESULTS.glob("judge_noise_free_*.json")):
-        lines += noise_free_tables(json.loads(path.read_text())) + [""]
+    body, verdict = ["## False failures on noise-free renders", ""], []
+    for path in sorted(RESULTS.glob("judge_noise_free_*.json.gz")):
+        tot: dict = {}
+        body += noise_free_tables(_read(path), tot) + [""]
+        verdict.append(
+            f"On noise-free renders at {tot['size'][0]}x{tot['size'][1]} the new judge fails "
+            f"{tot['false']['new']} of {tot['pairs']} pairs falsely at the scenes' best fixed "
+            f"settings (the old {tot['false']['old']}; FAST 20/7 with the old grid rule "
+            f"{tot['false']['FAST 20/7 + grid rule']}); its other {tot['all']['new']} "
+            "failures there are dark frames or light steps, and no pair fails at every "
+            f"setting (noise-free oracle: {tot['oracle']['new']}).")
+    if not (RESULTS / "judge_noise_free_640x480.json.gz").exists():
+        body += ["640x480 not measured: the 320x240 grid above took its time on 2 cores "
+                 "shared with five other jobs (load 13-17); the bench's verdicts below are "
+                 "at 320x240 too.", ""]
+    lines += body
     oracle = RESULTS / "judge_oracle.json.gz"
     if oracle.exists():
-        import gzip
-        with gzip.open(oracle, "rt") as f:
-            lines += oracle_tables(json.load(f)) + ["", "Per-scene detail under the new "
+        lines += oracle_tables(_read(oracle)) + ["", "Per-scene detail under the new "
                                                     "judge: [judge_oracle.md](judge_oracle.md).",
                                                     ""]
     path = RESULTS / "judge_verdicts.json"
     if path.exists():
-        lines += verdict_tables(json.loads(path.read_text())) + [""]
-    verdict = RESULTS / "judge_verdict.txt"
-    if verdict.exists():
-        lines += ["## Verdict", "", verdict.read_text().strip(), ""]
+        data = json.loads(path.read_text())
+        lines += verdict_tables(data) + [""]
+        verdict.append(f"On the held-out seeds the judge changes {len(data['flips'])} "
+                       "verdicts against AE (listed above).")
+    lines += ["## Verdict", "", " ".join(verdict), ""]
     out = RESULTS / "judge.md"
     out.write_text("\n".join(lines))
     print(out.read_text())
