@@ -100,7 +100,8 @@ def main(argv=None) -> int:
         "",
         f"Machine: {machine()}; OpenCV {cv2.__version__}, one thread.",
         f"Stream: a {N_FRAMES}-frame smooth pan over a textured procedural scene (20 pairs), "
-        "uint8, with true homographies; ORB 1000 features (FAST threshold 5), ratio 0.8, "
+        "uint8, with true homographies; ORB 1000 features (FAST 20 per cell, 7 where a cell "
+        "finds none, as ORB-SLAM), ratio 0.8, "
         "RANSAC 3 px, KLT 300 corners (re-detect below 100). Median of "
         f"{args.repeat} runs, per frame pair.",
         "",
