@@ -11,8 +11,8 @@ not what a cleverer pipeline could extract):
    with a fixed threshold of 5 instead), brute-force Hamming ``knnMatch`` (k = 2) with
    Lowe's ratio test (``ratio = 0.8``), then RANSAC: a homography
    (``cv2.findHomography``, 3 px) where the views only turn, an essential matrix
-   (``cv2.findEssentialMat`` with ``K``, 1 px) where the camera also moves (truth given as
-   poses with a translation).
+   (``cv2.findEssentialMat`` with ``K``, MAGSAC++, 1 px) where the camera also moves (truth
+   given as poses with a translation).
 2. **The pair rule** (:mod:`gcac.evaluate.pair_rule`, SPEC section 7): a pair fails with
    fewer than 30 inliers, or when the estimate is wrong where it has support (homography:
    mean error over the inliers' own points > 3 px; essential matrix: the inliers' mean
@@ -272,12 +272,23 @@ def _homography_pair(a, b, truth: PairTruth, shape, ransac_px: float) -> dict:
 
 def _essential_pair(a, b, truth: PairTruth) -> dict:
     """RANSAC essential matrix (calibrated by ``K``) of ``a -> b``; the inliers' Sampson
-    distance under the true essential matrix."""
+    distance under the true essential matrix.
+
+    The estimate is OpenCV's MAGSAC++ (``cv2.USAC_MAGSAC``, a RANSAC with a fixed seed;
+    its plain ``cv2.RANSAC`` for essential matrices raises on degenerate samples, OpenCV
+    5.1: 19 of 39 pairs of a noise-free walk); the inliers are the matches within
+    ``ESSENTIAL_RANSAC_PX`` Sampson distance of it (pixels), so the threshold means what it
+    says whatever MAGSAC's own weighting. An estimate that raises counts as none.
+    """
     inl = np.zeros(len(a), bool)
     if len(a) >= 5:
-        e, mask = cv2.findEssentialMat(a, b, truth.K, cv2.RANSAC, 0.999, ESSENTIAL_RANSAC_PX)
-        if e is not None and mask is not None and np.all(np.isfinite(e)):
-            inl = mask.ravel().astype(bool)
+        try:
+            e, _ = cv2.findEssentialMat(a, b, truth.K, cv2.USAC_MAGSAC, 0.999,
+                                        ESSENTIAL_RANSAC_PX)
+        except cv2.error:
+            e = None
+        if e is not None and e.shape[0] >= 3 and np.all(np.isfinite(e[:3])):
+            inl = rule_.sampson_px(e[:3], truth.K, a, b) <= ESSENTIAL_RANSAC_PX
     return {"n_inliers": int(inl.sum()), "homography": None, "model": "essential",
             "motion_error_px": float("nan"),
             "sampson_px": rule_.mean_sampson_px(truth.essential, truth.K, a[inl], b[inl])}
