@@ -117,10 +117,25 @@ def _failed(stats, rule: str) -> np.ndarray:
                      for n, e in zip(stats.inliers, stats.support_error_px)])
 
 
+#: Moving worlds of the noise-free test (``--worlds``): (map in ../shared/data/hdri, path
+#: kind), judged by the essential-matrix rule (the camera moves).
+WORLDS = (("drachenfels_cellar_1k.hdr", "walk"), ("moonless_golf_1k.hdr", "drive"))
+
+
+def world_names() -> list:
+    """Scene names of :data:`WORLDS` (``"MAP.hdr:kind"``)."""
+    from gcac.scenes import world_spec
+    from gcac.scenes.real import HDRI
+    return [world_spec(str(HDRI / m), kind) for m, kind in WORLDS]
+
+
 def noise_free(a) -> int:
     size = tuple(a.size)
-    scenes = a.scenes or [s for s in SCENES if not s.startswith("bracketed:")]
-    todo = [(sc, s, size, a.frames) for sc in scenes for s in settings()]
+    scenes = a.scenes or ([] if a.worlds else
+                          [s for s in SCENES if not s.startswith("bracketed:")])
+    scenes = list(scenes) + (world_names() if a.worlds else [])
+    grid = settings()[::a.setting_step]
+    todo = [(sc, s, size, a.frames) for sc in scenes for s in grid]
     t0 = time.perf_counter()
     rows = []
     with Progress(total=len(todo), label="noise-free") as bar, \
@@ -130,13 +145,14 @@ def noise_free(a) -> int:
             bar.update(1, status=f"{r['scene']} {r['exposure_us'] / 1000:.3g} ms")
     meta = {"command": "python bench/judge.py " + " ".join(sys.argv[1:]),
             "seconds": round(time.perf_counter() - t0), "size": list(size),
-            "frames": a.frames, "settings": len(settings()), "machine": machine(),
+            "frames": a.frames, "settings": len(grid), "machine": machine(),
             "uptime": _uptime()}
-    path = RESULTS / f"judge_noise_free_{size[0]}x{size[1]}.json.gz"
+    path = RESULTS / (f"judge_noise_free_{size[0]}x{size[1]}"
+                      + ("_worlds" if a.worlds else "") + ".json.gz")
     if a.scenes and path.exists():        # replace these scenes' rows, keep the others'
         old = _read(path)
         if old["meta"]["frames"] == a.frames:
-            rows = [r for r in old["rows"] if r["scene"] not in a.scenes] + rows
+            rows = [r for r in old["rows"] if r["scene"] not in scenes] + rows
             meta = {**old["meta"], "also": old["meta"].get("also", []) + [
                 {k: meta[k] for k in ("command", "seconds", "uptime")}]}
     order = {sc: i for i, sc in enumerate(SCENES)}
@@ -449,6 +465,10 @@ def main(argv=None) -> int:
     nf.add_argument("--scenes", nargs="+", default=None,
                     help="only these scenes (their rows replace those in the JSON)")
     nf.add_argument("--workers", type=int, default=2)
+    nf.add_argument("--worlds", action="store_true",
+                    help="the moving worlds of WORLDS instead (essential-matrix pairs)")
+    nf.add_argument("--setting-step", type=int, default=1,
+                    help="every N-th fixed setting (a coarser grid)")
     nf.set_defaults(func=noise_free)
     v = sub.add_parser("verdicts", help="tabulate bench JSONs scored by both judges")
     v.add_argument("json", nargs="+")

@@ -38,15 +38,18 @@ from .. import scenes as _scenes
 from .._files import data_dir
 from ..types import Bounds
 
-__all__ = ["SCENES", "QUICK_SCENES", "REAL_SCENES", "CONTROLLERS", "DEFAULT_JUDGE",
-           "ControllerRun", "BenchResult", "parse_variant", "score_frames",
+__all__ = ["SCENES", "QUICK_SCENES", "REAL_SCENES", "WORLD_SCENES", "CONTROLLERS",
+           "DEFAULT_JUDGE", "ControllerRun", "BenchResult", "parse_variant", "score_frames",
            "bench", "bench_tasks", "run_controller", "variant_label", "optimizer_quality",
            "write_report", "to_markdown"]
 
 #: Real-map scenes (:mod:`gcac.scenes.real`: panoramas seen by a rotating camera).
 REAL_SCENES = tuple(_scenes.REAL_SCENES)
+#: Moving-world scenarios (:mod:`gcac.scenes.scenarios`: maps on proxy geometry, 6-DoF paths).
+WORLD_SCENES = tuple(_scenes.SCENARIOS)
 #: Built-in moving scenes of the full run (plus ``bracketed:borealhdr``).
-SCENES = ("corridor", "office", "sunset", "tunnel") + REAL_SCENES + ("bracketed:borealhdr",)
+SCENES = (("corridor", "office", "sunset", "tunnel") + REAL_SCENES + WORLD_SCENES
+          + ("bracketed:borealhdr",))
 #: Scenes of ``--quick``.
 QUICK_SCENES = ("corridor", "office", "entrance")
 #: Controllers benchmarked (``fixed``: the manual reference).
@@ -55,9 +58,12 @@ CONTROLLERS = ("GT", "T", "AE", "shim2014", "zhang2017", "fixed")
 VARIANTS = (("GT", {}), ("GT", {"preset": "paper"}), ("T", {}), ("AE", {}),
             ("shim2014", {}), ("zhang2017", {}), ("fixed", {}))
 #: The scenes whose light changes during the run.
-LIGHT_CHANGES = ("corridor", "sunset", "tunnel", "cloud", "lights", "entrance", "dusk")
+LIGHT_CHANGES = ("corridor", "sunset", "tunnel", "cloud", "lights", "entrance", "dusk",
+                 "hall-lights", "night-walk", "dusk-drive", "tunnel-drive", "cellar-walk",
+                 "sun-walk")
 #: The scenes with a window or the sun in view (issue 13's saturation target).
-WINDOW_SUN = ("office", "sunset", "sunrise", "entrance")
+WINDOW_SUN = ("office", "sunset", "sunrise", "entrance", "window-turn", "sun-glare",
+              "cellar-walk")
 
 #: The judge scoring the report (:data:`gcac.evaluate.tracking.JUDGES`): ORB-SLAM's FAST
 #: threshold and SPEC section 7's pair rule.
