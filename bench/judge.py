@@ -54,7 +54,7 @@ import numpy as np  # noqa: E402
 
 from gcac._progress import Progress  # noqa: E402
 from gcac.evaluate.bench import _PAPER_BOX as BOX  # noqa: E402  (the bench's box)
-from gcac.evaluate.bench import SCENES  # noqa: E402
+from gcac.evaluate.bench import SCENES, WORLD_SCENES  # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results"
 OLD, NEW = "fast5-grid", "orbslam"
@@ -103,6 +103,7 @@ def _noise_free_task(args) -> dict:
                                        zip(out[f"failed_{name}"], st.inliers)]
     out["support_error_px"] = np.round(stats[NEW].support_error_px, 4).tolist()
     out["grid_error_px"] = np.round(stats[OLD].motion_error_px, 4).tolist()
+    out["sampson_px"] = np.round(stats[NEW].sampson_px, 4).tolist()
     return out
 
 
@@ -114,26 +115,16 @@ def _failed(stats, rule: str) -> np.ndarray:
         return np.array([pair_rule.grid_rule_failed(n, e) for n, e in
                          zip(stats.inliers, stats.motion_error_px)])
     return np.array([pair_rule.too_few_inliers(n) or pair_rule.wrong_where_supported(e)
-                     for n, e in zip(stats.inliers, stats.support_error_px)])
-
-
-#: Moving worlds of the noise-free test (``--worlds``): (map in ../shared/data/hdri, path
-#: kind), judged by the essential-matrix rule (the camera moves).
-WORLDS = (("drachenfels_cellar_1k.hdr", "walk"), ("moonless_golf_1k.hdr", "drive"))
-
-
-def world_names() -> list:
-    """Scene names of :data:`WORLDS` (``"MAP.hdr:kind"``)."""
-    from gcac.scenes import world_spec
-    from gcac.scenes.real import HDRI
-    return [world_spec(str(HDRI / m), kind) for m, kind in WORLDS]
+                     or pair_rule.off_true_epipolar_geometry(d)     # NaN where not measured
+                     for n, e, d in zip(stats.inliers, stats.support_error_px,
+                                        stats.sampson_px)])
 
 
 def noise_free(a) -> int:
     size = tuple(a.size)
-    scenes = a.scenes or ([] if a.worlds else
-                          [s for s in SCENES if not s.startswith("bracketed:")])
-    scenes = list(scenes) + (world_names() if a.worlds else [])
+    scenes = a.scenes or (list(WORLD_SCENES) if a.worlds else
+                          [s for s in SCENES if not s.startswith("bracketed:")
+                           and s not in WORLD_SCENES])
     grid = settings()[::a.setting_step]
     todo = [(sc, s, size, a.frames) for sc in scenes for s in grid]
     t0 = time.perf_counter()
@@ -196,7 +187,7 @@ def _setting_label(r) -> str:
     return f"{r['exposure_us'] / 1000:.3g} ms {r['gain_db']:.1f} dB"
 
 
-def noise_free_tables(data: dict, summary: dict | None = None) -> list:
+def noise_free_tables(data: dict, summary: dict | None = None, label: str = "") -> list:
     """Markdown lines for one noise-free JSON; ``summary`` (if given) receives the totals:
     ``false`` and ``all`` failures per combination, ``pairs``, ``oracle`` per rule."""
     meta, rows = data["meta"], data["rows"]
@@ -204,7 +195,8 @@ def noise_free_tables(data: dict, summary: dict | None = None) -> list:
     for r in rows:
         by.setdefault(r["scene"], []).append(r)
     n_pairs = sum(len(r["inliers_orbslam"]) for r in rows if r is by[r["scene"]][0])
-    lines = [f"### Noise-free renders, {meta['size'][0]}x{meta['size'][1]}", "",
+    lines = [f"### Noise-free renders, {meta['size'][0]}x{meta['size'][1]}"
+             + (f", {label}" if label else ""), "",
              f"Command: `{meta['command']}` ({meta['seconds']} s; {meta['frames']} frames per "
              f"run, {meta['settings']} fixed settings per scene; {meta['machine']}; load at "
              f"the end `{meta['uptime']}`)"
@@ -267,6 +259,14 @@ def noise_free_tables(data: dict, summary: dict | None = None) -> list:
                     if n >= 30 and e is not None and math.isfinite(e)])
     grid = np.array([e for r in rows for e, n in zip(r["grid_error_px"], r["inliers_fast5-grid"])
                      if n >= 30 and e is not None and math.isfinite(e)])
+    samp = np.array([e for r in rows for e, n in zip(r.get("sampson_px", []),
+                                                     r["inliers_orbslam"])
+                     if n >= 30 and e is not None and math.isfinite(e)])
+    if samp.size:
+        lines += ["", f"Essential-matrix pairs with >= 30 inliers ({samp.size}): the inliers' "
+                  f"mean Sampson distance under the true essential matrix, median "
+                  f"{np.median(samp):.2f} px, 99th percentile {np.percentile(samp, 99):.2f} px, "
+                  f"max {samp.max():.2f} px (threshold 1)."]
     if sup.size and grid.size:
         lines += ["", f"Over every pair with >= 30 inliers at every setting: the new rule's "
                   f"support error median {np.median(sup):.2f} px, 99.9th percentile "
@@ -425,9 +425,12 @@ def report(a=None) -> int:
     body, verdict = ["## False failures on noise-free renders", ""], []
     for path in sorted(RESULTS.glob("judge_noise_free_*.json.gz")):
         tot: dict = {}
-        body += noise_free_tables(_read(path), tot) + [""]
+        label = ("moving worlds (essential-matrix pairs where the camera moves)"
+                 if "_worlds" in path.name else "")
+        body += noise_free_tables(_read(path), tot, label) + [""]
         verdict.append(
-            f"On noise-free renders at {tot['size'][0]}x{tot['size'][1]} the new judge fails "
+            f"On noise-free renders{' of the moving worlds' if label else ''} at "
+            f"{tot['size'][0]}x{tot['size'][1]} the new judge fails "
             f"{tot['false']['new']} of {tot['pairs']} pairs falsely at the scenes' best fixed "
             f"settings (the old {tot['false']['old']}; FAST 20/7 with the old grid rule "
             f"{tot['false']['FAST 20/7 + grid rule']}); its other {tot['all']['new']} "
@@ -466,7 +469,8 @@ def main(argv=None) -> int:
                     help="only these scenes (their rows replace those in the JSON)")
     nf.add_argument("--workers", type=int, default=2)
     nf.add_argument("--worlds", action="store_true",
-                    help="the moving worlds of WORLDS instead (essential-matrix pairs)")
+                    help="the bench's moving worlds instead (WORLD_SCENES: pairs judged by "
+                    "the essential-matrix rule where the camera moves)")
     nf.add_argument("--setting-step", type=int, default=1,
                     help="every N-th fixed setting (a coarser grid)")
     nf.set_defaults(func=noise_free)
