@@ -429,11 +429,13 @@ def test_track_pair(prev, curr, same, h):
             tally[1] += 1
             res = None
     if res is not None:
-        # motion_error_px is NaN by design when there is no truth or no homography
-        assert_finite(dataclasses.replace(res, motion_error_px=0.0), "track_pair")
+        # the errors are NaN by design where not measured (no truth, no K, the other model)
+        errors = ("motion_error_px", "support_error_px", "rotation_error_px", "sampson_px")
+        assert_finite(dataclasses.replace(res, **dict.fromkeys(errors, 0.0)), "track_pair")
         assert res.n_keypoints >= 0 and res.n_inliers <= max(res.n_matches, 0)
         assert res.homography is None or np.all(np.isfinite(res.homography))
-        assert math.isnan(res.motion_error_px) or res.motion_error_px >= 0
+        for e in errors:
+            assert math.isnan(getattr(res, e)) or getattr(res, e) >= 0, e
 
 
 @st.composite
