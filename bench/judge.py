@@ -259,14 +259,17 @@ def noise_free_tables(data: dict, summary: dict | None = None, label: str = "") 
                     if n >= 30 and e is not None and math.isfinite(e)])
     grid = np.array([e for r in rows for e, n in zip(r["grid_error_px"], r["inliers_fast5-grid"])
                      if n >= 30 and e is not None and math.isfinite(e)])
-    samp = np.array([e for r in rows for e, n in zip(r.get("sampson_px", []),
-                                                     r["inliers_orbslam"])
-                     if n >= 30 and e is not None and math.isfinite(e)])
-    if samp.size:
-        lines += ["", f"Essential-matrix pairs with >= 30 inliers ({samp.size}): the inliers' "
-                  f"mean Sampson distance under the true essential matrix, median "
-                  f"{np.median(samp):.2f} px, 99th percentile {np.percentile(samp, 99):.2f} px, "
-                  f"max {samp.max():.2f} px (threshold 1)."]
+    samp = [(e, explained(r, k)) for r in rows
+            for k, (e, n) in enumerate(zip(r.get("sampson_px", []), r["inliers_orbslam"]))
+            if n >= 30 and e is not None and math.isfinite(e)]
+    if samp:
+        v = np.array([e for e, _ in samp])
+        fine = sum(1 for e, why in samp if e > 1.0 and not why)
+        lines += ["", f"Essential-matrix pairs with >= 30 inliers ({v.size}, every setting): the "
+                  f"inliers' mean Sampson distance under the true essential matrix, median "
+                  f"{np.median(v):.2f} px, 99th percentile {np.percentile(v, 99):.2f} px, max "
+                  f"{v.max():.2f} px (threshold 1); above 1 px: {int((v > 1).sum())}, of which "
+                  f"{fine} with both frames exposed within [{DARK}, {BRIGHT}] and steady light."]
     if sup.size and grid.size:
         lines += ["", f"Over every pair with >= 30 inliers at every setting: the new rule's "
                   f"support error median {np.median(sup):.2f} px, 99.9th percentile "
@@ -433,9 +436,11 @@ def report(a=None) -> int:
             f"{tot['size'][0]}x{tot['size'][1]} the new judge fails "
             f"{tot['false']['new']} of {tot['pairs']} pairs falsely at the scenes' best fixed "
             f"settings (the old {tot['false']['old']}; FAST 20/7 with the old grid rule "
-            f"{tot['false']['FAST 20/7 + grid rule']}); its other {tot['all']['new']} "
-            "failures there are dark frames or light steps, and no pair fails at every "
-            f"setting (noise-free oracle: {tot['oracle']['new']}).")
+            f"{tot['false']['FAST 20/7 + grid rule']})"
+            + (f"; its other {tot['all']['new']} failures there are dark frames or light "
+               "steps" if tot['all']['new'] else "")
+            + f"; no pair fails at every setting under it (noise-free oracle: "
+            f"{tot['oracle']['new']}).")
     if not (RESULTS / "judge_noise_free_640x480.json.gz").exists():
         body += ["640x480 not measured: the 320x240 grid above took its time on 2 cores "
                  "shared with five other jobs (load 13-17); the bench's verdicts below are "
