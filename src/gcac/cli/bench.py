@@ -3,8 +3,9 @@
 Runs GT, T, AE, shim2014, zhang2017 and fixed (the manual reference) on the moving
 simulated scenes (procedural: corridor, office, sunset, tunnel; real-map panoramas: hall,
 sunrise, cloud, lights, entrance, dusk, night) and the BorealHDR emulation (exposure only), each controller on its own camera with the same scene and noise seed,
-and scores the frame streams by downstream tracking (ORB + RANSAC inliers, failures,
-KLT track length, motion error against the true motion); adds each controller's
+and scores the frame streams by downstream tracking (ORB + RANSAC inliers, failures under
+the pair rule of ``--judge``, KLT track length, errors against the true motion; see
+docs/judge.md); adds each controller's
 decision time per module and the optimizer's quality on the authors' metric grids.
 Writes ``DIR/controllers.md`` (BENCHMARKS.md-ready tables), ``DIR/controllers.json`` and
 plots (``controllers_<scene>.png``: inliers per frame with the light; and
@@ -60,6 +61,11 @@ def add_parser(sub) -> None:
                    help="N: seeds 0..N-1; or a list of seeds (overrides --seed)")
     p.add_argument("--no-optimizer", action="store_true",
                    help="skip the optimizer quality on the metric grids")
+    p.add_argument("--judge", nargs="+", default=None, metavar="NAME",
+                   help="frame-pair judges (gcac.evaluate.tracking.JUDGES): the first scores "
+                   "the report, the others are recorded beside it in the JSON (default "
+                   "orbslam: FAST 20 with fallback 7, SPEC section 7's pair rule; "
+                   "fast5-grid: the earlier FAST 5 and 5 x 5 grid rule)")
     p.add_argument("--no-plots", action="store_true", help="skip the plots")
     p.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
     add_engine_args(p)
@@ -85,7 +91,8 @@ def run(args) -> int:
                     else None)
         result = bench(quick=args.quick, scenes=args.scenes, variants=variants,
                        frames=args.frames, sizes=sizes, seed=args.seed, seeds=seeds,
-                       optimizer=not args.no_optimizer, **engine_options(args))
+                       optimizer=not args.no_optimizer, **engine_options(args),
+                       **({"judges": args.judge} if args.judge else {}))
     except RayMissing as exc:
         raise ValueError(str(exc)) from None
     command = _command(args)
@@ -115,4 +122,6 @@ def _command(args) -> str:
         command += " --seeds " + " ".join(args.seeds)
     elif args.seed:
         command += f" --seed {args.seed}"
+    if args.judge:
+        command += " --judge " + " ".join(args.judge)
     return command
