@@ -67,6 +67,16 @@ BAD = [
     ("AE", "target", (0, 1, NAN)),
     ("AE", "k", (0, 1.5, -0.2)),
     ("AE", "max_factor", (1, 0.5, INF)),
+    # camera-AE
+    ("camera-AE", "target", (0, 1, NAN)),
+    ("camera-AE", "step_fraction", (0, 1.5, -0.2, NAN)),
+    ("camera-AE", "delay_frames", (-1, 1.5, True)),
+    ("camera-AE", "profile", ("MinimizeNoise", None)),
+    ("camera-AE", "exposure_lower_limit_us", (0, -5, NAN, 1e9)),
+    ("camera-AE", "exposure_upper_limit_us", (0, INF, 10.0)),
+    ("camera-AE", "gain_lower_limit_db", (NAN, INF, 40.0)),
+    ("camera-AE", "gain_upper_limit_db", (NAN, -INF, -3.0)),
+    ("camera-AE", "roi_px", ((0, 0, 10), (0, 0, 0, 5), "centre")),
     # shim2014
     ("shim2014", "kp", (0, -0.8, NAN)),
     ("shim2014", "gain_db", (-1.0, 30.0, NAN)),

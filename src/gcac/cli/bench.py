@@ -1,7 +1,7 @@
 """``gcac bench [--quick] [--out DIR] [--json]``: every controller on every built-in scene.
 
-Runs GT, T, AE, shim2014, zhang2017 and fixed (the manual reference) on the moving
-simulated scenes (procedural: corridor, office, sunset, tunnel; real-map panoramas: hall,
+Runs GT, T, AE, camera-AE (the camera firmware's own AE), shim2014, zhang2017 and fixed (the
+manual reference) on the moving simulated scenes (procedural: corridor, office, sunset, tunnel; real-map panoramas: hall,
 sunrise, cloud, lights, entrance, dusk, night) and the BorealHDR emulation (exposure only), each controller on its own camera with the same scene and noise seed,
 and scores the frame streams by downstream tracking (ORB + RANSAC inliers, failures,
 KLT track length, motion error against the true motion); adds each controller's
@@ -46,7 +46,7 @@ def add_parser(sub) -> None:
                    "tunnel hall sunrise cloud lights entrance dusk night bracketed:borealhdr)")
     p.add_argument("--controllers", nargs="+", default=None, metavar="NAME",
                    help="controllers, each NAME or NAME:key=value,... with options "
-                   "(e.g. GT:preset=paper; default: GT GT:preset=paper T AE shim2014 "
+                   "(e.g. GT:preset=paper; default: GT GT:preset=paper T AE camera-AE shim2014 "
                    "zhang2017 fixed)")
     p.add_argument("--frames", type=int, default=None, help="frames per run")
     p.add_argument("--size", type=int, nargs=2, default=None, metavar=("W", "H"),

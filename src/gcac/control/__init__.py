@@ -19,6 +19,7 @@ CONTROLLER_METHODS = {
     "GT": ("gt", "GTController"),
     "T": ("t", "TController"),
     "AE": ("ae", "AEController"),
+    "camera-AE": ("camera_ae", "CameraAEController"),
     "shim2014": ("shim2014", "Shim2014Controller"),
     "zhang2017": ("zhang2017", "Zhang2017Controller"),
     "fixed": ("fixed", "FixedController"),

@@ -47,9 +47,9 @@ SCENES = ("corridor", "office", "sunset", "tunnel") + REAL_SCENES + ("bracketed:
 #: Scenes of ``--quick``.
 QUICK_SCENES = ("corridor", "office", "entrance")
 #: Controllers benchmarked (``fixed``: the manual reference).
-CONTROLLERS = ("GT", "T", "AE", "shim2014", "zhang2017", "fixed")
+CONTROLLERS = ("GT", "T", "AE", "camera-AE", "shim2014", "zhang2017", "fixed")
 #: The default bench rows: every controller at its defaults, and the paper's GT beside GT.
-VARIANTS = (("GT", {}), ("GT", {"preset": "paper"}), ("T", {}), ("AE", {}),
+VARIANTS = (("GT", {}), ("GT", {"preset": "paper"}), ("T", {}), ("AE", {}), ("camera-AE", {}),
             ("shim2014", {}), ("zhang2017", {}), ("fixed", {}))
 #: The scenes whose light changes during the run.
 LIGHT_CHANGES = ("corridor", "sunset", "tunnel", "cloud", "lights", "entrance", "dusk")
