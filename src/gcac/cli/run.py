@@ -9,6 +9,10 @@ with the same scene and noise seed, and writes to ``runs/latest/``:
 - ``trace.png``  exposure, gain, NEWG and mean intensity over time with the scene light;
 - ``frames.png`` a contact sheet of sampled frames per controller;
 - ``summary.json`` (and on stdout with ``--json``).
+
+``--save-euroc DIR`` / ``--save-rosbag2 PATH`` also write each controller's frames for a
+user's own SLAM (``DIR/<controller>/mav0/...``, ``PATH/<controller>/`` a rosbag2 bag;
+docs/export.md); a destination that cannot be written is an error before the run starts.
 """
 from __future__ import annotations
 
@@ -47,6 +51,14 @@ def add_parser(sub) -> None:
     p.add_argument("--curve", default=None,
                    help="response-curve file for the controllers (default: fitted online)")
     p.add_argument("--config", default=None, help="JSON config (gcac.Config keys)")
+    p.add_argument("--save-euroc", default=None, metavar="DIR",
+                   help="also write each controller's frames as a EuRoC / ASL sequence "
+                   "DIR/<controller>/mav0 (images, timestamps, exposure and gain, ground truth "
+                   "when the frames carry poses); DIR must be new or empty")
+    p.add_argument("--save-rosbag2", default=None, metavar="PATH",
+                   help="also write each controller's frames as a rosbag2 PATH/<controller> "
+                   "(image, camera_info, exposure_us, gain_db; pip install 'gcac[export]'); "
+                   "PATH must be new or empty")
     p.add_argument("--no-plots", action="store_true", help="skip trace.png and frames.png")
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     p.set_defaults(func=run)
@@ -81,6 +93,34 @@ def _controller(name, camera, args, options):
     if args.curve and name.upper() in ("GT", "T", "SHIM2014", "ZHANG2017"):
         kwargs["curve"] = load_curve(args.curve)
     return control.get(name, **kwargs)
+
+
+def _export_plan(args) -> dict:
+    """``{kind: {controller: folder}}`` of the requested exports, checked before the run."""
+    from ..control import controller_class
+    from ..evaluate.export import check_destination
+    plan = {}
+    folders = [controller_class(n).name for n in args.controller]   # "ae" -> "AE"
+    for kind, path in (("euroc", args.save_euroc), ("rosbag2", args.save_rosbag2)):
+        if path is not None:
+            by_name = check_destination(path, kind, folders)
+            plan[kind] = {n: by_name[f] for n, f in zip(args.controller, folders)}
+    if len(plan) == 2 and Path(args.save_euroc).resolve() == Path(args.save_rosbag2).resolve():
+        raise ValueError("--save-euroc and --save-rosbag2 need two different folders")
+    return plan
+
+
+def _open_writers(exports: dict, name: str) -> list:
+    from ..evaluate.export import EurocWriter, Rosbag2Writer
+    kinds = {"euroc": EurocWriter, "rosbag2": Rosbag2Writer}
+    return [kinds[kind](plan[name]) for kind, plan in exports.items()]
+
+
+def _write_all(writers):
+    def write(frame):
+        for w in writers:
+            w.write(frame)
+    return write
 
 
 def summarize(trace) -> dict:
@@ -134,6 +174,7 @@ def run(args) -> int:
     if len(args.controller) > 1 and args.camera.split(":")[0] not in ("sim", "bracketed"):
         raise ValueError("several controllers run side by side only on sim or bracketed "
                          "cameras; give one --controller for a real device")
+    exports = _export_plan(args)   # a bad destination fails here, before any frame
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
@@ -141,7 +182,7 @@ def run(args) -> int:
         bits = frame.bits if frame.image.dtype == np.uint16 else None
         return newg(frame.image, snr_db=predict_snr_db(frame.gain_db), bits=bits)
 
-    traces = []
+    traces, export_notes = [], []
     sample_every = max(1, args.frames // 8)
     for name in args.controller:
         camera = _open_camera(args)
@@ -153,11 +194,14 @@ def run(args) -> int:
             def on_frame(row, bar=bar):
                 bar.update(1, status=f"{row.exposure_us / 1e3:6.2f} ms {row.gain_db:5.1f} dB "
                                      f"NEWG {row.metric:.4g}")
+            writers = _open_writers(exports, name)
             try:
                 trace = run_loop(camera, controller, args.frames, sample_every=sample_every,
-                                 on_frame=on_frame, metric_fn=metric_fn)
+                                 on_frame=on_frame, metric_fn=metric_fn,
+                                 on_grab=_write_all(writers) if writers else None)
             finally:
                 bar.close()
+                export_notes += [note for w in writers for note in w.close()]
         traces.append(trace)
 
     _write_csv(traces, out / "trace.csv")
@@ -165,6 +209,12 @@ def run(args) -> int:
                "frames": args.frames,
                "seed": args.seed, "out": str(out),
                "controllers": [summarize(t) for t in traces]}
+    if exports:
+        summary["exports"] = {kind: {n: str(p) for n, p in plan.items()}
+                              for kind, plan in exports.items()}
+        summary["export_notes"] = export_notes
+        for note in export_notes:
+            print(f"export: {note}", file=sys.stderr)
     if not args.no_plots:
         from ..evaluate.plots import contact_sheet, plot_traces
         plot_traces(traces, out / "trace.png", title=f"{args.camera} / {args.scene}")

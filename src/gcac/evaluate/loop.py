@@ -106,7 +106,7 @@ def _thumb(frame, width: int = 160) -> np.ndarray | None:
 
 
 def run_loop(camera, controller, frames: int, *, sample_every: int | None = None,
-             max_timeouts: int = 5, on_frame=None, metric_fn=None) -> Trace:
+             max_timeouts: int = 5, on_frame=None, metric_fn=None, on_grab=None) -> Trace:
     """Run ``controller`` on ``camera`` for ``frames`` frames.
 
     Parameters
@@ -124,6 +124,9 @@ def run_loop(camera, controller, frames: int, *, sample_every: int | None = None
     metric_fn : callable(Frame) -> float, optional
         Metric reported for every real frame in place of the controller's own (so the
         traces of different controllers are comparable).
+    on_grab : callable(Frame), optional
+        Called with every grabbed frame before the controller sees it (exporters,
+        :mod:`gcac.evaluate.export`); what it raises ends the run.
 
     Returns
     -------
@@ -156,6 +159,8 @@ def run_loop(camera, controller, frames: int, *, sample_every: int | None = None
             exc.trace = trace
             raise
         consecutive_timeouts = 0
+        if on_grab is not None:
+            on_grab(frame)
         command = controller.step(frame)
         if not (bounds.contains(command) and math.isfinite(command.exposure_us)
                 and math.isfinite(command.gain_db)):
