@@ -191,3 +191,15 @@ def test_run_exports_each_controller_as_it_ran(tmp_path, capsys):
             mid = [int(r["stamp_ns"]) + round(float(r["exposure_us"]) * 500) for r in mine]
             assert list(back["stamps_ns"]) == mid
             assert len(back["images"]) == 6 and back["images"][0].shape == (480, 640)
+
+
+def test_the_timestamp_is_the_instant_the_pose_refers_to():
+    """The simulated camera's meta["t_s"] (mid-exposure, where pose_wc is given) and the
+    exported timestamp agree to the nanosecond, exposure after exposure."""
+    from gcac.cameras.simulated import SimulatedCamera
+    from gcac.types import Command
+    cam = SimulatedCamera("static", width=32, height=24)
+    for exposure_us in (1000.0, 20_000.0, 3333.0, 50_000.0):
+        cam.set(Command(exposure_us, 0.0))
+        frame = cam.grab()
+        assert abs(E.frame_time_ns(frame) - frame.meta["t_s"] * 1e9) <= 1.0
