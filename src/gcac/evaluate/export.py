@@ -135,6 +135,27 @@ class _Counts:
         return out
 
 
+class _Writer:
+    """``close`` once (a second call returns the same log lines) and the context manager;
+    a writer implements ``_finish() -> (name, ground-truth file, extra log lines)``."""
+
+    _notes: list | None = None
+
+    def close(self) -> list[str]:
+        """Finish the files; the log lines (frames, what had no ground truth or no
+        intrinsics, skipped frames); a second call returns the same lines."""
+        if self._notes is None:
+            name, gt_what, extra = self._finish()
+            self._notes = self._counts.notes(name, gt_what) + extra
+        return self._notes
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
 def check_destination(path, kind: str, names) -> dict:
     """The export folder of each controller, or ValueError before the run starts.
 
@@ -183,7 +204,7 @@ def check_destination(path, kind: str, names) -> dict:
 
 
 # -- EuRoC -----------------------------------------------------------------------------------
-class EurocWriter:
+class EurocWriter(_Writer):
     """A EuRoC / ASL sequence: ``folder/mav0/cam0/data/<timestamp_ns>.png`` + ``data.csv``,
     ``exposure.csv``, ``sensor.yaml``; ``cam1`` for stereo; ``state_groundtruth_estimate0``
     when frames carry poses (module docstring).
@@ -204,7 +225,6 @@ class EurocWriter:
         self._files = {}
         self._open("cam0", "data.csv", ("#timestamp [ns]", "filename"))
         self._open("cam0", "exposure.csv", _EXPOSURE_HEADER)
-        self._closed = False
 
     def _open(self, cam, name, header):
         fh = open(self.mav0 / cam / name, "w", newline="")
@@ -272,16 +292,10 @@ class EurocWriter:
                       "distortion_coefficients: [0.0, 0.0, 0.0, 0.0]"]
         (self.mav0 / cam / "sensor.yaml").write_text("\n".join(lines) + "\n")
 
-    def close(self) -> list[str]:
-        """Finish the files; the log lines (frames, what had no ground truth, skips); a
-        second call returns the same lines."""
-        if self._closed:
-            return self._notes
-        self._closed = True
+    def _finish(self):
         for fh, _ in self._files.values():
             fh.close()
-        c = self._counts
-        notes = c.notes(str(self.folder), "state_groundtruth_estimate0/data.csv")
+        c, extra = self._counts, []
         if c.first is not None:
             span_s = (c.last_ns - frame_time_ns(c.first)) * 1e-9
             rate = (c.frames - 1) / span_s if c.frames > 1 and span_s > 0 else 0.0
@@ -289,15 +303,8 @@ class EurocWriter:
             if ("cam1", "data.csv") in self._files:
                 self._sensor_yaml("cam1", self._right, c.first, rate)
             if (c.first.meta or {}).get("K") is None:
-                notes.append(f"{self.folder}: no meta['K']: sensor.yaml has no intrinsics")
-        self._notes = notes
-        return notes
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
+                extra.append(f"{self.folder}: no meta['K']: sensor.yaml has no intrinsics")
+        return str(self.folder), "state_groundtruth_estimate0/data.csv", extra
 
 
 def _read_csv(path: Path) -> list[list[str]]:
@@ -366,7 +373,7 @@ def _encoding(image: np.ndarray) -> tuple[str, int]:
     return ("bgr16", 6) if colour else ("mono16", 2)
 
 
-class Rosbag2Writer:
+class Rosbag2Writer(_Writer):
     """A rosbag2 (sqlite3) of the frames, written with ``rosbags`` (``pip install
     'gcac[export]'``). Topics: :data:`ROSBAG2_TOPICS`; every message of a frame has the
     frame's mid-exposure time as header stamp and bag time.
@@ -388,7 +395,6 @@ class Rosbag2Writer:
         self._writer.open()
         self._conns = {}
         self._counts = _Counts()
-        self._closed = False
         self._unknown_k = False
 
     def _send(self, topic: str, msg, ns: int) -> None:
@@ -460,23 +466,11 @@ class Rosbag2Writer:
                                                           pose=pose), ns)
             self._counts.posed += 1
 
-    def close(self) -> list[str]:
-        """Finish the bag; the log lines (as :meth:`EurocWriter.close`)."""
-        if self._closed:
-            return self._notes
-        self._closed = True
+    def _finish(self):
         self._writer.close()
-        notes = self._counts.notes(str(self.path), "/ground_truth/pose")
-        if self._unknown_k:
-            notes.append(f"{self.path}: no meta['K']: camera_info K is all zeros (uncalibrated)")
-        self._notes = notes
-        return notes
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
+        extra = ([f"{self.path}: no meta['K']: camera_info K is all zeros (uncalibrated)"]
+                 if self._unknown_k else [])
+        return str(self.path), "/ground_truth/pose", extra
 
 
 def read_rosbag2(path) -> dict:
