@@ -2,8 +2,9 @@
 
 Scenes with a drop of the light: ``corridor`` (the lights go off at 3 s to 10 %: -3.3 stops,
 and on at 7 s) and ``tunnel`` (driving into a tunnel). Controllers: ``AE`` (the idealised
-mean AE, target 0.5), ``camera-AE`` (Basler's documented values, target 0.3) and
-``camera-AE:preset=flir``. No parameter is chosen here (they are the vendors'), so every seed
+mean AE, target 0.5), ``camera-AE`` (Basler's documented values, target 0.3),
+``camera-AE:preset=flir`` and ``camera-AE:target=0.5`` (AE's target: what is left differs in
+the dynamics only). No parameter is chosen here (they are the vendors'), so every seed
 reports. Per run (:func:`gcac.evaluate.bench.run_controller`, 320x240, 450 frames, tracking
 scored): frames after the drop until the mean grey is back within 0.25 stop of the
 controller's own level before it (each has its own target), the darkest frame after the
@@ -34,11 +35,12 @@ from gcac.evaluate.seeds import interval  # noqa: E402
 
 RESULTS = ROOT / "bench" / "results"
 SCENES = ("corridor", "tunnel")
-CONTROLLERS = ("AE", "camera-AE", "camera-AE:preset=flir")
+CONTROLLERS = ("AE", "camera-AE", "camera-AE:preset=flir", "camera-AE:target=0.5")
 SEEDS = (0, 1, 2)
 FRAMES, W, H = 450, 320, 240
 WINDOW = 60       # frames after the drop scored separately
 BACK_STOPS = 0.25
+VERDICT = "(not yet read)"
 
 
 def drop_frame(light: np.ndarray) -> int:
@@ -140,7 +142,7 @@ def main() -> int:
                          f"{_cell([r['failures'] for r in sel])} | "
                          f"{_cell([r['median_inliers'] for r in sel], '{:.0f}')} |")
     lines += ["", "![mean grey, exposure and gain around the corridor drop](camera_ae.png)",
-              "", "Verdict: see below (written from the table above).", ""]
+              "", "Verdict (read from this table when it was written): " + VERDICT, ""]
     (RESULTS / "camera_ae.md").write_text("\n".join(lines))
     print("\n".join(lines))
     return 0

@@ -6,7 +6,7 @@ import pytest
 
 MODULES = ["gcac.optimize", "gcac.acquisition", "gcac._registry", "gcac.synthesis",
            "gcac.metrics.newg", "gcac.gp.model", "gcac.control.gt.light_change",
-           "gcac.evaluate.bench"]
+           "gcac.evaluate.bench", "gcac.control.camera_ae"]
 
 
 @pytest.mark.parametrize("name", MODULES)
