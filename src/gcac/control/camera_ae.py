@@ -123,7 +123,7 @@ class CameraAEController(ControllerBase):
     >>> ae = CameraAEController(settle_frames=0, delay_frames=0)
     >>> cmd = ae.step(Frame(np.full((8, 8), 0.075), 4000.0, 0.0))  # 2 stops too dark
     >>> round(cmd.exposure_us / 4000.0, 3)                           # 2 ** (2 * 0.6836)
-    2.581
+    2.58
     """
 
     name = "camera-AE"
