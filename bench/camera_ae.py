@@ -18,6 +18,7 @@ Writes ``bench/results/camera_ae.md``, ``camera_ae.json`` (per run) and ``camera
 """
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import sys
@@ -31,7 +32,7 @@ one_thread()
 import numpy as np  # noqa: E402
 
 from gcac.evaluate.bench import parse_variant, run_controller  # noqa: E402
-from gcac.evaluate.seeds import interval  # noqa: E402
+from gcac.evaluate.seeds import interval, paired  # noqa: E402
 
 RESULTS = ROOT / "bench" / "results"
 SCENES = ("corridor", "tunnel")
@@ -40,7 +41,12 @@ SEEDS = (0, 1, 2)
 FRAMES, W, H = 450, 320, 240
 WINDOW = 60       # frames after the drop scored separately
 BACK_STOPS = 0.25
-VERDICT = "(not yet read)"
+VERDICT = ("camera-AE gets back to its level sooner than AE after both drops (11 against 17 "
+           "frames on the corridor, 33 against 40 on the tunnel; the same on every seed), but "
+           "its documented target 0.3 gives about 80 fewer median ORB inliers than AE's 0.5 on "
+           "both scenes, and its tracking failures cannot be told from AE's (3 seeds). At AE's "
+           "target the inliers are AE's and the corridor has 4.3 +- 2.9 fewer failures: the "
+           "target, not the dynamics, is what costs the camera's AE here.")
 
 
 def drop_frame(light: np.ndarray) -> int:
@@ -97,22 +103,14 @@ def _cell(values, fmt="{:.1f}") -> str:
     return fmt.format(m) + ("" if not np.isfinite(h) else " +- " + fmt.format(h))
 
 
-def main() -> int:
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    rows, traces = [], {}
-    for scene in SCENES:
-        for text in CONTROLLERS:
-            name, options = parse_variant(text)
-            for seed in SEEDS:
-                run = run_controller(scene, name, frames=FRAMES, width=W, height=H, seed=seed,
-                                     options=options)
-                rows.append(score(run))
-                print(json.dumps(rows[-1]), flush=True)
-                if scene == "corridor" and seed == 0:
-                    traces[run.label] = run
-    (RESULTS / "camera_ae.json").write_text(json.dumps(rows, indent=1))
-    _plot(traces, RESULTS / "camera_ae.png")
-    load = os.getloadavg()
+def _label(text: str) -> str:
+    name, options = parse_variant(text, check=False)
+    return name + (f" ({' '.join(f'{k}={v}' for k, v in sorted(options.items()))})"
+                   if options else "")
+
+
+def report(rows, load) -> str:
+    """The markdown of ``camera_ae.md`` from the per-run rows."""
     lines = ["# camera-AE against AE at a light drop", "",
              "Question: how does the camera's own auto exposure (`camera-AE`: Basler's and "
              "FLIR's documented target, damping, latency and profile; "
@@ -120,7 +118,8 @@ def main() -> int:
              "idealised `AE` row of the bench?", "",
              "Command: `python bench/camera_ae.py` "
              f"({FRAMES} frames, {W}x{H}, noise seeds {', '.join(map(str, SEEDS))}; "
-             "mean +- Student-t 95 % interval over seeds).", "",
+             "mean +- Student-t 95 % interval over seeds; `--report` rewrites this page "
+             "from camera_ae.json).", "",
              f"Machine: {machine()}; load {load[0]:.1f} {load[1]:.1f} {load[2]:.1f}.", "",
              "Recovery: frames after the drop until the mean grey is back within "
              f"{BACK_STOPS} stop of the controller's own level before it; dip: the darkest "
@@ -131,20 +130,63 @@ def main() -> int:
              "|---|---|---|---|---|---|---|"]
     for scene in SCENES:
         for text in CONTROLLERS:
-            name, options = parse_variant(text, check=False)
-            label = name + (f" ({' '.join(f'{k}={v}' for k, v in options.items())})"
-                            if options else "")
-            sel = [r for r in rows if r["scene"] == scene and r["controller"] == label]
-            lines.append(f"| {scene} | {label} | "
+            sel = [r for r in rows if r["scene"] == scene and r["controller"] == _label(text)]
+            lines.append(f"| {scene} | {_label(text)} | "
                          f"{_cell([r['recovery_frames'] for r in sel])} | "
                          f"{_cell([r['dip_stops'] for r in sel], '{:.2f}')} | "
                          f"{_cell([r['failures_after_drop'] for r in sel])} | "
                          f"{_cell([r['failures'] for r in sel])} | "
                          f"{_cell([r['median_inliers'] for r in sel], '{:.0f}')} |")
+    lines += ["", "Paired against AE (same scene and noise seed; difference, mean +- 95 % "
+              "interval; * where the interval excludes 0):", "",
+              "| scene | controller | failures (all) | median inliers |", "|---|---|---|---|"]
+    for scene in SCENES:
+        ref = {r["seed"]: r for r in rows if r["scene"] == scene and r["controller"] == "AE"}
+        for text in CONTROLLERS[1:]:
+            mine = {r["seed"]: r for r in rows
+                    if r["scene"] == scene and r["controller"] == _label(text)}
+            cells = []
+            for key, fmt in (("failures", "{:+.1f}"), ("median_inliers", "{:+.0f}")):
+                p = paired({s: r[key] for s, r in mine.items()},
+                           {s: r[key] for s, r in ref.items()})
+                star = " *" if p["differs"] else ""
+                cells.append(fmt.format(p["diff"]) + (
+                    "" if not np.isfinite(p["half_width"]) else
+                    " +- " + fmt.format(p["half_width"]).lstrip("+")) + star)
+            lines.append(f"| {scene} | {_label(text)} | {cells[0]} | {cells[1]} |")
     lines += ["", "![mean grey, exposure and gain around the corridor drop](camera_ae.png)",
-              "", "Verdict (read from this table when it was written): " + VERDICT, ""]
-    (RESULTS / "camera_ae.md").write_text("\n".join(lines))
-    print("\n".join(lines))
+              "", "Verdict (read from these tables when they were written): " + VERDICT, ""]
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--report", action="store_true",
+                        help="only rewrite camera_ae.md from camera_ae.json")
+    args = parser.parse_args(argv)
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    if args.report:
+        rows = json.loads((RESULTS / "camera_ae.json").read_text())
+        load = json.loads((RESULTS / "camera_ae_load.json").read_text())
+    else:
+        rows, traces = [], {}
+        for scene in SCENES:
+            for text in CONTROLLERS:
+                name, options = parse_variant(text)
+                for seed in SEEDS:
+                    run = run_controller(scene, name, frames=FRAMES, width=W, height=H,
+                                         seed=seed, options=options)
+                    rows.append(score(run))
+                    print(json.dumps(rows[-1]), flush=True)
+                    if scene == "corridor" and seed == 0:
+                        traces[run.label] = run
+        load = os.getloadavg()
+        (RESULTS / "camera_ae.json").write_text(json.dumps(rows, indent=1))
+        (RESULTS / "camera_ae_load.json").write_text(json.dumps(list(load)))
+        _plot(traces, RESULTS / "camera_ae.png")
+    text = report(rows, load)
+    (RESULTS / "camera_ae.md").write_text(text)
+    print(text)
     return 0
 
 
