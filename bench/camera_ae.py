@@ -43,10 +43,10 @@ WINDOW = 60       # frames after the drop scored separately
 BACK_STOPS = 0.25
 VERDICT = ("camera-AE gets back to its level sooner than AE after both drops (11 against 17 "
            "frames on the corridor, 33 against 40 on the tunnel; the same on every seed), but "
-           "its target 0.3 (pylon's sample value) gives about 80 fewer median ORB inliers than AE's 0.5 on "
-           "both scenes, and its tracking failures cannot be told from AE's (3 seeds). At AE's "
-           "target the inliers are AE's and the corridor has 4.3 +- 2.9 fewer failures: the "
-           "target, not the dynamics, is what costs the camera's AE here.")
+           "its target 0.3 (pylon's sample value) gives about 80 fewer median ORB inliers "
+           "than AE's 0.5 on both scenes, and its tracking failures cannot be told from AE's "
+           "(3 seeds). At AE's target the inliers are AE's and the corridor has 4.3 +- 2.9 "
+           "fewer failures: the target, not the dynamics, is what costs the camera's AE here.")
 
 
 def drop_frame(light: np.ndarray) -> int:
