@@ -86,7 +86,8 @@ def test_euroc_layout_sensor_yaml_and_stereo_extrinsics(tmp_path):
     yaml1 = (mav0 / "cam1" / "sensor.yaml").read_text()
     data = [float(v) for v in yaml1.split("data: [")[1].split("]")[0].split(",")]
     np.testing.assert_allclose(np.reshape(data, (4, 4))[:3, 3], [BASELINE_M, 0, 0], atol=1e-9)
-    assert (mav0 / "cam0" / "data" / f"{frames[0].stamp_ns + round(frames[0].exposure_us * 500)}.png").is_file()
+    first_ns = frames[0].stamp_ns + round(frames[0].exposure_us * 500)
+    assert (mav0 / "cam0" / "data" / f"{first_ns}.png").is_file()
     assert notes == [f"{tmp_path / 'seq'}: 6 frames, 6 with a right image (cam1)"]
 
 

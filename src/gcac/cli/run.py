@@ -37,8 +37,8 @@ def add_parser(sub) -> None:
                    help="simulated scene name, or a .hdr/.exr radiance map: a 2:1 panorama is "
                    "seen by a rotating camera, another map panned over (default: corridor)")
     p.add_argument("--controller", nargs="+", default=list(DEFAULT_CONTROLLERS),
-                   metavar="NAME", help="one or several of: GT T AE camera-AE shim2014 zhang2017 fixed "
-                   "(default: GT AE T)")
+                   metavar="NAME", help="one or several of: GT T AE camera-AE shim2014 zhang2017 "
+                   "fixed (default: GT AE T)")
     p.add_argument("--frames", type=int, default=450,
                    help="frames per controller (default 450: the corridor lights go off and on)")
     p.add_argument("--camera", default="sim",

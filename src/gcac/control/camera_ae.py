@@ -75,7 +75,8 @@ def _check_roi(roi_px):
                          f"None for the whole image, got {roi_px!r}")
     x, y, w, h = (int(v) for v in values)
     if x < 0 or y < 0 or w < 1 or h < 1:
-        raise ValueError(f"roi_px must have x, y >= 0 and width, height >= 1 pixels, got {roi_px!r}")
+        raise ValueError(f"roi_px must have x, y >= 0 and width, height >= 1 pixels, "
+                         f"got {roi_px!r}")
     return x, y, w, h
 
 

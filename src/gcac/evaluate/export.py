@@ -447,7 +447,8 @@ class Rosbag2Writer(_Writer):
         t = self._ts.types
         self._send("/cam0/image_raw", self._image_msg(frame.image, ns, "cam0"), ns)
         self._send("/cam0/camera_info", self._info_msg(frame, ns, "cam0"), ns)
-        self._send("/cam0/exposure_us", t["std_msgs/msg/Float64"](data=float(frame.exposure_us)), ns)
+        self._send("/cam0/exposure_us",
+                   t["std_msgs/msg/Float64"](data=float(frame.exposure_us)), ns)
         self._send("/cam0/gain_db", t["std_msgs/msg/Float64"](data=float(frame.gain_db)), ns)
         meta = frame.meta or {}
         if meta.get("right_image") is not None:
