@@ -113,7 +113,15 @@ def _export_plan(args) -> dict:
 def _open_writers(exports: dict, name: str) -> list:
     from ..evaluate.export import EurocWriter, Rosbag2Writer
     kinds = {"euroc": EurocWriter, "rosbag2": Rosbag2Writer}
-    return [kinds[kind](plan[name]) for kind, plan in exports.items()]
+    writers = []
+    try:
+        for kind, plan in exports.items():
+            writers.append(kinds[kind](plan[name]))
+    except BaseException:
+        for w in writers:   # the ones already open are finished, not left half-written
+            w.close()
+        raise
+    return writers
 
 
 def _write_all(writers):
