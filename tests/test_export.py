@@ -204,3 +204,39 @@ def test_the_timestamp_is_the_instant_the_pose_refers_to():
         cam.set(Command(exposure_us, 0.0))
         frame = cam.grab()
         assert abs(E.frame_time_ns(frame) - frame.meta["t_s"] * 1e9) <= 1.0
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_a_stereo_walk_through_a_world_round_trips(tmp_path, kind):
+    """Real moving-world frames (gcac.scenes.world): poses, K and the right camera as the
+    renderer reported them, 12-bit images bit-identical."""
+    from conftest import data_path
+
+    from gcac import control, scenes
+    from gcac.cameras.simulated import SimulatedCamera
+    from gcac.evaluate.loop import run_loop
+    world = scenes.get(str(data_path("hdri", "royal_esplanade_2k.hdr")), path="walk",
+                       lux=200.0)
+    cam = SimulatedCamera(world, width=64, height=48, stereo_baseline_m=BASELINE_M,
+                          output_bits=12)
+    shot = []
+    cls, read = WRITERS[kind]
+    with cls(tmp_path / "seq") as writer:
+        def keep(frame):
+            shot.append(frame)
+            writer.write(frame)
+        run_loop(cam, control.get("camera-AE", bounds=cam.bounds), 8, on_grab=keep)
+    back = read(tmp_path / "seq")
+    for f, img, right in zip(shot, back["images"], back["right_images"], strict=True):
+        assert np.array_equal(img, f.image) and np.array_equal(right, f.meta["right_image"])
+    poses = np.array([f.meta["pose_wc"] for f in shot])
+    assert np.ptp(poses[:, :3, 3], axis=0).max() > 0.01        # the camera did move
+    np.testing.assert_allclose(back["poses_wc"], poses, atol=1e-12)
+    if kind == "euroc":
+        yaml1 = (tmp_path / "seq/mav0/cam1/sensor.yaml").read_text()
+        data = [float(v) for v in yaml1.split("data: [")[1].split("]")[0].split(",")]
+        np.testing.assert_allclose(np.reshape(data, (4, 4))[:3, 3], [BASELINE_M, 0, 0],
+                                   atol=1e-9)
+    else:
+        np.testing.assert_allclose(back["camera_info_k"], [f.meta["K"] for f in shot])
+        np.testing.assert_allclose(back["right_baseline_m"], BASELINE_M, rtol=1e-9)

@@ -476,7 +476,8 @@ class Rosbag2Writer(_Writer):
 
 def read_rosbag2(path) -> dict:
     """Read back a bag written by :class:`Rosbag2Writer` (keys as :func:`read_euroc`'s, plus
-    ``camera_info_k`` ((N, 3, 3)) and ``bag_stamps_ns``)."""
+    ``camera_info_k`` ((N, 3, 3)), ``bag_stamps_ns`` and, with stereo, ``right_baseline_m``
+    (from cam1's projection matrix, ``-P[0, 3] / P[0, 0]``))."""
     from rosbags.rosbag2 import Reader
     ts = _typestore()
     topics: dict = {}
@@ -506,6 +507,8 @@ def read_rosbag2(path) -> dict:
            "right_images": None, "gt_stamps_ns": None, "poses_wc": None}
     if "/cam1/image_raw" in topics:
         out["right_images"] = [image(m) for _, m in topics["/cam1/image_raw"]]
+        out["right_baseline_m"] = np.array([-m.p[3] / m.p[0] if m.p[0] else np.nan
+                                            for _, m in topics["/cam1/camera_info"]])
     if "/ground_truth/pose" in topics:
         msgs = [m for _, m in topics["/ground_truth/pose"]]
         out["gt_stamps_ns"] = np.array([stamp(m) for m in msgs], np.int64)
