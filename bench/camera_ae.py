@@ -1,7 +1,8 @@
 """How the camera's own auto exposure (``camera-AE``) meets a light drop, against ``AE``.
 
 Scenes with a drop of the light: ``corridor`` (the lights go off at 3 s to 10 %: -3.3 stops,
-and on at 7 s) and ``tunnel`` (driving into a tunnel). Controllers: ``AE`` (the idealised
+and on at 7 s), ``tunnel`` (driving into a tunnel) and the moving world ``hall-lights`` (the
+paper's case: walking through a hall at night, the lights go off, -4.6 stops, at 2 s). Controllers: ``AE`` (the idealised
 mean AE, target 0.5), ``camera-AE`` (Basler's documented values, target 0.3),
 ``camera-AE:preset=flir`` and ``camera-AE:target=0.5`` (AE's target: what is left differs in
 the dynamics only). No parameter is chosen here (they are the vendors'), so every seed
@@ -11,8 +12,9 @@ controller's own level before it (each has its own target), the darkest frame af
 drop relative to that level (stops), and tracking failures (all pairs, and pairs of the 60
 frames after the drop). Mean +- Student-t 95 % interval over noise seeds 0-2.
 
-Writes ``bench/results/camera_ae.md``, ``camera_ae.json`` (per run) and ``camera_ae.png``
-(mean grey, exposure and gain around the corridor drop, seed 0).
+Writes ``bench/results/camera_ae.md``, ``camera_ae.json`` (per run; a rerun runs only what
+it lacks) and ``camera_ae.png`` (mean grey, exposure and gain around the corridor drop,
+seed 0; redrawn when the corridor runs).
 
     python bench/camera_ae.py
 """
@@ -35,18 +37,24 @@ from gcac.evaluate.bench import parse_variant, run_controller  # noqa: E402
 from gcac.evaluate.seeds import interval, paired  # noqa: E402
 
 RESULTS = ROOT / "bench" / "results"
-SCENES = ("corridor", "tunnel")
+SCENES = ("corridor", "tunnel", "hall-lights")
 CONTROLLERS = ("AE", "camera-AE", "camera-AE:preset=flir", "camera-AE:target=0.5")
 SEEDS = (0, 1, 2)
 FRAMES, W, H = 450, 320, 240
 WINDOW = 60       # frames after the drop scored separately
 BACK_STOPS = 0.25
-VERDICT = ("camera-AE gets back to its level sooner than AE after both drops (11 against 17 "
-           "frames on the corridor, 33 against 40 on the tunnel; the same on every seed), but "
-           "its target 0.3 (pylon's sample value) gives about 80 fewer median ORB inliers "
-           "than AE's 0.5 on both scenes, and its tracking failures cannot be told from AE's "
-           "(3 seeds). At AE's target the inliers are AE's and the corridor has 4.3 +- 2.9 "
-           "fewer failures: the target, not the dynamics, is what costs the camera's AE here.")
+VERDICT = ("camera-AE gets back to its level sooner than AE after the corridor and tunnel "
+           "drops (11 against 17 frames, 33 against 40; the same on every seed), but its "
+           "target 0.3 (pylon's sample value) gives about 80 fewer median ORB inliers than "
+           "AE's 0.5 there, and its tracking failures cannot be told from AE's (3 seeds). At "
+           "AE's target the inliers are AE's and the corridor has 4.3 +- 2.9 fewer failures: "
+           "the target, not the dynamics, is what costs the camera's AE here. On hall-lights "
+           "(-4.6 stops) no controller gets back to its level before the lights return (all "
+           "sit at the box's 20 ms / 12 dB), and none fails in the 60 frames after the drop. "
+           "Its 'failures (all)' are not comparable between rows: runs of 450 frames span "
+           "more scene time at long exposures (50 against 60 fps), so the 20 ms rows reach "
+           "the second lights-off at 8 s (frames 401-448: their ~49 failures) and the flir "
+           "preset (15 ms limit) ends before it.")
 
 
 def drop_frame(light: np.ndarray) -> int:
@@ -169,21 +177,27 @@ def main(argv=None) -> int:
         rows = json.loads((RESULTS / "camera_ae.json").read_text())
         load = json.loads((RESULTS / "camera_ae_load.json").read_text())
     else:
-        rows, traces = [], {}
+        cache = RESULTS / "camera_ae.json"
+        rows = json.loads(cache.read_text()) if cache.exists() else []
+        done = {(r["scene"], r["controller"], r["seed"]) for r in rows}
+        traces = {}
         for scene in SCENES:
             for text in CONTROLLERS:
                 name, options = parse_variant(text)
                 for seed in SEEDS:
+                    if (scene, _label(text), seed) in done:
+                        continue
                     run = run_controller(scene, name, frames=FRAMES, width=W, height=H,
                                          seed=seed, options=options)
                     rows.append(score(run))
                     print(json.dumps(rows[-1]), flush=True)
                     if scene == "corridor" and seed == 0:
                         traces[run.label] = run
+                    cache.write_text(json.dumps(rows, indent=1))
         load = os.getloadavg()
-        (RESULTS / "camera_ae.json").write_text(json.dumps(rows, indent=1))
         (RESULTS / "camera_ae_load.json").write_text(json.dumps(list(load)))
-        _plot(traces, RESULTS / "camera_ae.png")
+        if traces:
+            _plot(traces, RESULTS / "camera_ae.png")
     text = report(rows, load)
     (RESULTS / "camera_ae.md").write_text(text)
     print(text)
