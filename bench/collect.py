@@ -63,7 +63,17 @@ SECTIONS = (
                  "320 240 --frames 200 --seeds 2 3 4 5 6 --controllers GT GT:preset=paper "
                  f"AE --scenes {SCENES11}` (and `--size 640 480`). Every run and option set: "
                  "[bench/results/stable_gt.md](bench/results/stable_gt.md)."),
-    Section("What would the best possible exposure give the trackers (the oracle)?", "oracle"),
+    Section("What would the best possible exposure give the trackers (the oracle)?",
+            "judge_oracle",
+            note="Under the current judge (SPEC section 7). The same question on all 11 "
+                 "scenes under the earlier `fast5-grid` judge: "
+                 "[bench/results/oracle.md](bench/results/oracle.md)."),
+    Section("Does the frame-pair judge fail pairs it should pass?", "judge", ("Verdict",),
+            note="Command: `python bench/judge.py noise-free --size 320 240` (and `--worlds`, "
+                 "`verdicts`); the judges, the noise-free tables and the verdicts they change: "
+                 "[bench/results/judge.md](bench/results/judge.md)."),
+    Section("How does the camera's own auto exposure meet a light drop?", "camera_ae"),
+    Section("How fast are the moving worlds, and how much detail do they hold?", "worlds"),
     Section("Is it reliable over long runs?", "soak", ("",),
             note="Property-based tests of every public entry point (examples run, calls per "
                  "function, each a finite result or a ValueError): the same file; faults "
