@@ -1,0 +1,72 @@
+"""A small textured walk with known poses, for the ORB-SLAM3 judge's tests.
+
+A textured wall (procedural: value noise and rectangles, so it has corners at all scales)
+2 m in front of a pinhole camera that slides sideways and forward while yawing a little;
+each frame is the wall's plane-induced homography of the texture. Frames carry the
+moving-world meta (``pose_wc``, ``t_s``, ``K``; stereo: ``right_image``, ``baseline_m``).
+"""
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+
+from gcac.types import Frame
+
+_TEX_PX = 2048
+_HALF_M = 2.5          # the wall spans [-2.5, 2.5] m in x and y
+_WALL_M = 2.0
+
+
+def texture(seed: int = 0) -> np.ndarray:
+    from gcac.scenes._texture import fractal, rectangles
+    rng = np.random.default_rng(seed)
+    img = 0.3 + 0.5 * fractal((_TEX_PX, _TEX_PX), rng, octaves=8, base_cells=4)
+    rectangles(img, rng, 900, (0, 0, _TEX_PX, _TEX_PX), size=(12, 120), texture=img.copy())
+    return np.clip(img * 255, 0, 255).astype(np.uint8)
+
+
+def _pose(i: int, fps: float) -> np.ndarray:
+    t = i / fps
+    yaw = math.radians(4.0) * math.sin(0.8 * t)
+    c, s = math.cos(yaw), math.sin(yaw)
+    pose = np.eye(4)
+    pose[:3, :3] = [[c, 0, s], [0, 1, 0], [-s, 0, c]]
+    pose[:3, 3] = [0.5 * math.sin(0.6 * t), 0.05 * math.sin(1.3 * t), 0.25 * (1 - math.cos(0.5 * t))]
+    return pose
+
+
+def _render(tex, K, pose_wc, width, height, gain: float) -> np.ndarray:
+    r_cw = pose_wc[:3, :3].T
+    c = pose_wc[:3, 3]
+    scale = 2 * _HALF_M / tex.shape[1]
+    plane = np.array([[scale, 0, -_HALF_M - c[0]], [0, scale, -_HALF_M - c[1]],
+                      [0, 0, _WALL_M - c[2]]])
+    h = K @ r_cw @ plane
+    img = cv2.warpPerspective(tex, h / h[2, 2], (width, height), flags=cv2.INTER_LINEAR)
+    return np.clip(img.astype(np.float32) * gain, 0, 255).astype(np.uint8)
+
+
+def walk(frames: int = 60, *, width: int = 640, height: int = 480, fps: float = 20.0,
+         stereo: bool = False, baseline_m: float = 0.12, blank=(), dark: float = 0.0,
+         seed: int = 0) -> list:
+    """``frames`` Frames of the walk; frames in ``blank`` are black (a lost stretch), all
+    frames scaled by ``2 ** -dark`` (stops)."""
+    tex = texture(seed)
+    f = 0.9 * width
+    K = np.array([[f, 0, (width - 1) / 2], [0, f, (height - 1) / 2], [0, 0, 1.0]])
+    out = []
+    blank = set(blank)
+    for i in range(frames):
+        pose = _pose(i, fps)
+        gain = 0.0 if i in blank else 2.0 ** -dark
+        meta = {"pose_wc": pose, "K": K, "t_s": i / fps}
+        img = _render(tex, K, pose, width, height, gain)
+        if stereo:
+            right = pose.copy()
+            right[:3, 3] += pose[:3, :3] @ np.array([baseline_m, 0, 0])
+            meta.update(right_image=_render(tex, K, right, width, height, gain),
+                        right_pose_wc=right, baseline_m=baseline_m)
+        out.append(Frame(img, 10_000.0, 0.0, int(i * 1e9 / fps), 8, meta=meta))
+    return out
