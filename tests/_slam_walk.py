@@ -33,7 +33,7 @@ def _pose(i: int, fps: float) -> np.ndarray:
     c, s = math.cos(yaw), math.sin(yaw)
     pose = np.eye(4)
     pose[:3, :3] = [[c, 0, s], [0, 1, 0], [-s, 0, c]]
-    pose[:3, 3] = [0.5 * math.sin(0.6 * t), 0.05 * math.sin(1.3 * t), 0.25 * (1 - math.cos(0.5 * t))]
+    pose[:3, 3] = [0.6 * math.sin(1.2 * t), 0.05 * math.sin(1.3 * t), 0.3 * (1 - math.cos(t))]
     return pose
 
 

@@ -16,7 +16,7 @@ from ..cameras.base import CameraError
 __all__ = ["main", "build_parser"]
 
 #: Sub-command modules, in the order ``gcac --help`` lists them.
-COMMANDS = ("run", "metrics", "sweep", "bench", "study", "calibrate", "tune_gp")
+COMMANDS = ("run", "metrics", "sweep", "bench", "study", "calibrate", "tune_gp", "vocab")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -148,6 +148,15 @@ def _kmeans_step(d: np.ndarray, k: int, rng, max_iter: int) -> list:
     return [(c[j], g) for j, g in enumerate(groups) if g.size]
 
 
+def _check_shape(k, levels) -> None:
+    """k in 2..20 and levels in 1..10 (what ORB-SLAM3's loader accepts)."""
+    if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 2 <= k <= 20:
+        raise ValueError(f"k must be an integer in 2..20, got {k!r}")
+    if (isinstance(levels, bool) or not isinstance(levels, (int, np.integer))
+            or not 1 <= levels <= 10):
+        raise ValueError(f"levels must be an integer in 1..10, got {levels!r}")
+
+
 def cluster(descriptors, image_ids, *, k: int = 10, levels: int = 5, seed: int = 0,
             max_iter: int = 20) -> Vocabulary:
     """Build the vocabulary tree by hierarchical k-majority, with IDF leaf weights.
@@ -178,10 +187,7 @@ def cluster(descriptors, image_ids, *, k: int = 10, levels: int = 5, seed: int =
     if ids.shape != (len(d),):
         raise ValueError(f"image_ids must have one entry per descriptor ({len(d)}), "
                          f"got shape {np.shape(image_ids)}")
-    if isinstance(k, bool) or not 2 <= int(k) <= 20 or int(k) != k:
-        raise ValueError(f"k must be an integer in 2..20, got {k!r}")
-    if isinstance(levels, bool) or not 1 <= int(levels) <= 10 or int(levels) != levels:
-        raise ValueError(f"levels must be an integer in 1..10, got {levels!r}")
+    _check_shape(k, levels)
     if len(d) == 0:
         raise ValueError("no descriptors to train on")
     rng = np.random.default_rng(seed)
@@ -370,6 +376,7 @@ def train_vocabulary(out, folders=None, *, k: int = 10, levels: int = 5, seed: i
         The record written to the JSON file.
     """
     from .._progress import Progress
+    _check_shape(k, levels)
     folders = _default_folders() if folders is None else [Path(f) for f in folders]
     files = image_files(folders)
     if not files:

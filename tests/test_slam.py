@@ -1,0 +1,202 @@
+"""The ORB-SLAM3 judge: run metrics on known inputs, failed workers, and a real smoke run."""
+from __future__ import annotations
+
+import importlib.util
+import math
+import os
+import sys
+
+import numpy as np
+import pytest
+
+from gcac.evaluate import slam as S
+
+HAVE_ORBSLAM3 = importlib.util.find_spec("pyorbslam3") is not None
+if os.environ.get("CI") and not HAVE_ORBSLAM3:
+    raise ImportError("CI: pyorbslam3 (the slam extra) must be installed for the ORB-SLAM3 "
+                      "smoke run")
+needs_orbslam3 = pytest.mark.skipif(not HAVE_ORBSLAM3,
+                                    reason="pyorbslam3 (gcac[slam]) not installed")
+
+OK, RECENT, LOST, NOT_INIT = 2, 3, 4, 1
+
+
+def _circle(n=50, radius=2.0):
+    a = np.linspace(0, 1.5 * np.pi, n)
+    return np.stack([radius * np.cos(a), radius * np.sin(a), 0.3 * a], axis=1)
+
+
+def _rot(axis, deg):
+    import cv2
+    r, _ = cv2.Rodrigues(np.asarray(axis, float) / np.linalg.norm(axis) * math.radians(deg))
+    return r
+
+
+def _poses(xyz, yaw_deg=None):
+    out = np.repeat(np.eye(4)[None], len(xyz), axis=0)
+    out[:, :3, 3] = xyz
+    for i in range(len(xyz)):
+        out[i, :3, :3] = _rot([0, 1, 0], (yaw_deg or 0) * i / len(xyz))
+    return out
+
+
+# ------------------------------------------------------------------ states -> metrics
+
+def test_a_blank_stretch_counts_one_loss():
+    states = [NOT_INIT] * 3 + [OK] * 10 + [RECENT] * 2 + [LOST] * 5 + [OK] * 10
+    m = S.state_metrics(states)
+    assert m == {"frames": 30, "init_frame": 3, "tracked_fraction": 20 / 27, "losses": 1}
+
+
+def test_every_drop_from_ok_is_a_loss_and_a_run_that_never_tracks_scores_zero():
+    assert S.state_metrics([OK, LOST, OK, NOT_INIT, NOT_INIT, OK, OK])["losses"] == 2
+    assert S.state_metrics([OK] * 5)["losses"] == 0
+    assert S.state_metrics([NOT_INIT] * 4 + [LOST]) == {
+        "frames": 5, "init_frame": -1, "tracked_fraction": 0.0, "losses": 0}
+    assert S.state_metrics([OK, LOST])["tracked_fraction"] == 0.5
+    assert S.state_metrics([OK, LOST])["losses"] == 1
+
+
+# ------------------------------------------------------------------ ATE / RPE
+
+def test_trajectory_against_itself_scaled_rotated_and_moved_is_zero_after_sim3():
+    ref = _circle()
+    est = 0.37 * (_rot([1, 2, 3], 40) @ ref.T).T + [5.0, -2.0, 1.0]
+    assert S.ate_rmse(est, ref, scale=True) < 1e-9
+    _, scale = S.align_positions(est, ref, scale=True)
+    assert scale == pytest.approx(1 / 0.37)
+    assert S.ate_rmse(est, ref, scale=False) > 0.5        # SE(3) cannot undo the scale
+
+
+def test_known_error_gives_its_rmse():
+    ref = _circle(n=60)
+    est = ref.copy()
+    est[:, 2] += 0.05 * (-1.0) ** np.arange(60)            # +-5 cm, zero mean
+    assert S.ate_rmse(est, ref, scale=False) == pytest.approx(0.05, rel=0.05)
+    moved = (_rot([0, 0, 1], 30) @ est.T).T + [1.0, 2.0, 3.0]
+    assert S.ate_rmse(moved, ref, scale=False) == pytest.approx(0.05, rel=0.05)
+
+
+def test_rpe_of_a_constant_drift():
+    turning = _poses(_circle(n=40), yaw_deg=90)
+    assert S.rpe_rmse(turning, turning, delta=5) == pytest.approx((0.0, 0.0), abs=1e-9)
+    ref = _poses(_circle(n=40))
+    est = ref.copy()
+    est[:, 0, 3] += 0.01 * np.arange(40)     # 1 cm per frame of drift along x
+    t, r = S.rpe_rmse(est, ref, delta=5)
+    assert t == pytest.approx(0.05, rel=1e-6) and r == pytest.approx(0.0, abs=1e-6)
+    gaps = est.copy()
+    gaps[::2] = np.nan                       # no pair with both ends posed at an odd delta
+    assert all(math.isnan(v) for v in S.rpe_rmse(gaps, ref, delta=1))
+
+
+def test_score_run_aligns_only_tracked_frames():
+    n = 40
+    ref = _poses(_circle(n=n), yaw_deg=30)
+    est = ref.copy()
+    est[:, :3, 3] = 0.5 * est[:, :3, 3] + 1.0             # mono: scaled, moved map
+    states = np.array([NOT_INIT] * 5 + [OK] * 25 + [LOST] * 10)
+    est[:5] = np.nan
+    est[30:, :3, 3] += 100.0                             # garbage poses of lost frames
+    run = S.SlamRun("mono", states, est, np.full(n, 200), 1.0)
+    m = S.score_run(run, ref, np.arange(n) / 20.0)
+    assert m["init_frame"] == 5 and m["losses"] == 1 and m["posed_frames"] == 25
+    assert m["ate_m"] < 1e-9 and m["scale"] == pytest.approx(2.0)
+    assert m["rpe_m"] < 1e-9 and m["median_map_points"] == 200
+    stereo = S.score_run(S.SlamRun("stereo", states, est, np.zeros(n), 1.0), ref,
+                         np.arange(n) / 20.0)
+    assert stereo["ate_m"] > 0.1 and stereo["scale"] == 1.0
+
+
+def test_repeat_spread():
+    assert S.repeat_spread([0.010, 0.012, 0.011]) == pytest.approx(0.002)
+    assert S.repeat_spread([0.5]) == 0.0
+    assert math.isnan(S.repeat_spread([float("nan")]))
+
+
+# ------------------------------------------------------------------ the worker process
+
+def _images(n=5):
+    return np.zeros((n, 48, 64), np.uint8), np.arange(n) / 10.0, np.diag([50.0, 50.0, 1.0])
+
+
+def test_a_crashing_worker_is_a_recorded_failure():
+    img, t, K = _images()
+    run = S.run_orbslam3(img, t, K, vocab="v.txt",
+                         _worker=[sys.executable, "-c", "import os; os.abort()"])
+    assert not run.ok and "exited with status" in run.error
+    assert run.params["frames"] == 5 and run.params["mode"] == "mono"
+    m = S.score_run(run, _poses(np.zeros((5, 3))), t)
+    assert m["tracked_fraction"] == 0.0 and m["error"] == run.error
+
+
+def test_a_hanging_worker_is_killed_at_the_timeout():
+    img, t, K = _images()
+    run = S.run_orbslam3(img, t, K, vocab="v.txt", timeout_s=1.0,
+                         _worker=[sys.executable, "-c", "import time; time.sleep(60)"])
+    assert not run.ok and run.error.startswith("timeout")
+    assert run.seconds < 30 and run.params["timeout_s"] == 1.0
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"t_s": [0, 0.1, 0.1, 0.3, 0.4]}, "increasing"),
+    ({"right": np.zeros((5, 48, 64), np.uint8)}, "both right and baseline_m"),
+    ({"images": np.zeros((5, 48, 64), np.float32)}, "uint8"),
+    ({"K": np.eye(2)}, "K must"),
+])
+def test_bad_input_is_a_value_error(kwargs, match):
+    img, t, K = _images()
+    args = {"images": img, "t_s": t, "K": K, **kwargs}
+    with pytest.raises(ValueError, match=match):
+        S.run_orbslam3(args.pop("images"), args.pop("t_s"), args.pop("K"), vocab="v.txt",
+                       **args)
+
+
+def test_frames_without_world_meta_are_refused():
+    from gcac.types import Frame
+    with pytest.raises(ValueError, match="lacks meta"):
+        S.frames_to_arrays([Frame(np.zeros((8, 8), np.uint8), 1000.0, 0.0)], stereo=False)
+
+
+def test_stereo_settings_give_baseline_times_fx():
+    text = S.settings_yaml(np.array([[500.0, 0, 320], [0, 500, 240], [0, 0, 1]]), 640, 480,
+                           fps=29.97, baseline_m=0.12)
+    assert "Camera.bf: 60.000000" in text and "Camera.fps: 30" in text
+    assert "Camera.bf" not in S.settings_yaml(np.eye(3) * 100, 64, 48, fps=10)
+
+
+# ------------------------------------------------------------------ real ORB-SLAM3
+
+@pytest.fixture(scope="module")
+def small_vocab(tmp_path_factory):
+    """k=10, L=5 from the walk's own texture (no real data needed; L <= 4 loses this walk:
+    decisions/090-vocabulary-depth.md)."""
+    import cv2
+    from _slam_walk import texture
+    from gcac.evaluate.vocab import train_vocabulary
+    folder = tmp_path_factory.mktemp("vocab_images")
+    for seed in (5, 6):
+        cv2.imwrite(str(folder / f"t{seed}.png"), texture(seed)[:1024, :1024])
+    out = folder / "voc.txt"
+    train_vocabulary(out, [folder], k=10, levels=5)
+    return out
+
+
+@needs_orbslam3
+def test_orbslam3_smoke_mono_tracks_a_walk_and_loses_a_blank_stretch(small_vocab):
+    from _slam_walk import walk
+    good = S.run_frames(walk(60), mode="mono", vocab=small_vocab)[0]
+    assert good["error"] == ""
+    assert 0 <= good["init_frame"] < 40 and good["tracked_fraction"] > 0.9
+    assert good["losses"] == 0 and good["ate_m"] < 0.1
+    blank = S.run_frames(walk(60, blank=range(40, 50)), mode="mono", vocab=small_vocab)[0]
+    assert blank["init_frame"] == good["init_frame"]
+    assert blank["losses"] >= 1 and blank["tracked_fraction"] < good["tracked_fraction"]
+
+
+@needs_orbslam3
+def test_orbslam3_smoke_stereo_has_metric_scale(small_vocab):
+    from _slam_walk import walk
+    run = S.run_frames(walk(40, stereo=True), mode="stereo", vocab=small_vocab)[0]
+    assert run["error"] == "" and run["init_frame"] == 0 and run["tracked_fraction"] == 1.0
+    assert run["ate_m"] < 0.03
