@@ -70,3 +70,46 @@ def walk(frames: int = 60, *, width: int = 640, height: int = 480, fps: float = 
                         right_pose_wc=right, baseline_m=baseline_m)
         out.append(Frame(img, 10_000.0, 0.0, int(i * 1e9 / fps), 8, meta=meta))
     return out
+
+
+class WalkCamera:
+    """A camera on the walk for the bench's plumbing: the image scales with
+    exposure x gain (``reference_us`` at 0 dB is the texture as drawn), clips at 255, and
+    gets Gaussian noise of ``noise`` levels drawn from ``seed``; ``stereo_baseline_m``
+    gives the right image."""
+
+    def __init__(self, *, seed: int = 0, width: int = 320, height: int = 240,
+                 stereo_baseline_m: float | None = None, reference_us: float = 5_000.0,
+                 noise: float = 2.0, **_):
+        from gcac.types import Bounds, Command
+        self.bounds = Bounds(100.0, 50_000.0, 0.0, 24.0)
+        self._command = Command(reference_us, 0.0)
+        self._frames = walk(400, width=width, height=height,
+                            stereo=stereo_baseline_m is not None,
+                            baseline_m=stereo_baseline_m or 0.12)
+        self._i = 0
+        self._rng = np.random.default_rng(seed)
+        self._ref = reference_us
+        self._noise = noise
+
+    def set(self, command):
+        self._command = self.bounds.clip(command)
+        return self._command
+
+    def _expose(self, img):
+        c = self._command
+        k = c.exposure_us / self._ref * 10 ** (c.gain_db / 20)
+        x = img.astype(np.float32) * k + self._rng.normal(0, self._noise, img.shape)
+        return np.clip(x, 0, 255).astype(np.uint8)
+
+    def grab(self):
+        f = self._frames[self._i]
+        self._i += 1
+        meta = dict(f.meta)
+        if "right_image" in meta:
+            meta["right_image"] = self._expose(meta["right_image"])
+        return Frame(self._expose(f.image), self._command.exposure_us, self._command.gain_db,
+                     f.stamp_ns, 8, meta=meta)
+
+    def close(self) -> None:
+        pass

@@ -19,6 +19,15 @@ seed, plus the optimizer); ``--workers N`` runs them on a local Ray with N CPUs,
 of the serial run. A failed task is listed with its parameters (exit status 1); the others
 are kept.
 
+``--tracker orbslam3-mono`` or ``orbslam3-stereo`` judges the streams with ORB-SLAM3
+instead (``pip install 'gcac[slam]'``; moving worlds, whose frames carry their true poses):
+tracked fraction, initialisation frame, losses, ATE and RPE per run, ``--repeats N``
+identical ORB-SLAM3 runs per stream with their spread, and the best of a fixed grid
+(``--fixed-grid``) as the oracle row; writes ``DIR/controllers.md`` / ``.json`` as well
+(no plots). ``--vocab FILE`` (or ``$PYORBSLAM3_VOCAB``) names ORB-SLAM3's ``ORBvoc.txt``;
+without it a vocabulary is trained from the real images once and cached (``gcac vocab``).
+See docs/slam.md.
+
 ``--quick`` (CI): corridor, office and entrance, 200 frames at 320x240 (102 s measured on the
 2-core machine at load 5.6); the full run: 450 frames at 640x480 on 12 scenes (not timed since
 the 7 real-map scenes joined; the 5 earlier ones took 967 s on a 2-core machine, so expect about
@@ -54,6 +63,19 @@ def add_parser(sub) -> None:
     p.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
     p.add_argument("--seeds", nargs="+", default=None, metavar="SEED",
                    help="N: seeds 0..N-1; or a list of seeds (overrides --seed)")
+    p.add_argument("--tracker", default="frame-pair",
+                   choices=("frame-pair", "orbslam3-mono", "orbslam3-stereo"),
+                   help="the judge (default frame-pair; orbslam3-*: pip install 'gcac[slam]')")
+    p.add_argument("--repeats", type=int, default=1,
+                   help="identical ORB-SLAM3 runs per stream (default 1)")
+    p.add_argument("--vocab", default=None, metavar="FILE",
+                   help="ORB vocabulary for ORB-SLAM3 (default: $PYORBSLAM3_VOCAB, else one "
+                        "trained from ../shared/data and cached)")
+    p.add_argument("--fixed-grid", nargs="+", default=None, metavar="US:DB",
+                   help="fixed settings exposure_us:gain_db of the ORB-SLAM3 oracle row "
+                        "(default 1000:0 2800:0 8000:0 20000:0 20000:12)")
+    p.add_argument("--slam-timeout", type=float, default=None, metavar="S",
+                   help="timeout of one ORB-SLAM3 run, s (default 60 + 1 per frame)")
     p.add_argument("--no-optimizer", action="store_true",
                    help="skip the optimizer quality on the metric grids")
     p.add_argument("--no-plots", action="store_true", help="skip the plots")
@@ -63,7 +85,8 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..evaluate.bench import bench, parse_variant, to_markdown, write_report
+    from ..evaluate.bench import (SLAM_VARIANTS, bench, fixed_grid, parse_variant,
+                                  to_markdown, write_report)
     from ..evaluate.tasks import RayMissing
 
     if args.frames is not None and args.frames < 2:
@@ -73,9 +96,19 @@ def run(args) -> int:
     try:
         variants = ([parse_variant(c, check=False) for c in args.controllers] if args.controllers
                     else None)
+        if args.repeats < 1:
+            raise ValueError(f"--repeats must be >= 1, got {args.repeats}")
+        if args.tracker != "frame-pair" and (args.fixed_grid or variants is not None):
+            from .. import control
+            base = variants if variants is not None else [
+                v for v in SLAM_VARIANTS if v[0] in control.names()]
+            variants = list(base) + (fixed_grid(_grid(args.fixed_grid)) if args.fixed_grid
+                                     else [])
         result = bench(quick=args.quick, scenes=args.scenes, variants=variants,
                        frames=args.frames, sizes=sizes, seed=args.seed, seeds=seeds,
-                       optimizer=not args.no_optimizer, **engine_options(args))
+                       optimizer=not args.no_optimizer, tracker=args.tracker,
+                       repeats=args.repeats, vocab=args.vocab,
+                       slam_timeout_s=args.slam_timeout, **engine_options(args))
     except RayMissing as exc:
         raise ValueError(str(exc)) from None
     command = _command(args)
@@ -87,6 +120,19 @@ def run(args) -> int:
         sys.stdout.write(to_markdown(result, command=command))
         print("wrote " + ", ".join(str(f) for f in files))
     return report_failures(result.failed)
+
+
+def _grid(items) -> list:
+    """``["1000:0", "20000:12"]`` -> ``[(1000.0, 0.0), (20000.0, 12.0)]``."""
+    out = []
+    for item in items:
+        us, sep, db = item.partition(":")
+        try:
+            out.append((float(us), float(db) if sep else 0.0))
+        except ValueError:
+            raise ValueError(f"--fixed-grid takes exposure_us:gain_db items such as "
+                             f"8000:0, got {item!r}") from None
+    return out
 
 
 def _command(args) -> str:
@@ -101,6 +147,10 @@ def _command(args) -> str:
         command += f" --frames {args.frames}"
     for w, h in args.size or ():
         command += f" --size {w} {h}"
+    if args.tracker != "frame-pair":
+        command += f" --tracker {args.tracker} --repeats {args.repeats}"
+        if args.fixed_grid:
+            command += " --fixed-grid " + " ".join(args.fixed_grid)
     if args.seeds:
         command += " --seeds " + " ".join(args.seeds)
     elif args.seed:

@@ -36,7 +36,7 @@ from .._files import data_dir
 from ..types import Bounds
 
 __all__ = ["SCENES", "QUICK_SCENES", "REAL_SCENES", "CONTROLLERS", "ControllerRun", "BenchResult",
-           "parse_variant",
+           "TRACKERS", "SLAM_VARIANTS", "FIXED_GRID", "parse_variant", "fixed_grid",
            "bench", "bench_tasks", "run_controller", "variant_label", "optimizer_quality",
            "write_report", "to_markdown"]
 
@@ -51,6 +51,18 @@ CONTROLLERS = ("GT", "T", "AE", "shim2014", "zhang2017", "fixed")
 #: The default bench rows: every controller at its defaults, and the paper's GT beside GT.
 VARIANTS = (("GT", {}), ("GT", {"preset": "paper"}), ("T", {}), ("AE", {}),
             ("shim2014", {}), ("zhang2017", {}), ("fixed", {}))
+#: Judges of a run: frame pairs (ORB + RANSAC between consecutive frames) or ORB-SLAM3
+#: (:mod:`gcac.evaluate.slam`, in its own process; moving worlds with poses).
+TRACKERS = ("frame-pair", "orbslam3-mono", "orbslam3-stereo")
+#: The ORB-SLAM3 bench's controller rows (the fixed grid is added: :data:`FIXED_GRID`).
+SLAM_VARIANTS = (("GT", {}), ("GT", {"preset": "paper"}), ("AE", {}), ("camera-AE", {}),
+                 ("shim2014", {}), ("zhang2017", {}))
+#: The ORB-SLAM3 bench's fixed settings (exposure_us, gain_db), whose best per scene is the
+#: oracle row: 1 to 20 ms at 0 dB in 1.5-stop steps, then the paper box's gain.
+FIXED_GRID = ((1_000.0, 0.0), (2_800.0, 0.0), (8_000.0, 0.0), (20_000.0, 0.0),
+              (20_000.0, 12.0))
+#: Stereo baseline of the ORB-SLAM3 stereo bench, metres.
+STEREO_BASELINE_M = 0.12
 #: The scenes whose light changes during the run.
 LIGHT_CHANGES = ("corridor", "sunset", "tunnel", "cloud", "lights", "entrance", "dusk")
 #: The scenes with a window or the sun in view (issue 13's saturation target).
@@ -108,6 +120,8 @@ class ControllerRun:
     width: int = 0
     height: int = 0
     options: dict = field(default_factory=dict)
+    tracker: str = "frame-pair"
+    slam: list = field(default_factory=list)
 
     @property
     def variant(self) -> str:
@@ -144,7 +158,14 @@ class ControllerRun:
                 "mean_saturated": float(np.mean(self.saturated)),
                 "photometric_step": self.photometric_step,
                 "median_gain_db": float(np.median(self.gain_db)),
-                "timing": self.timing, "seconds": self.seconds, "error": self.error}
+                "timing": self.timing, "seconds": self.seconds, "error": self.error,
+                "tracker": self.tracker, **self._slam_summary()}
+
+    def _slam_summary(self) -> dict:
+        if self.tracker == "frame-pair":
+            return {}
+        from .slam_report import summarise_repeats
+        return {**summarise_repeats(self.slam), "slam_runs": self.slam}
 
 
 @dataclass
@@ -177,7 +198,14 @@ class BenchResult:
         rows = [r.summary() for r in self.runs]
         out = {"options": self.options, "seconds": self.seconds, "runs": rows,
                "optimizer": self.optimizer, "failed": self.failed}
-        if len(self.seeds) > 1:
+        if self.options.get("tracker", "frame-pair") != "frame-pair":
+            from .slam_report import discrimination, oracle_groups, paired_rows, slam_groups
+            groups = slam_groups(rows)
+            groups += oracle_groups(groups)
+            out["over_seeds"] = groups
+            out["paired_vs_AE"] = paired_rows(groups)
+            out["fixed_discrimination"] = discrimination(groups)
+        elif len(self.seeds) > 1:
             from .seeds import compare_to, summarise_seeds
             out["over_seeds"] = summarise_seeds(rows)
             out["paired_vs_AE"] = compare_to(rows, ("AE", ""))
@@ -207,11 +235,14 @@ class _Recorder:
         self.camera.close()
 
 
-def _open(scene: str, *, width: int, height: int, seed: int, lux: float | None = None):
+def _open(scene: str, *, width: int, height: int, seed: int, lux: float | None = None,
+          stereo: bool = False):
     from ..cameras import open_camera
     if scene.startswith("bracketed:"):
         return open_camera(scene, loop=False)
     kw = {} if lux is None else {"lux": float(lux)}
+    if stereo:
+        kw["stereo_baseline_m"] = STEREO_BASELINE_M
     return open_camera("sim", scene=scene, seed=seed, width=width, height=height, **kw)
 
 
@@ -245,7 +276,8 @@ def _saturated(frame) -> float:
 def run_controller(scene: str, controller: str, *, frames: int, width: int = 640,
                    height: int = 480, seed: int = 0, lux: float | None = None,
                    options: dict | None = None, on_frame=None, keep_frames: bool = False,
-                   score: bool = True):
+                   score: bool = True, tracker: str = "frame-pair", repeats: int = 1,
+                   vocab=None, slam_timeout_s: float | None = None):
     """Run one controller on a fresh camera of ``scene`` and score its frames.
 
     Parameters
@@ -272,6 +304,16 @@ def run_controller(scene: str, controller: str, *, frames: int, width: int = 640
     score : bool
         Score the stream by tracking (``False``: ``stats`` is None; for behaviour checks
         that only need the settings and intensities).
+    tracker : {"frame-pair", "orbslam3-mono", "orbslam3-stereo"}
+        The judge (:data:`TRACKERS`). ORB-SLAM3 needs a moving world (frames with
+        ``pose_wc`` and ``K``; stereo: a camera with a 0.12 m baseline) and leaves
+        ``stats`` None; its per-repeat metrics go to ``slam``.
+    repeats : int
+        Identical ORB-SLAM3 runs of the stream (it is not repeatable to the bit).
+    vocab : path, optional
+        ORB vocabulary (default :func:`gcac.evaluate.vocab.vocabulary_for_bench`).
+    slam_timeout_s : float, optional
+        Timeout of one ORB-SLAM3 run (default 60 s + 1 s per frame).
 
     Returns
     -------
@@ -284,8 +326,15 @@ def run_controller(scene: str, controller: str, *, frames: int, width: int = 640
 
     if frames < 2:
         raise ValueError(f"frames must be >= 2 (tracking scores pairs), got {frames}")
+    if tracker not in TRACKERS:
+        raise ValueError(f"tracker must be one of {TRACKERS}, got {tracker!r}")
+    slam = tracker != "frame-pair"
+    if slam and vocab is None:
+        from .vocab import vocabulary_for_bench
+        vocab = vocabulary_for_bench()
     t0 = time.perf_counter()
-    camera = _Recorder(_open(scene, width=width, height=height, seed=seed, lux=lux))
+    camera = _Recorder(_open(scene, width=width, height=height, seed=seed, lux=lux,
+                             stereo=tracker == "orbslam3-stereo"))
     try:
         ctl = control.get(controller, **{**(options or {}),
                                          "bounds": _controller_bounds(camera, scene)})
@@ -301,7 +350,8 @@ def run_controller(scene: str, controller: str, *, frames: int, width: int = 640
         raise ValueError(f"{scene}: only {len(shot)} frame(s) grabbed; need >= 2")
     hs = [f.meta.get("homography") for f in shot]
     true_h = relative_homographies(hs) if all(h is not None for h in hs) else None
-    stats = evaluate_stream(shot, true_h=true_h) if score else None
+    stats = evaluate_stream(shot, true_h=true_h) if score and not slam else None
+    slam_runs = _slam_runs(shot, tracker, repeats, vocab, slam_timeout_s) if slam else []
     run = ControllerRun(
         scene=scene, controller=ctl.name, frames=len(shot), stats=stats,
         light=trace.column("light"), exposure_us=trace.column("exposure_us"),
@@ -309,8 +359,22 @@ def run_controller(scene: str, controller: str, *, frames: int, width: int = 640
         saturated=np.array([_saturated(f) for f in shot]), timing=_timing(trace),
         seconds=seconds, error=trace.error, seed=int(seed),
         width=int(shot[0].image.shape[1]), height=int(shot[0].image.shape[0]),
-        options=dict(options or {}))
+        options=dict(options or {}), tracker=tracker, slam=slam_runs)
     return (run, shot) if keep_frames else run
+
+
+def _slam_runs(shot, tracker: str, repeats: int, vocab, timeout_s) -> list:
+    """ORB-SLAM3's per-repeat metrics of a stream; RPE over 1 m on a drive, else 1 s."""
+    from .slam import run_frames
+    kind = shot[0].meta.get("path_kind", "")
+    return run_frames(shot, mode=tracker.split("-", 1)[1], vocab=vocab, repeats=repeats,
+                      rpe_delta=(1.0, "m") if kind == "drive" else (1.0, "s"),
+                      timeout_s=timeout_s)
+
+
+def fixed_grid(settings=FIXED_GRID) -> list:
+    """``fixed`` controller rows at ``settings`` = ((exposure_us, gain_db), ...)."""
+    return [("fixed", {"exposure_us": float(e), "gain_db": float(g)}) for e, g in settings]
 
 
 def _option_value(text: str):
@@ -444,7 +508,7 @@ def _seeds(seeds) -> tuple:
     return tuple(dict.fromkeys(out))
 
 
-def bench_tasks(*, scenes, variants, seeds, sizes, frames: int) -> list:
+def bench_tasks(*, scenes, variants, seeds, sizes, frames: int, slam: dict | None = None) -> list:
     """The benchmark as independent tasks: scene x size x (controller, options) x seed.
 
     A bracketed data set is one real sequence at its own size: it gets one task per
@@ -459,6 +523,8 @@ def bench_tasks(*, scenes, variants, seeds, sizes, frames: int) -> list:
     sizes : sequence of (int, int)
         Simulated image sizes ``(width, height)``, pixels.
     frames : int
+    slam : dict, optional
+        ``tracker``, ``repeats``, ``vocab`` (and ``slam_timeout_s``) of an ORB-SLAM3 bench.
 
     Returns
     -------
@@ -476,9 +542,12 @@ def bench_tasks(*, scenes, variants, seeds, sizes, frames: int) -> list:
                               "size": f"{w}x{h}"}
                     if opts:
                         params["options"] = variant_label(opts)
+                    if slam:
+                        params["tracker"] = slam["tracker"]
                     tasks.append(Task(run_controller, {
                         "scene": scene, "controller": name, "frames": frames, "width": w,
-                        "height": h, "seed": seed, "options": dict(opts)}, params,
+                        "height": h, "seed": seed, "options": dict(opts), **(slam or {})},
+                        params,
                         cost=float(frames * w * h)))   # rendering and tracking scale so
     return tasks
 
@@ -486,7 +555,8 @@ def bench_tasks(*, scenes, variants, seeds, sizes, frames: int) -> list:
 def bench(*, quick: bool = False, scenes=None, controllers=None, frames: int | None = None,
           width: int | None = None, height: int | None = None, seed: int = 0, seeds=None,
           sizes=None, variants=None, optimizer: bool = True, progress: bool | None = None,
-          workers: int | None = 1, address: str | None = None) -> BenchResult:
+          workers: int | None = 1, address: str | None = None, tracker: str = "frame-pair",
+          repeats: int = 1, vocab=None, slam_timeout_s: float | None = None) -> BenchResult:
     """Run the controller benchmark (module docstring) as independent tasks.
 
     Parameters
@@ -521,6 +591,18 @@ def bench(*, quick: bool = False, scenes=None, controllers=None, frames: int | N
         (:func:`gcac.evaluate.tasks.run_tasks`).
     address : str, optional
         A running Ray cluster to use.
+    tracker : {"frame-pair", "orbslam3-mono", "orbslam3-stereo"}
+        The judge (:data:`TRACKERS`). With ORB-SLAM3 the default rows are
+        :data:`SLAM_VARIANTS` (those registered) plus the fixed grid :data:`FIXED_GRID`
+        (its best per scene is the oracle row), and ``optimizer`` is not run.
+    repeats : int
+        Identical ORB-SLAM3 runs per stream (>= 1; the report gives their spread).
+    vocab : path, optional
+        ORB vocabulary; default :func:`gcac.evaluate.vocab.vocabulary_for_bench`
+        (``$PYORBSLAM3_VOCAB``, else one trained from the real images and cached), resolved
+        here once, before any task.
+    slam_timeout_s : float, optional
+        Timeout of one ORB-SLAM3 run (default 60 s + 1 s per frame).
 
     Returns
     -------
@@ -529,7 +611,21 @@ def bench(*, quick: bool = False, scenes=None, controllers=None, frames: int | N
     """
     from .tasks import Task, run_tasks
 
+    if tracker not in TRACKERS:
+        raise ValueError(f"tracker must be one of {TRACKERS}, got {tracker!r}")
+    if isinstance(repeats, bool) or not isinstance(repeats, int) or repeats < 1:
+        raise ValueError(f"repeats must be an integer >= 1, got {repeats!r}")
+    slam = None
     scenes = tuple(scenes or (QUICK_SCENES if quick else SCENES))
+    if tracker != "frame-pair":
+        from .. import control
+        from .vocab import vocabulary_for_bench
+        slam = {"tracker": tracker, "repeats": repeats,
+                "vocab": str(vocabulary_for_bench(vocab, progress=progress)),
+                "slam_timeout_s": slam_timeout_s}
+        optimizer = False
+        if variants is None and not controllers:
+            variants = [v for v in SLAM_VARIANTS if v[0] in control.names()] + fixed_grid()
     if variants is None:
         variants = [(c, {}) for c in controllers] if controllers else list(VARIANTS)
     variants = [(str(c), dict(o or {})) for c, o in variants]
@@ -541,7 +637,7 @@ def bench(*, quick: bool = False, scenes=None, controllers=None, frames: int | N
     sizes = _sizes(sizes, width, height, quick)
     seeds = _seeds([seed] if seeds is None else seeds)
     tasks = bench_tasks(scenes=scenes, variants=variants, seeds=seeds, sizes=sizes,
-                        frames=frames)
+                        frames=frames, slam=slam)
     if optimizer:
         tasks.insert(0, Task(optimizer_quality, {"step": 7 if quick else 1},
                              {"task": "optimizer quality"},
@@ -555,7 +651,8 @@ def bench(*, quick: bool = False, scenes=None, controllers=None, frames: int | N
                "controllers": list(dict.fromkeys(c for c, _ in variants)),
                "frames": frames, "width": sizes[0][0], "height": sizes[0][1],
                "sizes": [list(s) for s in sizes], "seed": seeds[0], "seeds": list(seeds),
-               "workers": workers, "address": address}
+               "workers": workers, "address": address, "tracker": tracker,
+               "repeats": repeats, "vocab": slam["vocab"] if slam else None}
     return BenchResult(runs=runs, options=options, optimizer=opt[0] if opt else [],
                        seconds=time.perf_counter() - t0,
                        failed=[r.failure() for r in results if not r.ok])
@@ -644,7 +741,16 @@ def to_markdown(result: BenchResult, *, command: str = "gcac bench") -> str:
              "consecutive frames; a pair fails with < 30 inliers or a motion error > 5 px against "
              "the simulated camera's true motion (BorealHDR: no truth, inliers only). KLT: "
              "`goodFeaturesToTrack` + pyramidal LK with a forward-backward check.", ""]
-    if len(seeds) > 1:
+    if o.get("tracker", "frame-pair") != "frame-pair":
+        from .slam_report import slam_tables
+        lines[3:] = ["", f"## ORB-SLAM3 ({o['tracker'].split('-', 1)[1]}) per scene and "
+                     "controller", "", f"ORB-SLAM3 via pyorbslam3 in its own process, "
+                     f"{o['repeats']} identical run(s) per stream, vocabulary "
+                     f"`{Path(o['vocab']).name}`; metrics as ../shared/SPEC.md section 7 "
+                     "(tracked fraction from the first OK frame, losses = OK -> lost, ATE "
+                     "after Sim(3) mono / SE(3) stereo, RPE over 1 s or 1 m).", ""]
+        lines += slam_tables([r.summary() for r in result.runs])
+    elif len(seeds) > 1:
         from .seeds import seed_tables
         lines += seed_tables([r.summary() for r in result.runs])
     else:
@@ -702,7 +808,7 @@ def write_report(result: BenchResult, out, *, command: str = "gcac bench",
     written = [out / "controllers.md", out / "controllers.json"]
     written[0].write_text(to_markdown(result, command=command))
     written[1].write_text(json.dumps(result.to_dict(), indent=2, default=float))
-    if plots:
+    if plots and all(r.stats is not None for r in result.runs):
         written += _plots(result, out)
     return written
 

@@ -1,0 +1,107 @@
+"""``gcac bench --tracker orbslam3-*``: runs, repeats, the oracle row and the report."""
+from __future__ import annotations
+
+import importlib.util
+import json
+
+import pytest
+
+from gcac.evaluate import bench as B
+from gcac.evaluate import slam_report as R
+
+needs_orbslam3 = pytest.mark.skipif(importlib.util.find_spec("pyorbslam3") is None,
+                                    reason="pyorbslam3 (gcac[slam]) not installed")
+
+
+def _row(controller, variant, seed, tracked, ate, *, t_spread=0.0, a_spread=0.0):
+    row = {"scene": "walk", "width": 320, "height": 240, "controller": controller,
+           "variant": variant, "seed": seed, "repeats": 2, "failed_repeats": 0,
+           "slam_seconds": 3.0}
+    for m in R.SLAM_METRICS:
+        row[m], row[m + "_spread"] = 1.0, 0.0
+    row.update(tracked_fraction=tracked, tracked_fraction_spread=t_spread, ate_m=ate,
+               ate_m_spread=a_spread)
+    return row
+
+
+def test_oracle_is_the_best_fixed_setting_and_the_grid_discriminates():
+    rows = []
+    for s in range(4):
+        rows += [_row("fixed", "exposure_us=1000", s, 0.2 + 0.01 * s, 0.05),
+                 _row("fixed", "exposure_us=8000", s, 0.95 + 0.01 * s, 0.02, t_spread=0.02),
+                 _row("fixed", "exposure_us=20000", s, 0.95 + 0.01 * s, 0.01),
+                 _row("AE", "", s, 0.9 + 0.02 * s, 0.02)]
+    groups = R.slam_groups(rows)
+    oracle = R.oracle_groups(groups)
+    assert [o["variant"] for o in oracle] == ["exposure_us=20000"]   # tie on tracked: ATE
+    d = R.discrimination(groups)[0]
+    assert d["worst"] == "exposure_us=1000" and d["discriminates"]
+    assert d["tracked_diff"] == pytest.approx(0.75) and d["tracked_spread"] == 0.0
+
+
+def test_a_difference_within_the_repeat_spread_is_no_difference():
+    rows = []
+    for s in range(5):
+        rows += [_row("AE", "", s, 0.90 + 0.01 * s, 0.02, t_spread=0.05),
+                 _row("GT", "", s, 0.93 + 0.01 * s, 0.02 + 0.001 * (s % 2))]
+    p = R.paired_rows(R.slam_groups(rows))[0]
+    # +3 points on every seed: the interval excludes 0, but identical repeats differ by 5
+    assert p["tracked_fraction"]["diff"] == pytest.approx(0.03)
+    assert p["tracked_fraction"]["half_width"] < 1e-9
+    assert not p["tracked_fraction"]["differs"]
+    rows = [dict(r, tracked_fraction_spread=0.01) for r in rows]
+    assert R.paired_rows(R.slam_groups(rows))[0]["tracked_fraction"]["differs"]
+
+
+def test_repeats_summary_keeps_failed_runs_out_of_the_means():
+    ok = {m: 0.5 for m in R.SLAM_METRICS} | {"seconds": 2.0, "error": ""}
+    bad = {m: 0.0 for m in R.SLAM_METRICS} | {"seconds": 9.0, "error": "timeout: ..."}
+    s = R.summarise_repeats([ok, dict(ok, tracked_fraction=0.7), bad])
+    assert s["tracked_fraction"] == pytest.approx(0.6)
+    assert s["tracked_fraction_spread"] == pytest.approx(0.2)
+    assert s["failed_repeats"] == 1 and s["slam_errors"] == ["timeout: ..."]
+
+
+def test_unknown_tracker_is_a_value_error():
+    with pytest.raises(ValueError, match="tracker must be"):
+        B.bench(scenes=["walk"], tracker="orbslam2")
+    with pytest.raises(ValueError, match="repeats must be"):
+        B.bench(scenes=["walk"], tracker="orbslam3-mono", repeats=0)
+
+
+@pytest.fixture
+def walk_camera(monkeypatch):
+    from _slam_walk import WalkCamera
+
+    def open_walk(scene, *, stereo=False, **kw):
+        return WalkCamera(stereo_baseline_m=B.STEREO_BASELINE_M if stereo else None, **kw)
+    monkeypatch.setattr(B, "_open", open_walk)
+
+
+@pytest.fixture(scope="module")
+def vocab(tmp_path_factory):
+    import cv2
+    from _slam_walk import texture
+    from gcac.evaluate.vocab import train_vocabulary
+    folder = tmp_path_factory.mktemp("images")
+    cv2.imwrite(str(folder / "t.png"), texture(7)[:1024, :1024])
+    return str(train_vocabulary(folder / "v.txt", [folder], k=10, levels=5) and folder / "v.txt")
+
+
+@needs_orbslam3
+def test_bench_with_orbslam3_scores_streams_and_reports_the_oracle(walk_camera, vocab, tmp_path):
+    variants = [("AE", {})] + B.fixed_grid(((50_000.0, 0.0), (5_000.0, 0.0)))
+    result = B.bench(scenes=["walk"], variants=variants, frames=50, sizes=[(320, 240)],
+                     seeds=[0], tracker="orbslam3-stereo", repeats=2, vocab=vocab)
+    assert not result.failed and len(result.runs) == 3
+    good = result.run("walk", "fixed", variant="exposure_us=5000.0 gain_db=0.0").summary()
+    white = result.run("walk", "fixed", variant="exposure_us=50000.0 gain_db=0.0").summary()
+    assert good["repeats"] == 2 and good["tracked_fraction"] == 1.0 and good["ate_m"] < 0.05
+    assert white["tracked_fraction"] < 0.5    # 3.3 stops over: saturated, nothing to track
+    files = B.write_report(result, tmp_path, command="test")
+    text = (tmp_path / "controllers.md").read_text()
+    assert "oracle (exposure_us=5000.0 gain_db=0.0)" in text
+    assert "| yes |" in text                          # the grid discriminates
+    data = json.loads((tmp_path / "controllers.json").read_text())
+    assert data["fixed_discrimination"][0]["discriminates"]
+    assert len(data["runs"][0]["slam_runs"]) == 2 and len(files) == 2
