@@ -139,16 +139,18 @@ def compare_to(rows, reference, *, confidence: float = 0.95) -> list[dict]:
     return out
 
 
-def _cell(stat: dict, m: str) -> str:
-    _, scale, nd = METRICS[m]
+def _cell(stat: dict, m: str, metrics=None) -> str:
+    """``mean ± half`` of ``stat`` for metric ``m`` of ``metrics`` (default :data:`METRICS`)."""
+    _, scale, nd = (metrics or METRICS)[m]
     mean, half = stat["mean"] * scale, stat["half_width"] * scale
     if not math.isfinite(mean):
         return "-"
     return f"{mean:.{nd}f}" + (f" ± {half:.{nd}f}" if math.isfinite(half) else "")
 
 
-def _diff_cell(p: dict, m: str) -> str:
-    _, scale, nd = METRICS[m]
+def _diff_cell(p: dict, m: str, metrics=None) -> str:
+    """A :func:`paired` result as ``+d ± h``, bold when it ``differs``."""
+    _, scale, nd = (metrics or METRICS)[m]
     if not math.isfinite(p["diff"]):
         return "-"
     text = f"{p['diff'] * scale:+.{nd}f}"

@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from .seeds import interval
+from .seeds import _cell as seed_cell, _diff_cell as seed_diff_cell, _name, interval
 from .slam import repeat_spread
 
 __all__ = ["SLAM_METRICS", "summarise_repeats", "slam_groups", "oracle_groups",
@@ -203,17 +203,8 @@ def paired_rows(groups, reference=("AE", "")) -> list[dict]:
     return out
 
 
-def _name(g) -> str:
-    return g["controller"] + (f" ({g['variant']})" if g["variant"] else "")
-
-
 def _cell(stat, m) -> str:
-    _, scale, nd = SLAM_METRICS[m]
-    mean = stat["mean"] * scale
-    if not math.isfinite(mean):
-        return "-"
-    half = stat["half_width"] * scale
-    return f"{mean:.{nd}f}" + (f" ± {half:.{nd}f}" if math.isfinite(half) else "")
+    return seed_cell(stat, m, SLAM_METRICS)
 
 
 def _spread(stat, m) -> str:
@@ -223,13 +214,7 @@ def _spread(stat, m) -> str:
 
 
 def _diff_cell(p, m) -> str:
-    _, scale, nd = SLAM_METRICS[m]
-    if not math.isfinite(p["diff"]):
-        return "-"
-    text = f"{p['diff'] * scale:+.{nd}f}"
-    if math.isfinite(p["half_width"]):
-        text += f" ± {p['half_width'] * scale:.{nd}f}"
-    return f"**{text}**" if p["differs"] else text
+    return seed_diff_cell(p, m, SLAM_METRICS)
 
 
 def slam_tables(rows, *, reference=("AE", "")) -> list[str]:
