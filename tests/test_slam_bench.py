@@ -14,7 +14,7 @@ needs_orbslam3 = pytest.mark.skipif(importlib.util.find_spec("pyorbslam3") is No
 
 
 def _row(controller, variant, seed, tracked, ate, *, t_spread=0.0, a_spread=0.0):
-    row = {"scene": "walk", "width": 320, "height": 240, "controller": controller,
+    row = {"scene": "walk", "width": 320, "height": 240, "mode": "mono", "controller": controller,
            "variant": variant, "seed": seed, "repeats": 2, "failed_repeats": 0,
            "slam_seconds": 3.0}
     for m in R.SLAM_METRICS:
@@ -92,16 +92,20 @@ def vocab(tmp_path_factory):
 def test_bench_with_orbslam3_scores_streams_and_reports_the_oracle(walk_camera, vocab, tmp_path):
     variants = [("AE", {})] + B.fixed_grid(((50_000.0, 0.0), (5_000.0, 0.0)))
     result = B.bench(scenes=["walk"], variants=variants, frames=50, sizes=[(320, 240)],
-                     seeds=[0], tracker="orbslam3-stereo", repeats=2, vocab=vocab)
-    assert not result.failed and len(result.runs) == 3
-    good = result.run("walk", "fixed", variant="exposure_us=5000.0 gain_db=0.0").summary()
-    white = result.run("walk", "fixed", variant="exposure_us=50000.0 gain_db=0.0").summary()
+                     seeds=[0], tracker="orbslam3", repeats=2, vocab=vocab)
+    assert not result.failed and len(result.runs) == 3 and len(result.rows()) == 6
+    good = result.run("walk", "fixed", variant="exposure_us=5000.0 gain_db=0.0")
+    assert good.modes == ["mono", "stereo"]
+    good = good.summary("stereo")
+    white = result.run("walk", "fixed", variant="exposure_us=50000.0 gain_db=0.0").summary(
+        "stereo")
     assert good["repeats"] == 2 and good["tracked_fraction"] == 1.0 and good["ate_m"] < 0.05
     assert white["tracked_fraction"] < 0.5    # 3.3 stops over: saturated, nothing to track
     files = B.write_report(result, tmp_path, command="test")
     text = (tmp_path / "controllers.md").read_text()
-    assert "oracle (exposure_us=5000.0 gain_db=0.0)" in text
+    assert "| stereo | oracle (exposure_us=5000.0 gain_db=0.0)" in text
     assert "| yes |" in text                          # the grid discriminates
     data = json.loads((tmp_path / "controllers.json").read_text())
     assert data["fixed_discrimination"][0]["discriminates"]
     assert len(data["runs"][0]["slam_runs"]) == 2 and len(files) == 2
+    assert {r["mode"] for r in data["runs"]} == {"mono", "stereo"}

@@ -64,8 +64,9 @@ def add_parser(sub) -> None:
     p.add_argument("--seeds", nargs="+", default=None, metavar="SEED",
                    help="N: seeds 0..N-1; or a list of seeds (overrides --seed)")
     p.add_argument("--tracker", default="frame-pair",
-                   choices=("frame-pair", "orbslam3-mono", "orbslam3-stereo"),
-                   help="the judge (default frame-pair; orbslam3-*: pip install 'gcac[slam]')")
+                   choices=("frame-pair", "orbslam3-mono", "orbslam3-stereo", "orbslam3"),
+                   help="the judge (default frame-pair; orbslam3: mono and stereo from one "
+                        "stereo rendering; pip install 'gcac[slam]')")
     p.add_argument("--repeats", type=int, default=1,
                    help="identical ORB-SLAM3 runs per stream (default 1)")
     p.add_argument("--vocab", default=None, metavar="FILE",

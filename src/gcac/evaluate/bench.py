@@ -52,8 +52,9 @@ CONTROLLERS = ("GT", "T", "AE", "shim2014", "zhang2017", "fixed")
 VARIANTS = (("GT", {}), ("GT", {"preset": "paper"}), ("T", {}), ("AE", {}),
             ("shim2014", {}), ("zhang2017", {}), ("fixed", {}))
 #: Judges of a run: frame pairs (ORB + RANSAC between consecutive frames) or ORB-SLAM3
-#: (:mod:`gcac.evaluate.slam`, in its own process; moving worlds with poses).
-TRACKERS = ("frame-pair", "orbslam3-mono", "orbslam3-stereo")
+#: (:mod:`gcac.evaluate.slam`, in its own process; moving worlds with poses): mono, stereo, or
+#: ``orbslam3`` = both from one stereo rendering (mono runs on the left images).
+TRACKERS = ("frame-pair", "orbslam3-mono", "orbslam3-stereo", "orbslam3")
 #: The ORB-SLAM3 bench's controller rows (the fixed grid is added: :data:`FIXED_GRID`).
 SLAM_VARIANTS = (("GT", {}), ("GT", {"preset": "paper"}), ("AE", {}), ("camera-AE", {}),
                  ("shim2014", {}), ("zhang2017", {}))
@@ -140,8 +141,9 @@ class ControllerRun:
         d = d[np.isfinite(d)]
         return float(np.median(d)) if d.size else float("nan")
 
-    def summary(self) -> dict:
-        """JSON-ready numbers (no per-frame arrays)."""
+    def summary(self, mode: str | None = None) -> dict:
+        """JSON-ready numbers (no per-frame arrays); with ORB-SLAM3, those of ``mode``
+        (``"mono"`` / ``"stereo"``; None: every repeat)."""
         keys = ("failures", "failure_rate", "mean_inliers", "median_inliers",
                 "mean_track_length", "mean_motion_error_px")
         s = (self.stats.to_dict(per_frame=False) if self.stats is not None
@@ -159,13 +161,19 @@ class ControllerRun:
                 "photometric_step": self.photometric_step,
                 "median_gain_db": float(np.median(self.gain_db)),
                 "timing": self.timing, "seconds": self.seconds, "error": self.error,
-                "tracker": self.tracker, **self._slam_summary()}
+                "tracker": self.tracker, **self._slam_summary(mode)}
 
-    def _slam_summary(self) -> dict:
+    @property
+    def modes(self) -> list:
+        """ORB-SLAM3 modes this run was scored in (``[None]`` for the frame-pair judge)."""
+        return list(dict.fromkeys(r["mode"] for r in self.slam)) or [None]
+
+    def _slam_summary(self, mode) -> dict:
         if self.tracker == "frame-pair":
             return {}
         from .slam_report import summarise_repeats
-        return {**summarise_repeats(self.slam), "slam_runs": self.slam}
+        runs = [r for r in self.slam if mode is None or r["mode"] == mode]
+        return {"mode": mode or "", **summarise_repeats(runs), "slam_runs": runs}
 
 
 @dataclass
@@ -194,8 +202,12 @@ class BenchResult:
         """Noise seeds of the runs, in order."""
         return list(dict.fromkeys(r.seed for r in self.runs))
 
+    def rows(self) -> list:
+        """Run summaries: one per run, or per run and ORB-SLAM3 mode."""
+        return [r.summary(m) for r in self.runs for m in r.modes]
+
     def to_dict(self) -> dict:
-        rows = [r.summary() for r in self.runs]
+        rows = self.rows()
         out = {"options": self.options, "seconds": self.seconds, "runs": rows,
                "optimizer": self.optimizer, "failed": self.failed}
         if self.options.get("tracker", "frame-pair") != "frame-pair":
@@ -334,7 +346,7 @@ def run_controller(scene: str, controller: str, *, frames: int, width: int = 640
         vocab = vocabulary_for_bench()
     t0 = time.perf_counter()
     camera = _Recorder(_open(scene, width=width, height=height, seed=seed, lux=lux,
-                             stereo=tracker == "orbslam3-stereo"))
+                             stereo=tracker in ("orbslam3-stereo", "orbslam3")))
     try:
         ctl = control.get(controller, **{**(options or {}),
                                          "bounds": _controller_bounds(camera, scene)})
@@ -367,9 +379,11 @@ def _slam_runs(shot, tracker: str, repeats: int, vocab, timeout_s) -> list:
     """ORB-SLAM3's per-repeat metrics of a stream; RPE over 1 m on a drive, else 1 s."""
     from .slam import run_frames
     kind = shot[0].meta.get("path_kind", "")
-    return run_frames(shot, mode=tracker.split("-", 1)[1], vocab=vocab, repeats=repeats,
-                      rpe_delta=(1.0, "m") if kind == "drive" else (1.0, "s"),
-                      timeout_s=timeout_s)
+    modes = ("mono", "stereo") if tracker == "orbslam3" else (tracker.split("-", 1)[1],)
+    return [r for mode in modes
+            for r in run_frames(shot, mode=mode, vocab=vocab, repeats=repeats,
+                                rpe_delta=(1.0, "m") if kind == "drive" else (1.0, "s"),
+                                timeout_s=timeout_s)]
 
 
 def fixed_grid(settings=FIXED_GRID) -> list:
@@ -743,13 +757,13 @@ def to_markdown(result: BenchResult, *, command: str = "gcac bench") -> str:
              "`goodFeaturesToTrack` + pyramidal LK with a forward-backward check.", ""]
     if o.get("tracker", "frame-pair") != "frame-pair":
         from .slam_report import slam_tables
-        lines[3:] = ["", f"## ORB-SLAM3 ({o['tracker'].split('-', 1)[1]}) per scene and "
-                     "controller", "", f"ORB-SLAM3 via pyorbslam3 in its own process, "
+        lines[3:] = ["", "## ORB-SLAM3 per scene and controller", "",
+                     f"ORB-SLAM3 ({o['tracker']}) via pyorbslam3 in its own process, "
                      f"{o['repeats']} identical run(s) per stream, vocabulary "
                      f"`{Path(o['vocab']).name}`; metrics as ../shared/SPEC.md section 7 "
                      "(tracked fraction from the first OK frame, losses = OK -> lost, ATE "
                      "after Sim(3) mono / SE(3) stereo, RPE over 1 s or 1 m).", ""]
-        lines += slam_tables([r.summary() for r in result.runs])
+        lines += slam_tables(result.rows())
     elif len(seeds) > 1:
         from .seeds import seed_tables
         lines += seed_tables([r.summary() for r in result.runs])

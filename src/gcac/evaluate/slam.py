@@ -463,7 +463,7 @@ def run_frames(frames, *, mode: str = "mono", vocab, repeats: int = 1,
     Returns
     -------
     list of dict
-        One :func:`score_run` dict per repeat (with ``repeat``); a failed run has its
+        One :func:`score_run` dict per repeat (with ``repeat`` and ``mode``); a failed run has its
         ``error`` and the metrics of a run that never tracked.
     """
     if mode not in MODES:
@@ -475,6 +475,6 @@ def run_frames(frames, *, mode: str = "mono", vocab, repeats: int = 1,
     for k in range(int(repeats)):
         run = run_orbslam3(a["images"], a["t_s"], a["K"], right=a["right"],
                            baseline_m=a["baseline_m"], vocab=vocab, timeout_s=timeout_s, **orb)
-        out.append({"repeat": k, **score_run(run, a["pose_wc"], a["t_s"],
-                                             rpe_delta=rpe_delta)})
+        out.append({"repeat": k, "mode": mode, **score_run(run, a["pose_wc"], a["t_s"],
+                                                           rpe_delta=rpe_delta)})
     return out

@@ -75,8 +75,8 @@ def summarise_repeats(repeats) -> dict:
 
 
 def _key(row) -> tuple:
-    return (row["scene"], f"{row['width']}x{row['height']}", row["controller"],
-            row.get("variant", ""))
+    return (row["scene"], f"{row['width']}x{row['height']}", row.get("mode", ""),
+            row["controller"], row.get("variant", ""))
 
 
 def slam_groups(rows) -> list[dict]:
@@ -98,8 +98,9 @@ def slam_groups(rows) -> list[dict]:
     for r in rows:
         cells.setdefault(_key(r), []).append(r)
     out = []
-    for (scene, size, ctl, variant), rs in cells.items():
-        item = {"scene": scene, "size": size, "controller": ctl, "variant": variant,
+    for (scene, size, mode, ctl, variant), rs in cells.items():
+        item = {"scene": scene, "size": size, "mode": mode, "controller": ctl,
+                "variant": variant,
                 "seeds": sorted(int(r["seed"]) for r in rs),
                 "failed_repeats": int(sum(r["failed_repeats"] for r in rs)),
                 "repeats": int(sum(r["repeats"] for r in rs)),
@@ -124,13 +125,13 @@ def _better(a: dict, b: dict) -> bool:
 
 
 def oracle_groups(groups) -> list[dict]:
-    """Per (scene, size), the best ``fixed`` group, relabelled ``oracle`` (its settings in
+    """Per (scene, size, mode), the best ``fixed`` group, relabelled ``oracle`` (its settings in
     ``variant``); none where the grid did not run."""
     best: dict = {}
     for g in groups:
         if g["controller"] != "fixed":
             continue
-        k = (g["scene"], g["size"])
+        k = (g["scene"], g["size"], g["mode"])
         if k not in best or _better(g, best[k]):
             best[k] = g
     return [{**g, "controller": "oracle", "variant": g["variant"] or "defaults"}
@@ -138,7 +139,7 @@ def oracle_groups(groups) -> list[dict]:
 
 
 def discrimination(groups) -> list[dict]:
-    """Per (scene, size) with >= 2 fixed settings: the best and worst setting's difference
+    """Per (scene, size, mode) with >= 2 fixed settings: the best and worst setting's difference
     in tracked fraction (points) and ATE, against the largest repeat spread of the two.
 
     Returns
@@ -151,9 +152,9 @@ def discrimination(groups) -> list[dict]:
     by: dict = {}
     for g in groups:
         if g["controller"] == "fixed":
-            by.setdefault((g["scene"], g["size"]), []).append(g)
+            by.setdefault((g["scene"], g["size"], g["mode"]), []).append(g)
     out = []
-    for (scene, size), gs in by.items():
+    for (scene, size, mode), gs in by.items():
         if len(gs) < 2:
             continue
         ranked = sorted(gs, key=lambda g: (-g["tracked_fraction"]["mean"],
@@ -164,7 +165,7 @@ def discrimination(groups) -> list[dict]:
         ea, eb = best["ate_m"]["mean"], worst["ate_m"]["mean"]
         ed = abs(eb - ea) if math.isfinite(ea) and math.isfinite(eb) else float("nan")
         es = np.nanmax([best["ate_m"]["spread"], worst["ate_m"]["spread"]])
-        out.append({"scene": scene, "size": size, "best": best["variant"],
+        out.append({"scene": scene, "size": size, "mode": mode, "best": best["variant"],
                     "worst": worst["variant"], "tracked_diff": float(td),
                     "tracked_spread": float(ts), "ate_diff_m": float(ed),
                     "ate_spread_m": float(es),
@@ -182,15 +183,15 @@ def paired_rows(groups, reference=("AE", "")) -> list[dict]:
         "half_width", "n", "spread", "differs"}``: ``spread`` the larger repeat spread of
         the two groups, ``differs`` when the interval excludes 0 and ``|diff| > spread``.
     """
-    ref = {(g["scene"], g["size"]): g for g in groups
+    ref = {(g["scene"], g["size"], g["mode"]): g for g in groups
            if (g["controller"], g["variant"]) == tuple(reference)}
     out = []
     for g in groups:
-        r = ref.get((g["scene"], g["size"]))
+        r = ref.get((g["scene"], g["size"], g["mode"]))
         if r is None or g is r:
             continue
-        item = {"scene": g["scene"], "size": g["size"], "controller": g["controller"],
-                "variant": g["variant"]}
+        item = {"scene": g["scene"], "size": g["size"], "mode": g["mode"],
+                "controller": g["controller"], "variant": g["variant"]}
         for m in SLAM_METRICS:
             a, b = g["per_seed"][m], r["per_seed"][m]
             common = sorted(set(a) & set(b))
@@ -222,19 +223,20 @@ def slam_tables(rows, *, reference=("AE", "")) -> list[str]:
     fixed grid's discrimination, and the paired differences against ``reference``."""
     groups = slam_groups(rows)
     groups += oracle_groups(groups)
-    groups.sort(key=lambda g: (g["scene"], g["size"]))
+    groups.sort(key=lambda g: (g["scene"], g["size"], g["mode"]))
     heads = " | ".join(SLAM_METRICS[m][0] for m in SLAM_METRICS)
     lines = ["Mean over noise seeds (each seed: the mean of its identical ORB-SLAM3 repeats) "
              "± half-width of the Student-t 95 % interval over seeds. *Repeat spread*: the "
              "largest max - min between identical repeats of one seed (ORB-SLAM3 is not "
              "repeatable to the bit). *oracle*: the best fixed setting of the grid per scene "
              "(most tracked, then least ATE), chosen on these seeds (optimistic).", "",
-             "| scene | size | controller | seeds x repeats | " + heads
+             "| scene | size | mode | controller | seeds x repeats | " + heads
              + " | spread tracked % | spread ATE cm | failed runs | s / run |",
-             "|---|---|---|---:|" + "---:|" * (len(SLAM_METRICS) + 4)]
+             "|---|---|---|---|---:|" + "---:|" * (len(SLAM_METRICS) + 4)]
     for g in groups:
         reps = g["repeats"] // max(1, len(g["seeds"]))
-        lines.append(f"| {g['scene']} | {g['size']} | {_name(g)} | {len(g['seeds'])} x {reps} | "
+        lines.append(f"| {g['scene']} | {g['size']} | {g['mode']} | {_name(g)} | "
+                     f"{len(g['seeds'])} x {reps} | "
                      + " | ".join(_cell(g[m], m) for m in SLAM_METRICS)
                      + f" | {_spread(g['tracked_fraction'], 'tracked_fraction')} | "
                      f"{_spread(g['ate_m'], 'ate_m')} | {g['failed_repeats']} | "
@@ -242,11 +244,12 @@ def slam_tables(rows, *, reference=("AE", "")) -> list[str]:
     disc = discrimination(groups)
     if disc:
         lines += ["", "### Does the judge tell settings apart (best vs worst fixed setting)", "",
-                  "| scene | size | best | worst | tracked % diff | repeat spread | "
+                  "| scene | size | mode | best | worst | tracked % diff | repeat spread | "
                   "ATE diff cm | repeat spread cm | discriminates |",
-                  "|---|---|---|---|---:|---:|---:|---:|---|"]
+                  "|---|---|---|---|---|---:|---:|---:|---:|---|"]
         for d in disc:
-            lines.append(f"| {d['scene']} | {d['size']} | {d['best']} | {d['worst']} | "
+            lines.append(f"| {d['scene']} | {d['size']} | {d['mode']} | {d['best']} | "
+                         f"{d['worst']} | "
                          f"{100 * d['tracked_diff']:.1f} | {100 * d['tracked_spread']:.1f} | "
                          f"{100 * d['ate_diff_m']:.2f} | {100 * d['ate_spread_m']:.2f} | "
                          f"{'yes' if d['discriminates'] else 'no'} |")
@@ -257,10 +260,10 @@ def slam_tables(rows, *, reference=("AE", "")) -> list[str]:
                   "seed); mean ± Student-t 95 % half-width. **Bold**: the interval excludes "
                   "0 and the difference is larger than the repeat spread of both rows; a "
                   "difference within the repeat spread is no difference.", "",
-                  "| scene | size | controller | seeds | " + heads + " |",
-                  "|---|---|---|---:|" + "---:|" * len(SLAM_METRICS)]
+                  "| scene | size | mode | controller | seeds | " + heads + " |",
+                  "|---|---|---|---|---:|" + "---:|" * len(SLAM_METRICS)]
         for c in cmp:
-            lines.append(f"| {c['scene']} | {c['size']} | {_name(c)} | "
+            lines.append(f"| {c['scene']} | {c['size']} | {c['mode']} | {_name(c)} | "
                          f"{c['tracked_fraction']['n']} | "
                          + " | ".join(_diff_cell(c[m], m) for m in SLAM_METRICS) + " |")
     return lines

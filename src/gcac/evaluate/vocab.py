@@ -234,7 +234,7 @@ def write_text(vocab: Vocabulary, path) -> Path:
         lines.append(f"{int(vocab.parent[node])} {int(vocab.is_leaf[node])} {d} "
                      f"{float(vocab.weight[node]):.6g}")
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".part")
+    tmp = path.with_name(f"{path.name}.{os.getpid()}.part")     # atomic, per process
     tmp.write_text("\n".join(lines))           # no trailing newline: see the module docstring
     os.replace(tmp, path)
     return path
