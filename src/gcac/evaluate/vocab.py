@@ -18,7 +18,7 @@ last line becomes a bogus node. :func:`write_text` writes it that way.
 :func:`vocabulary_for_bench` picks the file the ORB-SLAM3 judge uses: an explicit path, else
 ``$PYORBSLAM3_VOCAB`` (e.g. ORB-SLAM3's own ``ORBvoc.txt``), else a vocabulary trained from
 the real images once per machine and cached (``~/.cache/gcac/``, keyed by the images'
-hashes, k and L); why: decisions/090-trained-vocabulary.md.
+hashes, k and L; k=10, L=5: why: decisions/090-vocabulary-depth.md).
 """
 from __future__ import annotations
 
