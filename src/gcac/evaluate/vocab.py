@@ -421,9 +421,10 @@ def cache_dir() -> Path:
 
 
 def _cache_key(files, k: int, levels: int) -> str:
+    """Hash of the recipe, k, L and every image's SHA-256 (~1 s for the real images)."""
     h = hashlib.sha256(f"{RECIPE} {k} {levels}".encode())
     for f in files:
-        h.update(f"{f.name} {f.stat().st_size} {f.stat().st_mtime_ns}".encode())
+        h.update(_sha256(f).encode())
     return h.hexdigest()[:12]
 
 
@@ -433,8 +434,8 @@ def vocabulary_for_bench(path=None, *, k: int = 10, levels: int = 5, folders=Non
 
     ``path`` when given; else ``$PYORBSLAM3_VOCAB`` when it names a file (ORB-SLAM3's own
     ``ORBvoc.txt``); else ``cache_dir()/vocab_k{k}_L{levels}_{key}.txt``, trained from the
-    real images on first use (``key``: a hash of the images' names, sizes and times, k and
-    L; the JSON beside it holds their SHA-256).
+    real images on first use (``key``: a hash of the images' SHA-256, k and L; the JSON
+    beside it lists the images).
 
     Raises
     ------
