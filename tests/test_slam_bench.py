@@ -109,3 +109,21 @@ def test_bench_with_orbslam3_scores_streams_and_reports_the_oracle(walk_camera, 
     assert data["fixed_discrimination"][0]["discriminates"]
     assert len(data["runs"][0]["slam_runs"]) == 2 and len(files) == 2
     assert {r["mode"] for r in data["runs"]} == {"mono", "stereo"}
+
+
+def test_cli_fixed_grid_and_tracker_options(monkeypatch, tmp_path):
+    from gcac.cli import bench as cli
+    from gcac.cli import main
+    seen = {}
+
+    def fake_bench(**kw):
+        seen.update(kw)
+        raise ValueError("stop here")
+    monkeypatch.setattr(B, "bench", fake_bench)
+    assert main(["bench", "--tracker", "orbslam3-mono", "--repeats", "3", "--fixed-grid",
+                 "1000:0", "20000:12", "--controllers", "AE", "--out", str(tmp_path)]) == 2
+    assert seen["tracker"] == "orbslam3-mono" and seen["repeats"] == 3
+    assert seen["variants"] == [("AE", {}), ("fixed", {"exposure_us": 1000.0, "gain_db": 0.0}),
+                                ("fixed", {"exposure_us": 20000.0, "gain_db": 12.0})]
+    with pytest.raises(ValueError, match="exposure_us:gain_db"):
+        cli._grid(["fast:0"])

@@ -126,3 +126,15 @@ def test_orbslam3_loads_a_trained_vocabulary(tmp_path):
     runs = run_frames(walk(4, width=320, height=240, stereo=True), mode="stereo", vocab=path)
     assert runs[0]["error"] == ""
     assert runs[0]["init_frame"] == 0            # stereo initialises on the first frame
+
+
+def test_cli_trains_and_refuses_a_bad_k(tmp_path, capsys):
+    import cv2
+    from _slam_walk import texture
+    from gcac.cli import main
+    cv2.imwrite(str(tmp_path / "a.png"), texture(3)[:480, :640])
+    out = tmp_path / "v.txt"
+    assert main(["vocab", "--out", str(out), "--k", "4", "--levels", "2", str(tmp_path)]) == 0
+    assert out.exists() and json.loads(out.with_name("v.txt.json").read_text())["k"] == 4
+    assert main(["vocab", "--out", str(out), "--k", "30", str(tmp_path)]) == 2
+    assert "k must be an integer in 2..20" in capsys.readouterr().err
