@@ -31,7 +31,10 @@ def _load() -> str:
 
 
 def main() -> int:
-    from gcac.evaluate.bench import bench, to_markdown
+    from gcac import control
+    from gcac.cli.bench import _grid
+    from gcac.evaluate.bench import (FIXED_GRID, SLAM_VARIANTS, bench, fixed_grid,
+                                     parse_variant, to_markdown)
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--scenes", nargs="+", required=True)
@@ -42,13 +45,23 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--vocab", default=None)
     ap.add_argument("--slam-timeout", type=float, default=1800.0)
+    ap.add_argument("--fixed-grid", nargs="+", default=None, metavar="US:DB",
+                    help="fixed settings of the oracle row (default: the bench's FIXED_GRID)")
+    ap.add_argument("--controllers", nargs="+", default=None,
+                    help="controller rows (default: the bench's SLAM_VARIANTS)")
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "slam"))
     args = ap.parse_args()
+    rows = ([parse_variant(c) for c in args.controllers] if args.controllers
+            else [v for v in SLAM_VARIANTS if v[0] in control.names()])
+    rows += fixed_grid(_grid(args.fixed_grid) if args.fixed_grid else FIXED_GRID)
     command = ("nice -n 10 python bench/slam.py --scenes " + " ".join(args.scenes)
                + f" --frames {args.frames} --seeds {args.seeds} --repeats {args.repeats}"
-               + f" --size {args.size[0]} {args.size[1]} --workers {args.workers}")
+               + f" --size {args.size[0]} {args.size[1]} --workers {args.workers}"
+               + (" --controllers " + " ".join(args.controllers) if args.controllers else "")
+               + (" --fixed-grid " + " ".join(args.fixed_grid) if args.fixed_grid else ""))
     load0, t0 = _load(), time.perf_counter()
-    result = bench(scenes=args.scenes, frames=args.frames, sizes=[tuple(args.size)],
+    result = bench(scenes=args.scenes, variants=rows, frames=args.frames,
+                   sizes=[tuple(args.size)],
                    seeds=list(range(args.seeds)), tracker="orbslam3", repeats=args.repeats,
                    vocab=args.vocab, slam_timeout_s=args.slam_timeout, workers=args.workers,
                    progress=True)
