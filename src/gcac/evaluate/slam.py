@@ -15,8 +15,10 @@ Run metrics (``../shared/SPEC.md`` section 7), per run:
 - ``tracked_fraction``: frames with state OK / frames from ``init_frame`` on (0 when the run
   never initialises).
 - ``losses``: transitions from OK to any other state (RECENTLY_LOST, LOST, or a map reset).
-- ``ate_m``: RMSE of the camera positions of the frames with a pose against the truth after
-  alignment, Sim(3) for monocular (scale unknown), SE(3) for stereo.
+- ``ate_m``: RMSE of the camera positions of the tracked frames (state OK, with a pose)
+  against the truth after one alignment, Sim(3) for monocular (scale unknown), SE(3) for
+  stereo. A monocular run that loses track starts a new map (new frame and scale): one
+  alignment over both maps makes its ATE large, which is meant (a loss costs).
 - ``rpe_m``, ``rpe_deg``: relative pose error (translation RMSE, rotation RMSE) between
   frames ``delta`` apart, 1 s by default (walks, turns) or 1 m (drives), after the same
   alignment.
@@ -349,6 +351,9 @@ def run_orbslam3(images, t_s, K, *, right=None, baseline_m: float | None = None,
         Kill the worker after this long (default: 60 s + 1 s per frame).
     n_features, fast_init, fast_min : int
         ORB extractor settings (:func:`settings_yaml`).
+    _worker : list of str, optional
+        The command run instead of :mod:`gcac.evaluate.slam_worker` (the job folder is
+        appended), for tests of crashing and hanging workers.
 
     Returns
     -------
