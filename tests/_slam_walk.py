@@ -48,29 +48,31 @@ def _render(tex, K, pose_wc, width, height, gain: float) -> np.ndarray:
     return np.clip(img.astype(np.float32) * gain, 0, 255).astype(np.uint8)
 
 
+def _frame(tex, K, i, fps, width, height, gain, stereo, baseline_m) -> Frame:
+    pose = _pose(i, fps)
+    meta = {"pose_wc": pose, "K": K, "t_s": i / fps}
+    img = _render(tex, K, pose, width, height, gain)
+    if stereo:
+        right = pose.copy()
+        right[:3, 3] += pose[:3, :3] @ np.array([baseline_m, 0, 0])
+        meta.update(right_image=_render(tex, K, right, width, height, gain),
+                    right_pose_wc=right, baseline_m=baseline_m)
+    return Frame(img, 10_000.0, 0.0, int(i * 1e9 / fps), 8, meta=meta)
+
+
+def _intrinsics(width, height) -> np.ndarray:
+    f = 0.9 * width
+    return np.array([[f, 0, (width - 1) / 2], [0, f, (height - 1) / 2], [0, 0, 1.0]])
+
+
 def walk(frames: int = 60, *, width: int = 640, height: int = 480, fps: float = 20.0,
          stereo: bool = False, baseline_m: float = 0.12, blank=(), dark: float = 0.0,
          seed: int = 0) -> list:
     """``frames`` Frames of the walk; frames in ``blank`` are black (a lost stretch), all
     frames scaled by ``2 ** -dark`` (stops)."""
-    tex = texture(seed)
-    f = 0.9 * width
-    K = np.array([[f, 0, (width - 1) / 2], [0, f, (height - 1) / 2], [0, 0, 1.0]])
-    out = []
-    blank = set(blank)
-    for i in range(frames):
-        pose = _pose(i, fps)
-        gain = 0.0 if i in blank else 2.0 ** -dark
-        meta = {"pose_wc": pose, "K": K, "t_s": i / fps}
-        img = _render(tex, K, pose, width, height, gain)
-        if stereo:
-            right = pose.copy()
-            right[:3, 3] += pose[:3, :3] @ np.array([baseline_m, 0, 0])
-            meta.update(right_image=_render(tex, K, right, width, height, gain),
-                        right_pose_wc=right, baseline_m=baseline_m)
-        out.append(Frame(img, 10_000.0, 0.0, int(i * 1e9 / fps), 8, meta=meta))
-    return out
-
+    tex, K, blank = texture(seed), _intrinsics(width, height), set(blank)
+    return [_frame(tex, K, i, fps, width, height, 0.0 if i in blank else 2.0 ** -dark,
+                   stereo, baseline_m) for i in range(frames)]
 
 class WalkCamera:
     """A camera on the walk for the bench's plumbing: the image scales with
@@ -84,9 +86,8 @@ class WalkCamera:
         from gcac.types import Bounds, Command
         self.bounds = Bounds(100.0, 50_000.0, 0.0, 24.0)
         self._command = Command(reference_us, 0.0)
-        self._frames = walk(400, width=width, height=height,
-                            stereo=stereo_baseline_m is not None,
-                            baseline_m=stereo_baseline_m or 0.12)
+        self._tex, self._K = texture(0), _intrinsics(width, height)
+        self._size, self._baseline_m = (width, height), stereo_baseline_m
         self._i = 0
         self._rng = np.random.default_rng(seed)
         self._ref = reference_us
@@ -103,7 +104,8 @@ class WalkCamera:
         return np.clip(x, 0, 255).astype(np.uint8)
 
     def grab(self):
-        f = self._frames[self._i]
+        f = _frame(self._tex, self._K, self._i, 20.0, *self._size, 1.0,
+                   self._baseline_m is not None, self._baseline_m or 0.12)
         self._i += 1
         meta = dict(f.meta)
         if "right_image" in meta:
