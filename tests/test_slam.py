@@ -200,3 +200,18 @@ def test_orbslam3_smoke_stereo_has_metric_scale(small_vocab):
     run = S.run_frames(walk(40, stereo=True), mode="stereo", vocab=small_vocab)[0]
     assert run["error"] == "" and run["init_frame"] == 0 and run["tracked_fraction"] == 1.0
     assert run["ate_m"] < 0.03
+
+
+@needs_orbslam3
+def test_orbslam3_smoke_mono_on_a_moving_world(small_vocab):
+    from conftest import data_path
+    from gcac.cameras.simulated import SimulatedCamera
+    from gcac.types import Command
+    hall = data_path("hdri", "st_fagans_interior_1k.hdr")
+    data_path("textures")
+    camera = SimulatedCamera(f"{hall}:walk", width=640, height=480, seed=0)
+    camera.set(Command(8_000.0, 0.0))
+    frames = [camera.grab() for _ in range(60)]
+    run = S.run_frames(frames, mode="mono", vocab=small_vocab)[0]
+    assert run["error"] == "" and 0 <= run["init_frame"] < 45
+    assert run["tracked_fraction"] > 0.9 and run["ate_m"] < 0.1
