@@ -330,7 +330,8 @@ def _check_images(images, name: str) -> np.ndarray:
 
 def run_orbslam3(images, t_s, K, *, right=None, baseline_m: float | None = None,
                  vocab, timeout_s: float | None = None, n_features: int = 1000,
-                 fast_init: int = 20, fast_min: int = 7, _worker=None) -> SlamRun:
+                 fast_init: int = 20, fast_min: int = 7, pace_s: float = 0.0,
+                 _worker=None) -> SlamRun:
     """Track a sequence with ORB-SLAM3 in a child process.
 
     Parameters
@@ -351,6 +352,10 @@ def run_orbslam3(images, t_s, K, *, right=None, baseline_m: float | None = None,
         Kill the worker after this long (default: 60 s + 1 s per frame).
     n_features, fast_init, fast_min : int
         ORB extractor settings (:func:`settings_yaml`).
+    pace_s : float
+        Pause after each frame, s, giving ORB-SLAM3's mapping thread time (frames are fed
+        as fast as they track; on a loaded machine the map lags and tracking is lost more
+        often than in real time).
     _worker : list of str, optional
         The command run instead of :mod:`gcac.evaluate.slam_worker` (the job folder is
         appended), for tests of crashing and hanging workers.
@@ -390,7 +395,8 @@ def run_orbslam3(images, t_s, K, *, right=None, baseline_m: float | None = None,
             np.save(tmp / "right.npy", right)
         np.save(tmp / "t_s.npy", t)
         (tmp / "settings.yaml").write_text(yaml)
-        (tmp / "job.json").write_text(json.dumps({"mode": mode, "vocab": str(vocab)}))
+        (tmp / "job.json").write_text(json.dumps({"mode": mode, "vocab": str(vocab),
+                                                  "pace_s": pace_s}))
         argv = list(_worker or _worker_argv()) + [str(tmp)]
         t0 = time.perf_counter()
         try:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +24,7 @@ def main(folder: str) -> int:
     left = np.load(folder / "left.npy", mmap_mode="r")
     right = np.load(folder / "right.npy", mmap_mode="r") if job["mode"] == "stereo" else None
     t_s = np.load(folder / "t_s.npy")
+    pace_s = float(job.get("pace_s", 0.0))
     sensor = pyorbslam3.Sensor.STEREO if right is not None else pyorbslam3.Sensor.MONOCULAR
     slam = pyorbslam3.Slam(job["vocab"], str(folder / "settings.yaml"), sensor)
     n = len(left)
@@ -36,6 +38,8 @@ def main(folder: str) -> int:
                 res = slam.track_monocular(img, float(t_s[i]))
             else:
                 res = slam.track_stereo(img, np.ascontiguousarray(right[i]), float(t_s[i]))
+            if pace_s > 0:
+                time.sleep(pace_s)         # the mapping thread's time between frames
             states[i] = int(res.state.value)
             points[i] = int(res.num_tracked_points)
             if res.pose_valid:
