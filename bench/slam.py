@@ -73,9 +73,9 @@ def main() -> int:
     n_rows = len({(r.controller, r.variant) for r in result.runs})
     disc = data.get("fixed_discrimination", [])
     lines = ["# ORB-SLAM3 as the judge: controllers on moving worlds", "",
-             "Question: on scenes whose light changes, does ORB-SLAM3 tell a good fixed "
-             "exposure from a bad one by more than its own run-to-run spread, and how do the "
-             "controllers compare under it?", "",
+             "Question: on these scenes, does ORB-SLAM3 tell a good fixed exposure from a "
+             "bad one by more than its own run-to-run spread, and how do the controllers "
+             "compare under it?", "",
              f"Command: `{command}`", "",
              f"Machine: {machine()}; load average {load0} at the start, {_load()} at the end "
              f"(2 cores shared with other work). Whole run {wall / 60:.1f} min; per task "
