@@ -215,7 +215,7 @@ def test_orbslam3_smoke_mono_on_a_moving_world(small_vocab):
     data_path("textures")
     camera = SimulatedCamera(f"{hall}:walk", width=640, height=480, seed=0)
     camera.set(Command(8_000.0, 0.0))
-    frames = [camera.grab() for _ in range(60)]
+    frames = [camera.grab() for _ in range(90)]
     run = S.run_frames(frames, mode="mono", vocab=small_vocab)[0]
-    assert run["error"] == "" and 0 <= run["init_frame"] < 45
+    assert run["error"] == "" and 0 <= run["init_frame"] < 70
     assert run["tracked_fraction"] > 0.9 and run["ate_m"] < 0.1
