@@ -341,3 +341,32 @@ def test_a_flat_toe_counts_its_zero_codes_black_and_does_not_divide_by_zero():
     amount, note = cap.limit(seed, 4000.0, 1000.0)
     assert amount == 4000.0 and "black" in note            # no darker, and no error
     assert cap.limit(seed, 4000.0, 4000.0) == (None, "")     # no lift either
+
+
+def test_dark_floor_keeps_a_dark_frame_from_darkening_only():
+    """Below ``dark_floor`` (the frame's mean) a darker decision is moved back to the
+    frame's amount; a brighter one passes, and a frame above the floor darkens freely."""
+    rng = np.random.default_rng(5)
+    dim = seed_of(rng.integers(5, 40, size=(60, 80)).astype(np.uint8))
+    bright = seed_of(rng.integers(60, 200, size=(60, 80)).astype(np.uint8))
+    assert dim.mean < 0.15 < bright.mean
+    cap = ClipCap(dark_floor=0.15)
+    amount, note = cap.limit(dim, 4000.0, 1000.0)
+    assert amount == 4000.0 and "dark floor" in note
+    assert cap.limit(dim, 4000.0, 8000.0) == (None, "")
+    assert cap.limit(bright, 4000.0, 1000.0) == (None, "")
+    assert ClipCap().limit(dim, 4000.0, 1000.0) == (None, "")
+
+
+@pytest.mark.parametrize("bad", [0.0, 1.0, -0.1, "0.1", True])
+def test_dark_floor_is_checked(bad):
+    with pytest.raises(ValueError, match="dark_floor"):
+        ClipCap(dark_floor=bad)
+    with pytest.raises(ValueError, match="dark_floor"):
+        control.get("T", dark_floor=bad)
+
+
+def test_t_has_the_dark_floor_by_default_gt_does_not():
+    assert control.get("T").dark_floor == 0.15
+    assert control.get("GT").dark_floor is None
+    assert control.get("T", dark_floor=None).dark_floor is None

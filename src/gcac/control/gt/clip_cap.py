@@ -33,6 +33,14 @@ white guard's halving is its mirror) and never past the saturation cap's ratio; 
 no lift without a saturation cap, nor when the pixels that must leave black have linear
 value 0 (a code on the curve's flat toe, an unlit corner: no amount lifts them, so none is
 tried).
+
+**Dark floor** (``dark_floor``; docs/decisions/050-dark-floor.md): a frame whose mean
+intensity is below ``dark_floor`` is never darkened. In such a frame most of the image
+lies in the metric's lowest entropy bin, where EWG's saturation mask counts it as flat;
+the frame's metric is then near 0 and its sign is noise, and every darker render scales
+it towards the 0 of a black image. A negative draw made the optimizer dive to the
+shortest exposure and the next, black, frame brought it back (T in the dark corridor
+at 0 dB: 20 ms <-> 1.5-4 ms).
 """
 from __future__ import annotations
 
@@ -178,12 +186,15 @@ class ClipCap:
     """
 
     def __init__(self, *, saturation_cap: float | None = None,
-                 black_cap: float | None = None, black_lift: bool = False):
+                 black_cap: float | None = None, black_lift: bool = False,
+                 dark_floor: float | None = None):
         self.saturation_cap = check_number("saturation_cap", saturation_cap, lo=0, hi=1,
                                            lo_open=True, none_ok=True)
         self.black_cap = check_number("black_cap", black_cap, lo=0, hi=1, lo_open=True,
                                       none_ok=True)
         self.black_lift = check_bool("black_lift", black_lift)
+        self.dark_floor = check_number("dark_floor", dark_floor, lo=0, hi=1, lo_open=True,
+                                       hi_open=True, none_ok=True)
 
     def reset(self) -> None:
         """Stateless: nothing to forget."""
@@ -207,6 +218,9 @@ class ClipCap:
         lifted = self._lift(seed, here, amount)
         if lifted is not None:
             return lifted
+        if self.dark_floor is not None and amount < here and seed.mean < self.dark_floor:
+            return here, (f"dark floor: amount x{amount / here:.2f} -> x1 (mean "
+                          f"{seed.mean:.2f} < {self.dark_floor:g})")
         if self.saturation_cap is not None and amount > here:
             ratio, cap, what = max_brightening(seed, self.saturation_cap), \
                 self.saturation_cap, "saturated"

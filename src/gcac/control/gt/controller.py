@@ -28,8 +28,10 @@ One decision, :meth:`GTController._decide`, reads top-down as its named pieces:
    of the pixels is moved back to that amount (no guard / optimizer limit cycle, no dive
    into a black frame that NEWG scores 0);
 8. **rate limit** (:class:`~gcac.control.gt.rate_limit.RateLimit`): the decision becomes a
-   goal reached in steps the trackers survive, except a clipped frame (the guard jumps)
-   and the compensation of a measured light change (passes at once).
+   goal reached in steps the trackers survive, except a clipped frame (the guard jumps),
+   the compensation of a measured light change (passes at once) and a **far move**
+   (:class:`~gcac.control.gt.far_move.FarMove`: the first decision, one more than
+   ``far_stops`` from the frame, or one from a badly exposed frame, applied at once).
 
 Between 3-4 and 5 the **trigger** (:class:`~gcac.control.gt.trigger.ChangeTrigger`) asks
 whether anything changed since the last decision; if not, the frame only steps on
@@ -64,6 +66,7 @@ from .hold import HoldRule
 from .clip_cap import ClipCap
 from .monitor import PredictionMonitor, quantile_residual
 from .objective import RenderedMetric
+from .far_move import FarMove
 from .rate_limit import RateLimit
 from .space import ExposureGainBox
 from .trigger import ChangeTrigger
@@ -168,12 +171,25 @@ class GTController(ControllerBase):
         noise seeds 0-1 it changed only the night scene (inliers +7 %, no failure more);
         on seeds 2-6 the same (inliers 446 -> 475, AE 587; failures +0.4 +- 0.7 per run,
         motion-error ones at ~480 inliers) (bench/results/stable_gt.md).
+    dark_floor : float or None
+        Mean intensity (fraction of full scale, (0, 1)) below which a decision may not
+        darken the frame (:class:`~gcac.control.gt.clip_cap.ClipCap`): in so dark a frame
+        the metric's sign is noise and a darker render scales it towards a black image's
+        0. Default None for GT; T's default is in docs/decisions/050-dark-floor.md.
     reoptimize : {"event", "always"}
         ``"event"``: a decision frame optimises only when the scene changed
         (:class:`~gcac.control.gt.trigger.ChangeTrigger`); ``"always"``: every one (the paper).
     light_tol_stops, metric_tol, max_interval
         The trigger's events: a light change in stops, a metric fall as a fraction of the
         last decision's spread, decision frames between optimisations at most.
+    far_stops, bad_fraction : float or None
+        A decision more than ``far_stops`` stops of exposure amount from the current
+        frame, or from a frame with more than ``bad_fraction`` of its pixels black or
+        saturated, is applied at once and the next decision frame optimises again; so is
+        the first decision (and the calibration probe before it)
+        (:class:`~gcac.control.gt.far_move.FarMove`). Default 1 stop / 0.5: GT within a
+        stop of where it settles after at most 10 frames from 3 stops off
+        (docs/decisions/051-far-move.md); None turns a criterion off.
     max_stops_per_step : float or None
         Largest exposure-amount step between a frame and the next command, stops
         (:class:`~gcac.control.gt.rate_limit.RateLimit`; None: decisions apply at once).
@@ -251,9 +267,11 @@ class GTController(ControllerBase):
                  white_guard: float = 0.4, hysteresis: float = 0.0,
                  saturation_cap: float | None = 0.3,
                  black_cap: float | None = 0.1, black_lift: bool = True,
+                 dark_floor: float | None = None,
                  reoptimize: str = "event",
                  light_tol_stops: float = 0.25, metric_tol: float = 0.5,
                  max_interval: int = 30, max_stops_per_step: float | None = 0.05,
+                 far_stops: float | None = 1.0, bad_fraction: float | None = 0.5,
                  jump_stops: float = 0.5, motion_blur: bool = True,
                  white_guard_jumps: bool = True,
                  anchors=CORNERS[:3], calibration: str = "adaptive",
@@ -284,10 +302,11 @@ class GTController(ControllerBase):
         self.monitor = PredictionMonitor(refit_tol=refit_tol, refit_after=refit_after)
         self.hold = HoldRule(hysteresis=hysteresis)
         self.cap = ClipCap(saturation_cap=saturation_cap, black_cap=black_cap,
-                           black_lift=black_lift)
+                           black_lift=black_lift, dark_floor=dark_floor)
         self.trigger = ChangeTrigger(reoptimize=reoptimize, light_tol_stops=light_tol_stops,
                                      metric_tol=metric_tol, max_interval=max_interval)
         self.rate = RateLimit(max_stops_per_step=max_stops_per_step, jump_stops=jump_stops)
+        self.far_move = FarMove(far_stops=far_stops, bad_fraction=bad_fraction)
         self.blur = MotionBlur(enabled=motion_blur)
         self.white_guard_jumps = check_bool("white_guard_jumps", white_guard_jumps)
         self.cap_probe = check_bool("cap_probe", cap_probe)
@@ -308,13 +327,14 @@ class GTController(ControllerBase):
     calibration, online_model, probe_stops = (
         _option("calibrator", n) for n in ("calibration", "online_model", "probe_stops"))
     hysteresis = _option("hold", "hysteresis")
-    saturation_cap, black_cap, black_lift = (_option("cap", n) for n in (
-        "saturation_cap", "black_cap", "black_lift"))
+    saturation_cap, black_cap, black_lift, dark_floor = (_option("cap", n) for n in (
+        "saturation_cap", "black_cap", "black_lift", "dark_floor"))
     reoptimize, light_tol_stops, metric_tol, max_interval = (
         _option("trigger", n) for n in ("reoptimize", "light_tol_stops", "metric_tol",
                                         "max_interval"))
     max_stops_per_step, jump_stops = (_option("rate", n)
                                       for n in ("max_stops_per_step", "jump_stops"))
+    far_stops, bad_fraction = (_option("far_move", n) for n in ("far_stops", "bad_fraction"))
     motion_blur = _option("blur", "enabled")
 
     # -- state ---------------------------------------------------------------------------
@@ -325,7 +345,7 @@ class GTController(ControllerBase):
         self._jump = False              # the next decision may jump (after clipped frames)
         self.last_result = None
         for piece in (self.calibrator, self.guard, self.monitor, self.hold, self.cap,
-                      self.trigger, self.rate, self.blur, self.objective):
+                      self.trigger, self.rate, self.far_move, self.blur, self.objective):
             piece.reset()
 
     # -- one decision --------------------------------------------------------------------
@@ -407,8 +427,8 @@ class GTController(ControllerBase):
                                      far_enough=self._probe_capped(image, bits))
         record.note = step.note
         if step.curve is None:
-            # the probe is reached in steps the tracker survives
-            return self.rate.limit(frame, step.command)
+            # the probe is reached in steps the tracker survives (at once at start-up)
+            return self.rate.limit(frame, step.command, jump=self.far_move.starting)
         self.curve = step.curve
         self.rate.clear()
         return self._optimize(frame, image, bits, record)
@@ -474,9 +494,15 @@ class GTController(ControllerBase):
         light = self.trigger.light_stops
         self.trigger.remember(seed, t0, g0, self.bounds.clip(command), spread)
         # the compensation of a light change the tracker already saw passes at once, and so
-        # does the first decision after clipped frames (nothing left to keep tracking)
+        # do the first decision after clipped frames (nothing left to keep tracking) and a
+        # far move, after which the next decision frame optimises from where it landed
         jump, self._jump = self._jump, False
-        return self.rate.limit(frame, command, jump=jump,
+        far = self.far_move.far(frame, seed, self.bounds.clip(command))
+        self.far_move.decided()
+        if far is not None:
+            record.note = f"{record.note}; {far}" if record.note else far
+            self.trigger.reset()
+        return self.rate.limit(frame, command, jump=jump or far is not None,
                                allowance_stops=-light if light is not None else 0.0)
 
     def _seeds(self, here, current_value: float) -> list:
