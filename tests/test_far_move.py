@@ -92,3 +92,23 @@ def test_gt_from_a_dark_start_is_within_a_stop_of_where_it_settles_in_ten_frames
     slow = _amounts_from_dark(12)
     assert settled - slow[10] > 1.0
     assert math.isfinite(slow[10])
+
+
+def test_a_badly_exposed_start_up_frame_is_scaled_before_calibrating():
+    rule = FarMove()
+    white = np.full((48, 64), 255, np.uint8)
+    white[:, :20] = 120                                 # 69 % saturated
+    black = np.zeros((48, 64), np.uint8)
+    black[:, :20] = 90                                  # 69 % black
+    assert rule.startup_factor(white, None, None, 4.0)[0] == 0.25
+    assert rule.startup_factor(black, None, None, 4.0)[0] == 4.0
+    assert rule.startup_factor(mid_image(), None, None, 4.0) is None
+    assert FarMove(bad_fraction=None).startup_factor(white, None, None, 4.0) is None
+    rule.decided()
+    assert rule.startup_factor(white, None, None, 4.0) is None
+    # GT's first command from a saturated frame: a quarter of its amount, no probe yet
+    gt = control.get("GT")
+    command = gt.step(Frame(image=white, exposure_us=8000.0, gain_db=0.0))
+    assert command.exposure_us * 10 ** (command.gain_db / 20) == pytest.approx(2000.0)
+    assert "start-up frame badly exposed" in gt.last_record.note
+    assert not gt.calibrator.collecting

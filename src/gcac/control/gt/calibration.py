@@ -99,6 +99,11 @@ class OnlineCalibration:
         return t0, second
 
     @property
+    def collecting(self) -> bool:
+        """True once a calibration has begun (its exposures chosen) and until it is reset."""
+        return bool(self._targets)
+
+    @property
     def probing_brighter(self) -> bool:
         """The first frame is in and the probe still to come is brighter than it."""
         return len(self._frames) == 1 and self._targets[1] > self._frames[0][1]

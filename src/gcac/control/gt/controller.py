@@ -353,6 +353,11 @@ class GTController(ControllerBase):
         from ...synthesis import prepare_seed
         bits = frame.bits if image.dtype.itemsize == 2 else None
         if self.curve is None:
+            start = (None if self.calibrator.collecting else self.far_move.startup_factor(
+                image, bits, self.synth_max_side, self.guard.clipped_factor))
+            if start is not None:
+                factor, record.note = start
+                return self.space.scale_amount(frame, factor)
             return self._calibrate(frame, image, bits, record)
         t_start = time.perf_counter()
         seed = prepare_seed(image, self.curve, bits=bits, max_side=self.synth_max_side)
@@ -427,8 +432,10 @@ class GTController(ControllerBase):
                                      far_enough=self._probe_capped(image, bits))
         record.note = step.note
         if step.curve is None:
-            # the probe is reached in steps the tracker survives (at once at start-up)
-            return self.rate.limit(frame, step.command, jump=self.far_move.starting)
+            # the probe is reached in steps the tracker survives (at once from a start-up
+            # frame far from mid-grey: nothing there worth keeping)
+            return self.rate.limit(frame, step.command,
+                                   jump=self.far_move.far_start(image, bits))
         self.curve = step.curve
         self.rate.clear()
         return self._optimize(frame, image, bits, record)
@@ -501,7 +508,7 @@ class GTController(ControllerBase):
         self.far_move.decided()
         if far is not None:
             record.note = f"{record.note}; {far}" if record.note else far
-            self.trigger.reset()
+            self.trigger.optimise_next("the last decision was a far move")
         return self.rate.limit(frame, command, jump=jump or far is not None,
                                allowance_stops=-light if light is not None else 0.0)
 

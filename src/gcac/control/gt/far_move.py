@@ -16,16 +16,52 @@ second large step, not by the rate) when
 - the current frame is **badly exposed**: more than ``bad_fraction`` of its seed pixels
   are black (at or below the clip guard's ``BLACK_LEVEL``) or saturated together.
 
+Before the first decision there is no response curve yet. A badly exposed start-up frame
+is first scaled towards mid-grey by the clip guard's factor (:meth:`FarMove.startup_factor`):
+a response fitted from two mostly saturated frames predicts the next ones poorly (office
+from 3 stops too bright: the prediction monitor recalibrated 45 frames later and GT moved
+again). The calibration probe is applied at once from a start-up frame whose mean
+intensity is outside :data:`START_MEANS` (:meth:`FarMove.far_start`), and reached at the
+rate limit from one near mid-grey, whose tracks are worth keeping.
+
 Everything else is a fine adjustment and keeps the slow rate. The defaults (1 stop, 0.5)
 are chosen in docs/decisions/051-far-move.md.
 """
 from __future__ import annotations
 
+import numpy as np
+
 from .._options import check_number
-from .guards import clipped_fractions
+from .guards import _fractions as clipped_fractions
+from .guards import black_codes
 from .rate_limit import amount_step_stops
 
-__all__ = ["FarMove"]
+__all__ = ["FarMove", "frame_fractions", "START_MEANS"]
+
+#: Mean intensities (fraction of full scale) outside which a start-up frame is far from
+#: mid-grey: on a linear response 0.2 is 1.3 stops under 0.5; 0.8 leaves a fifth of the
+#: range above the mean.
+START_MEANS = (0.2, 0.8)
+
+
+def frame_fractions(image, bits, max_side: int | None) -> tuple[float, float]:
+    """``(black, saturated)`` fractions of the seed a frame would give (the clip guard's
+    counts), for a frame without a response curve yet.
+
+    Parameters
+    ----------
+    image : ndarray of shape (H, W) or (H, W, 3)
+        A checked frame image (uint8, uint16 of ``bits`` bits, or float in [0, 1]).
+    bits : int or None
+        Significant bits of a uint16 image.
+    max_side : int or None
+        The seed's longer side (:func:`gcac.synthesis.prepare_seed`'s ``max_side``).
+    """
+    from ...synthesis import seed_codes
+    codes, nbits, sat_code = seed_codes(image, bits=bits, max_side=max_side)
+    n = codes.size
+    return (float(np.count_nonzero(codes < black_codes(nbits))) / n,
+            float(np.count_nonzero(codes >= sat_code)) / n)
 
 
 class FarMove:
@@ -65,6 +101,37 @@ class FarMove:
     def decided(self) -> None:
         """A decision was handed out: start-up is over."""
         self.started = True
+
+    def startup_factor(self, image, bits, max_side: int | None,
+                       factor: float) -> tuple[float, str] | None:
+        """At start-up, ``(exposure-amount factor, note)`` for a badly exposed frame:
+        ``factor`` when it is more black than saturated, ``1 / factor`` otherwise; None
+        after start-up, without ``bad_fraction``, or for a frame exposed well enough.
+
+        Parameters
+        ----------
+        image, bits, max_side
+            As :func:`frame_fractions`.
+        factor : float
+            The step (> 1; GT passes its clip guard's ``clipped_factor``).
+        """
+        if not self.starting or self.bad_fraction is None:
+            return None
+        dark, white = frame_fractions(image, bits, max_side)
+        if dark + white <= self.bad_fraction:
+            return None
+        step = factor if dark > white else 1.0 / factor
+        return step, (f"far move: start-up frame badly exposed ({100 * dark:.0f} % black, "
+                      f"{100 * white:.0f} % saturated); exposure amount x{step:g}")
+
+    def far_start(self, image, bits) -> bool:
+        """True at start-up for a frame whose mean intensity is outside
+        :data:`START_MEANS` (``image``, ``bits`` as :func:`frame_fractions`)."""
+        if not self.starting:
+            return False
+        from ..._image import downsample, to_float, to_gray
+        mean = float(to_float(downsample(to_gray(image), 64), bits).mean())
+        return not START_MEANS[0] <= mean <= START_MEANS[1]
 
     def far(self, frame, seed, command) -> str | None:
         """Why the decision ``command`` from ``frame`` (prepared as ``seed``) is far, or

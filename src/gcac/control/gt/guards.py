@@ -15,7 +15,7 @@ import numpy as np
 
 from .._options import check_number
 
-__all__ = ["ClipGuard", "clipped_fractions", "white_fraction"]
+__all__ = ["ClipGuard", "white_fraction"]
 
 #: A seed pixel at or below this level counts as black.
 BLACK_LEVEL = 2.0 / 255.0
@@ -52,7 +52,7 @@ class ClipGuard:
     def is_clipped(self, seed) -> bool:
         """True when more than ``clipped_fraction`` of ``seed`` is black or white (nothing
         left to track), not merely more than ``white_guard`` saturated."""
-        return max(clipped_fractions(seed)) > self.clipped_fraction
+        return max(_fractions(seed)) > self.clipped_fraction
 
     def step(self, seed) -> tuple[float, str] | None:
         """``(factor, note)`` for the exposure amount when ``seed`` is too clipped, else None.
@@ -63,7 +63,7 @@ class ClipGuard:
             The prepared frame (:func:`gcac.synthesis.prepare_seed`): ``image`` (h, w) in
             [0, 1] and its ``saturated`` mask.
         """
-        dark, white = clipped_fractions(seed)
+        dark, white = _fractions(seed)
         if not (dark > self.clipped_fraction
                 or white > min(self.white_guard, self.clipped_fraction)):
             return None
@@ -78,7 +78,7 @@ class ClipGuard:
         return factor, note
 
 
-def clipped_fractions(seed) -> tuple[float, float]:
+def _fractions(seed) -> tuple[float, float]:
     """Fractions of ``seed``'s pixels that are black (``image <= BLACK_LEVEL``) and
     saturated (code >= ``sat_code``), counted from the seed's code histogram."""
     n = int(seed.cumulative[-1])

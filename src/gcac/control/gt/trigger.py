@@ -12,7 +12,10 @@ NightHawk (2025) the controller re-optimises on *events* only:
   changed: a window came in, the texture went);
 - **unreadable**: the light change cannot be read (a frame mostly clipped);
 - **interval**: ``max_interval`` decision frames passed (a safety net for slow changes both
-  miss; a frame without an event is a decision frame, so while GT holds that is frames).
+  miss; a frame without an event is a decision frame, so while GT holds that is frames);
+- **far move**: the last decision was a far move
+  (:class:`~gcac.control.gt.far_move.FarMove`, :meth:`ChangeTrigger.optimise_next`): it
+  was made from a frame far from where it landed, so the next one is made from there.
 
 ``reoptimize="always"`` is the paper's loop: every decision frame optimises.
 """
@@ -68,7 +71,12 @@ class ChangeTrigger:
         self._spread = 0.0
         self._baseline = None     # metric of the first frame at the decided settings
         self._frames = 0
+        self._next = None         # the reason the next decision frame optimises, if forced
         self.light_stops = None   # the last light change measured (stops) or None
+
+    def optimise_next(self, reason: str) -> None:
+        """The next decision frame optimises whatever it measures (``reason`` says why)."""
+        self._next = reason
 
     def remember(self, seed, exposure_us: float, gain_db: float, decided, spread: float) -> None:
         """A decision was made from ``seed`` (captured at ``exposure_us``, ``gain_db``):
@@ -97,6 +105,9 @@ class ChangeTrigger:
         light = light_change_stops(ref, ref_amount, seed,
                                    exposure_amount_us(frame.exposure_us, frame.gain_db))
         self.light_stops = light
+        if self._next is not None:
+            reason, self._next = self._next, None
+            return f"event: {reason}"
         if light is None:
             return "event: light change unreadable (frame mostly clipped)"
         if abs(light) > self.light_tol_stops:
