@@ -38,22 +38,22 @@ def test_start_up_then_distance_then_bad_exposure():
     image = mid_image()
     seed = prepare_seed(image, ResponseCurve.linear(), max_side=None)
     here = frame_at(4000.0, image)
-    assert rule.starting and "first decision" in rule.far(here, seed, Command(4100.0, 0.0))
+    assert rule.starting and "first decision" in rule.far(here, seed, Command(4100.0, 0.0), 0)
     rule.decided()
     assert not rule.starting
-    assert rule.far(here, seed, Command(6000.0, 0.0)) is None              # 0.58 stop
-    assert "+1.32 stops" in rule.far(here, seed, Command(10000.0, 0.0))
-    assert "-1.32 stops" in rule.far(here, seed, Command(1600.0, 0.0))
+    assert rule.far(here, seed, Command(6000.0, 0.0), 100) is None         # 0.58 stop
+    assert "+1.32 stops" in rule.far(here, seed, Command(10000.0, 0.0), 200)
+    assert "-1.32 stops" in rule.far(here, seed, Command(1600.0, 0.0), 300)
     # gain counts in the amount: 4000 us at +6.02 dB is one stop
-    assert rule.far(here, seed, Command(4000.0, 6.0)) is None
-    assert rule.far(here, seed, Command(4000.0, 9.0)) is not None
+    assert rule.far(here, seed, Command(4000.0, 6.0), 400) is None
+    assert rule.far(here, seed, Command(4000.0, 9.0), 500) is not None
     dark = image.copy()
     dark[:, :40] = 0                                             # 62 % of the pixels black
     dark_seed = prepare_seed(dark, ResponseCurve.linear(), max_side=None)
     assert "badly exposed" in rule.far(frame_at(4000.0, dark), dark_seed,
-                                       Command(4100.0, 0.0))
+                                       Command(4100.0, 0.0), 600)
     assert FarMove(bad_fraction=None, far_stops=None).far(
-        frame_at(4000.0, dark), dark_seed, Command(4100.0, 0.0)) == "far move: first decision"
+        frame_at(4000.0, dark), dark_seed, Command(4100.0, 0.0), 0) == "far move: first decision"
     rule.reset()
     assert rule.starting
 
@@ -87,7 +87,7 @@ def test_gt_from_a_dark_start_is_within_a_stop_of_where_it_settles_in_ten_frames
     settled = float(np.median(stops[30:]))
     assert settled - stops[0] > 2.5
     assert np.all(np.abs(stops[10:] - settled) <= 1.0)
-    monkeypatch.setattr(FarMove, "far", lambda self, frame, seed, command: None)
+    monkeypatch.setattr(FarMove, "far", lambda self, frame, seed, command, index: None)
     monkeypatch.setattr(FarMove, "starting", property(lambda self: False))
     slow = _amounts_from_dark(12)
     assert settled - slow[10] > 1.0
@@ -112,3 +112,19 @@ def test_a_badly_exposed_start_up_frame_is_scaled_before_calibrating():
     assert command.exposure_us * 10 ** (command.gain_db / 20) == pytest.approx(2000.0)
     assert "start-up frame badly exposed" in gt.last_record.note
     assert not gt.calibrator.collecting
+
+
+def test_a_move_back_within_ten_frames_of_a_far_move_is_not_far():
+    rule = FarMove()
+    rule.decided()
+    seed = prepare_seed(mid_image(), ResponseCurve.linear(), max_side=None)
+    here = frame_at(4000.0, mid_image())
+    assert rule.far(here, seed, Command(16000.0, 0.0), 10) is not None     # +2 stops
+    assert not rule.undoing
+    assert rule.far(here, seed, Command(1000.0, 0.0), 14) is None          # back: at the rate
+    assert rule.undoing
+    assert rule.far(here, seed, Command(16000.0, 0.0), 16) is not None     # on the same way
+    assert rule.far(here, seed, Command(1000.0, 0.0), 27) is not None      # 11 frames later
+    assert not rule.undoing
+    rule.reset()
+    assert not rule.undoing and rule.starting

@@ -504,11 +504,14 @@ class GTController(ControllerBase):
         # do the first decision after clipped frames (nothing left to keep tracking) and a
         # far move, after which the next decision frame optimises from where it landed
         jump, self._jump = self._jump, False
-        far = self.far_move.far(frame, seed, self.bounds.clip(command))
+        far = self.far_move.far(frame, seed, self.bounds.clip(command), self._index)
         self.far_move.decided()
         if far is not None:
             record.note = f"{record.note}; {far}" if record.note else far
             self.trigger.optimise_next("the last decision was a far move")
+        if self.far_move.undoing:
+            light = None          # a move back from a far move is reached at the rate
+            record.note = f"{record.note}; undoes a far move: at the rate".lstrip("; ")
         return self.rate.limit(frame, command, jump=jump or far is not None,
                                allowance_stops=-light if light is not None else 0.0)
 

@@ -24,10 +24,17 @@ again). The calibration probe is applied at once from a start-up frame whose mea
 intensity is outside :data:`START_MEANS` (:meth:`FarMove.far_start`), and reached at the
 rate limit from one near mid-grey, whose tracks are worth keeping.
 
-Everything else is a fine adjustment and keeps the slow rate. The defaults (1 stop, 0.5)
+A decision that would undo a far move of the last :data:`UNDO_FRAMES` frames (the
+opposite direction) is not far, and no measured light change passes it at once either
+(:attr:`FarMove.undoing`): the optimizer disagreeing with itself between two frames far
+apart is a landscape it cannot read from either, not a frame far from good, and answering
+it at once is a limit cycle (the memorial stack: 32 s -> 1.2 s -> 24 s in four frames).
+It goes at the rate limit. Everything else is a fine adjustment and keeps the slow rate. The defaults (1 stop, 0.5)
 are chosen in docs/decisions/051-far-move.md.
 """
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -36,12 +43,15 @@ from .guards import _fractions as clipped_fractions
 from .guards import black_codes
 from .rate_limit import amount_step_stops
 
-__all__ = ["FarMove", "frame_fractions", "START_MEANS"]
+__all__ = ["FarMove", "frame_fractions", "START_MEANS", "UNDO_FRAMES"]
 
 #: Mean intensities (fraction of full scale) outside which a start-up frame is far from
 #: mid-grey: on a linear response 0.2 is 1.3 stops under 0.5; 0.8 leaves a fifth of the
 #: range above the mean.
 START_MEANS = (0.2, 0.8)
+#: Frames after a far move in which a move back is not far: the reversal check's window
+#: (docs/decisions/052-convergence-measure.md).
+UNDO_FRAMES = 10
 
 
 def frame_fractions(image, bits, max_side: int | None) -> tuple[float, float]:
@@ -92,6 +102,8 @@ class FarMove:
     def reset(self) -> None:
         """Back to start-up: the next decision is far."""
         self.started = False
+        self.undoing = False       # the last decision would have undone a recent far move
+        self._last = None          # (frame index, direction) of the last far move
 
     @property
     def starting(self) -> bool:
@@ -133,9 +145,9 @@ class FarMove:
         mean = float(to_float(downsample(to_gray(image), 64), bits).mean())
         return not START_MEANS[0] <= mean <= START_MEANS[1]
 
-    def far(self, frame, seed, command) -> str | None:
+    def far(self, frame, seed, command, index: int) -> str | None:
         """Why the decision ``command`` from ``frame`` (prepared as ``seed``) is far, or
-        None when it is a fine adjustment.
+        None when it is a fine adjustment; sets :attr:`undoing`.
 
         Parameters
         ----------
@@ -145,10 +157,21 @@ class FarMove:
             The prepared frame (:func:`gcac.synthesis.prepare_seed`).
         command : Command
             The decision.
+        index : int
+            The frame's index in the stream (frames since the controller's reset).
         """
+        step = amount_step_stops(float(frame.exposure_us), float(frame.gain_db), command)
+        recent = self._last is not None and index - self._last[0] <= UNDO_FRAMES
+        self.undoing = recent and step * self._last[1] < 0
+        reason = self._reason(seed, step)
+        if reason is None or self.undoing:
+            return None
+        self._last = (index, math.copysign(1.0, step))
+        return reason
+
+    def _reason(self, seed, step: float) -> str | None:
         if self.starting:
             return "far move: first decision"
-        step = amount_step_stops(float(frame.exposure_us), float(frame.gain_db), command)
         if self.far_stops is not None and abs(step) > self.far_stops:
             return f"far move: {step:+.2f} stops from the frame"
         if self.bad_fraction is not None:
