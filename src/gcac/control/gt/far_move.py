@@ -36,14 +36,12 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from .._options import check_number
 from .guards import _fractions as clipped_fractions
-from .guards import black_codes
+from .guards import frame_fractions
 from .rate_limit import amount_step_stops
 
-__all__ = ["FarMove", "frame_fractions", "START_MEANS", "UNDO_FRAMES"]
+__all__ = ["FarMove", "START_MEANS", "UNDO_FRAMES"]
 
 #: Mean intensities (fraction of full scale) outside which a start-up frame is far from
 #: mid-grey: on a linear response 0.2 is 1.3 stops under 0.5; 0.8 leaves a fifth of the
@@ -52,26 +50,6 @@ START_MEANS = (0.2, 0.8)
 #: Frames after a far move in which a move back is not far: the reversal check's window
 #: (docs/decisions/052-convergence-measure.md).
 UNDO_FRAMES = 10
-
-
-def frame_fractions(image, bits, max_side: int | None) -> tuple[float, float]:
-    """``(black, saturated)`` fractions of the seed a frame would give (the clip guard's
-    counts), for a frame without a response curve yet.
-
-    Parameters
-    ----------
-    image : ndarray of shape (H, W) or (H, W, 3)
-        A checked frame image (uint8, uint16 of ``bits`` bits, or float in [0, 1]).
-    bits : int or None
-        Significant bits of a uint16 image.
-    max_side : int or None
-        The seed's longer side (:func:`gcac.synthesis.prepare_seed`'s ``max_side``).
-    """
-    from ...synthesis import seed_codes
-    codes, nbits, sat_code = seed_codes(image, bits=bits, max_side=max_side)
-    n = codes.size
-    return (float(np.count_nonzero(codes < black_codes(nbits))) / n,
-            float(np.count_nonzero(codes >= sat_code)) / n)
 
 
 class FarMove:
@@ -123,7 +101,7 @@ class FarMove:
         Parameters
         ----------
         image, bits, max_side
-            As :func:`frame_fractions`.
+            As :func:`~gcac.control.gt.guards.frame_fractions`.
         factor : float
             The step (> 1; GT passes its clip guard's ``clipped_factor``).
         """
@@ -138,7 +116,8 @@ class FarMove:
 
     def far_start(self, image, bits) -> bool:
         """True at start-up for a frame whose mean intensity is outside
-        :data:`START_MEANS` (``image``, ``bits`` as :func:`frame_fractions`)."""
+        :data:`START_MEANS` (``image``, ``bits`` as
+        :func:`~gcac.control.gt.guards.frame_fractions`)."""
         if not self.starting:
             return False
         from ..._image import downsample, to_float, to_gray

@@ -15,7 +15,7 @@ import numpy as np
 
 from .._options import check_number
 
-__all__ = ["ClipGuard", "white_fraction"]
+__all__ = ["ClipGuard", "frame_fractions", "white_fraction"]
 
 #: A seed pixel at or below this level counts as black.
 BLACK_LEVEL = 2.0 / 255.0
@@ -113,6 +113,13 @@ def white_fraction(image, bits, max_side: int | None) -> float:
     float
         In [0, 1].
     """
+    return frame_fractions(image, bits, max_side)[1]
+
+
+def frame_fractions(image, bits, max_side: int | None) -> tuple[float, float]:
+    """``(black, saturated)`` fractions of the seed a frame would give (the guard's
+    counts), for a frame that has no seed yet; arguments as :func:`white_fraction`."""
     from ...synthesis import seed_codes
-    codes, _, sat_code = seed_codes(image, bits=bits, max_side=max_side)
-    return float(np.count_nonzero(codes >= sat_code)) / codes.size
+    codes, nbits, sat_code = seed_codes(image, bits=bits, max_side=max_side)
+    return (float(np.count_nonzero(codes < black_codes(nbits))) / codes.size,
+            float(np.count_nonzero(codes >= sat_code)) / codes.size)
