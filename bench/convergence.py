@@ -16,9 +16,12 @@ which every frame stays within ``--tol`` stop of that
 (:func:`gcac.evaluate.convergence.frames_to_settle`; docs/decisions/052-convergence-measure.md).
 Mean and Student-t 95 % interval over the noise seeds; GT - AE paired by seed.
 
-    nice -n 10 python bench/convergence.py                          # seeds 2-6, every scene
+    nice -n 10 python bench/convergence.py --controllers GT AE      # seeds 2-6, every scene
+    nice -n 10 python bench/convergence.py --controllers T GT:preset=paper \\
+        --out-name convergence_baselines
     nice -n 10 python bench/convergence.py --seeds 0 1 --scenes corridor office hall \\
-        --controllers GT GT:far_stops=2 --out-name convergence_choice  # the choice of 051
+        --controllers GT GT:far_stops=2 GT:far_stops=0.5 GT:bad_fraction=None AE \\
+        --frames 90 --last 30 --out-name convergence_choice   # the choice of 051
 """
 from __future__ import annotations
 
@@ -158,8 +161,8 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, nargs="+", default=[2, 3, 4, 5, 6])
     ap.add_argument("--scenes", nargs="+", default=list(SCENES[:-1]) + list(BRACKETED))
     ap.add_argument("--controllers", nargs="+", default=list(CONTROLLERS))
-    ap.add_argument("--frames", type=int, default=120)
-    ap.add_argument("--last", type=int, default=30)
+    ap.add_argument("--frames", type=int, default=60)
+    ap.add_argument("--last", type=int, default=20)
     ap.add_argument("--tol", type=float, default=1.0)
     ap.add_argument("--size", type=int, nargs=2, default=(320, 240), metavar=("W", "H"))
     ap.add_argument("--out-name", default="convergence")
