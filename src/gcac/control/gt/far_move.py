@@ -24,8 +24,8 @@ again). The calibration probe is applied at once from a start-up frame whose mea
 intensity is outside :data:`START_MEANS` (:meth:`FarMove.far_start`), and reached at the
 rate limit from one near mid-grey, whose tracks are worth keeping.
 
-A decision that would undo a far move of the last :data:`UNDO_FRAMES` frames (the
-opposite direction) is not far, and no measured light change passes it at once either
+A decision in the opposite direction to a far move of the last :data:`UNDO_FRAMES`
+frames is not far, and no measured light change passes it at once either
 (:attr:`FarMove.undoing`): the optimizer disagreeing with itself between two frames far
 apart is a landscape it cannot read from either, not a frame far from good, and answering
 it at once is a limit cycle (the memorial stack: 32 s -> 1.2 s -> 24 s in four frames).
