@@ -508,7 +508,8 @@ class GTController(ControllerBase):
         self.far_move.decided()
         if far is not None:
             record.note = f"{record.note}; {far}" if record.note else far
-            self.trigger.optimise_next("the last decision was a far move")
+            if self.far_move.refine:
+                self.trigger.optimise_next("the last decision was a far move")
         if self.far_move.undoing:
             light = None          # a move back from a far move is reached at the rate
             record.note = f"{record.note}; undoes a far move: at the rate".lstrip("; ")

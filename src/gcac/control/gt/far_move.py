@@ -6,9 +6,9 @@ worth it only while the frame is close to good settings. Far from them -- at sta
 or after a change the rate limit does not already pass -- every slow frame is a poor
 image and the tracks it keeps are few: a step of 1 stop already costs 75-85 % of the KLT
 tracks (bench/results/tracker_tolerance.md), so 3 stops at 0.05 stop a frame (60 frames)
-buy nothing. A decision is *far* (it is applied at once, and the next decision frame
-optimises again from the frame it produces, so a poor first guess is corrected by a
-second large step, not by the rate) when
+buy nothing. A decision is *far* (it is applied at once, and -- unless it is only the first one --
+the next decision frame optimises again from the frame it produces, so a poor first guess
+is corrected by a second large step, not by the rate; :attr:`FarMove.refine`) when
 
 - no decision has been handed out yet (**start-up**; the calibration probe included);
 - its exposure amount is more than ``far_stops`` from the current frame's
@@ -81,6 +81,7 @@ class FarMove:
         """Back to start-up: the next decision is far."""
         self.started = False
         self.undoing = False       # the last decision would have undone a recent far move
+        self.refine = False        # the last far move was far by distance or exposure
         self._last = None          # (frame index, direction) of the last far move
 
     @property
@@ -149,8 +150,8 @@ class FarMove:
         return reason
 
     def _reason(self, seed, step: float) -> str | None:
-        if self.starting:
-            return "far move: first decision"
+        """Why a decision ``step`` stops from the frame is far (sets :attr:`refine`)."""
+        self.refine = True
         if self.far_stops is not None and abs(step) > self.far_stops:
             return f"far move: {step:+.2f} stops from the frame"
         if self.bad_fraction is not None:
@@ -158,4 +159,5 @@ class FarMove:
             if dark + white > self.bad_fraction:
                 return (f"far move: frame badly exposed ({100 * dark:.0f} % black, "
                         f"{100 * white:.0f} % saturated)")
-        return None
+        self.refine = False
+        return "far move: first decision" if self.starting else None
