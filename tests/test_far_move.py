@@ -39,10 +39,13 @@ def test_start_up_then_distance_then_bad_exposure():
     seed = prepare_seed(image, ResponseCurve.linear(), max_side=None)
     here = frame_at(4000.0, image)
     assert rule.starting and "first decision" in rule.far(here, seed, Command(4100.0, 0.0), 0)
+    assert not rule.refine                    # a small first decision: no re-optimisation
+    assert "+1.32 stops" in FarMove().far(here, seed, Command(10000.0, 0.0), 0)
     rule.decided()
     assert not rule.starting
     assert rule.far(here, seed, Command(6000.0, 0.0), 100) is None         # 0.58 stop
     assert "+1.32 stops" in rule.far(here, seed, Command(10000.0, 0.0), 200)
+    assert rule.refine
     assert "-1.32 stops" in rule.far(here, seed, Command(1600.0, 0.0), 300)
     # gain counts in the amount: 4000 us at +6.02 dB is one stop
     assert rule.far(here, seed, Command(4000.0, 6.0), 400) is None
