@@ -12,7 +12,7 @@ difference after - before (same seed = same noise) with its Student-t 95 % inter
         --out /tmp/before
     nice -n 10 python -m gcac bench ... --controllers GT T ... --out /tmp/after
     python bench/convergence_tracking.py /tmp/before/controllers.json \\
-        /tmp/after/controllers.json
+        /tmp/after/controllers.json      # several after files (scenes split): joined
 """
 from __future__ import annotations
 
@@ -86,12 +86,13 @@ def table(before, after, controllers, scenes) -> list[str]:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("before")
-    ap.add_argument("after")
+    ap.add_argument("after", nargs="+", help="one or more controllers.json (runs joined)")
     ap.add_argument("--controllers", nargs="+", default=["GT", "T"])
     ap.add_argument("--out-name", default="convergence_tracking")
     ap.add_argument("--header", default="", help="markdown put above the table")
     a = ap.parse_args(argv)
-    before, after = _runs(a.before), _runs(a.after)
+    before = _runs(a.before)
+    after = [r for path in a.after for r in _runs(path)]
     scenes = list(dict.fromkeys(r["scene"] for r in after))
     md = "\n".join([a.header, ""] if a.header else []) + "\n".join(
         table(before, after, a.controllers, scenes)) + "\n"

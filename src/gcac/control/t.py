@@ -25,6 +25,11 @@ class TController(GTController):
         As GT's, default ``"ewg"``.
     saturation_cap, black_cap, max_stops_per_step : float or None
         As GT's, default None (off): T stays the published controller.
+    bad_fraction : float or None
+        As GT's, default None: T applies every decision at once already (no rate limit),
+        and its start-up is the published one (no scaling of a badly exposed first frame,
+        which on sunrise, dusk and night made T's start a 2-stop move and back:
+        bench/results/reversals.md).
     dark_floor : float or None
         As GT's, default 0.15: a frame darker than that on average is not darkened
         (without it T limit-cycles between 20 ms and 1.5-4 ms in the dark corridor at
@@ -45,11 +50,13 @@ class TController(GTController):
     def __init__(self, *, gain_db: float | None = None, metric: str = "ewg",
                  saturation_cap: float | None = None, black_cap: float | None = None,
                  reoptimize: str = "always", max_stops_per_step: float | None = None,
-                 motion_blur: bool = False, dark_floor: float | None = 0.15, **kwargs):
+                 motion_blur: bool = False, dark_floor: float | None = 0.15,
+                 bad_fraction: float | None = None, **kwargs):
         self.gain_db = gain_db
         super().__init__(metric=metric, saturation_cap=saturation_cap, black_cap=black_cap,
                          reoptimize=reoptimize, max_stops_per_step=max_stops_per_step,
-                         motion_blur=motion_blur, dark_floor=dark_floor, **kwargs)
+                         motion_blur=motion_blur, dark_floor=dark_floor,
+                         bad_fraction=bad_fraction, **kwargs)
 
     def _make_space(self) -> GainLine:
         return GainLine(self.bounds, gain_db=self.gain_db, log_exposure=self.log_exposure)
