@@ -76,7 +76,7 @@ __all__ = ["GTController", "quantile_residual", "PRESETS"]
 #: Named option sets for :func:`gcac.control.get` (``preset=``): ``"paper"`` is Kim et al.'s
 #: GT as published (SPEC 1-4): re-optimised every decision frame with the max-variance
 #: acquisition from the current frame and the warm start alone, calibrated at the exposure
-#: bounds, applied at once, no hold margin, no clip caps. The clip guard stays (without it a
+#: bounds, applied at once (no far-move start-up scaling), no hold margin, no clip caps. The clip guard stays (without it a
 #: black frame has nothing to optimise over; SPEC 4's safe fallback). ``"light"`` is GT for a
 #: slow CPU: the seed at 80 px instead of SPEC's 160 and 10 evaluations instead of 15 (the
 #: current frame, the previous decision and three anchors are five of them, so five
@@ -92,8 +92,8 @@ PRESETS = {
     "paper": dict(acquisition="max_variance", anchors=(), hysteresis=0.0,
                   saturation_cap=None, black_cap=None, black_lift=False, cap_probe=False,
                   calibration="bounds",
-                  reoptimize="always", max_stops_per_step=None, motion_blur=False,
-                  unknown_pixels="saturated"),
+                  reoptimize="always", max_stops_per_step=None, far_stops=None,
+                  bad_fraction=None, motion_blur=False, unknown_pixels="saturated"),
     "light": dict(synth_max_side=80, n_max=10),
 }
 
