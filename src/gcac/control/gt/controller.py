@@ -28,8 +28,10 @@ One decision, :meth:`GTController._decide`, reads top-down as its named pieces:
    of the pixels is moved back to that amount (no guard / optimizer limit cycle, no dive
    into a black frame that NEWG scores 0);
 8. **rate limit** (:class:`~gcac.control.gt.rate_limit.RateLimit`): the decision becomes a
-   goal reached in steps the trackers survive, except a clipped frame (the guard jumps)
-   and the compensation of a measured light change (passes at once).
+   goal reached in steps the trackers survive, except a clipped frame (the guard jumps),
+   the compensation of a measured light change (passes at once) and a **far move**
+   (:class:`~gcac.control.gt.far_move.FarMove`: the first decision, one more than
+   ``far_stops`` from the frame, or one from a badly exposed frame, applied at once).
 
 Between 3-4 and 5 the **trigger** (:class:`~gcac.control.gt.trigger.ChangeTrigger`) asks
 whether anything changed since the last decision; if not, the frame only steps on
@@ -64,6 +66,7 @@ from .hold import HoldRule
 from .clip_cap import ClipCap
 from .monitor import PredictionMonitor, quantile_residual
 from .objective import RenderedMetric
+from .far_move import FarMove
 from .rate_limit import RateLimit
 from .space import ExposureGainBox
 from .trigger import ChangeTrigger
@@ -81,8 +84,8 @@ PRESETS = {
     "paper": dict(acquisition="max_variance", anchors=(), hysteresis=0.0,
                   saturation_cap=None, black_cap=None, black_lift=False, cap_probe=False,
                   calibration="bounds",
-                  reoptimize="always", max_stops_per_step=None, motion_blur=False,
-                  unknown_pixels="saturated"),
+                  reoptimize="always", max_stops_per_step=None, far_stops=None,
+                  bad_fraction=None, motion_blur=False, unknown_pixels="saturated"),
     "light": dict(synth_max_side=80, n_max=10),
 }
 
@@ -96,8 +99,7 @@ def _option(piece: str, name: str) -> property:
 class GTController(ControllerBase):
     """Exposure + gain by GP-BO over NEWG on synthesized images (the paper's method).
 
-    Options are keywords, grouped below by the piece that holds them (the controller's
-    attribute in brackets); a default a measurement chose names its decision record.
+    Options are keywords, grouped by the piece that holds them (its attribute in brackets).
 
     Parameters
     ----------
@@ -111,29 +113,23 @@ class GTController(ControllerBase):
         NEWG's SNR term (SPEC 1): sensor model, ``"iso"`` / ``"photon"``, level (fraction
         of full scale), weight, reference in dB. Why: docs/decisions/018-newg-parameters.md.
     synth_max_side : int
-        Longer side of the seed the candidates are rendered from, px (>= 8).
-        Why 160, SPEC's: docs/decisions/004-seed-size.md.
+        Longer side of the seed, px (>= 8). Why 160: docs/decisions/004-seed-size.md.
     motion_blur : bool
         Render each candidate with the motion blur of its exposure time (``blur``:
         :class:`~gcac.control.gt.blur.MotionBlur`; motion from ``frame.meta``'s IMU rate,
         else consecutive frames); False: the paper. Why: docs/decisions/012-motion-blur.md.
     unknown_pixels : {"saturated", "excluded"}
-        How a darker candidate scores the seed's saturated pixels: flat saturated patches
-        (the paper) or left out with their neighbourhoods.
-        Why: docs/decisions/013-unknown-pixels.md.
+        A darker candidate's view of the seed's saturated pixels: flat saturated patches
+        (the paper) or left out. Why: docs/decisions/013-unknown-pixels.md.
     threads : int
-        Threads of one evaluation's local entropy (>= 1; same decisions). Default 1, the
-        core beside SLAM left free (why: docs/decisions/020-threads.md).
+        Threads of one evaluation's entropy (>= 1): docs/decisions/020-threads.md.
 
     **Optimizer** (:func:`gcac.optimize.maximize` over ``space``, an ``ExposureGainBox``)
     hyper : HyperParams, optional
-        GP hyper-parameters (default: the shipped ones).
-        Why: docs/decisions/002-gp-hyperparameters.md.
-    n_max : int
-        Evaluations per decision, the current settings included (>= 1; default 15).
-    var_tol : float
-        Stop when the largest posterior variance falls below ``var_tol`` x the signal
-        variance (>= 0).
+        GP hyper-parameters (the shipped ones: docs/decisions/002-gp-hyperparameters.md).
+    n_max, var_tol : int, float
+        Evaluations per decision, the current settings included (>= 1); stop below this
+        largest posterior variance, x the signal variance (>= 0).
     acquisition : {"gp_mi", "max_variance"} or Acquisition
         A name of :data:`gcac.acquisition.ACQUISITION_METHODS` or an acquisition object
         (max-variance is the paper's; why GP-MI: docs/decisions/001-acquisition-gp-mi.md).
@@ -167,8 +163,7 @@ class GTController(ControllerBase):
 
     **Guards** (``guard``: :class:`~gcac.control.gt.guards.ClipGuard`)
     clipped_fraction, clipped_factor : float
-        Fraction (0, 1] of black or white pixels that makes a frame clipped; its
-        exposure-amount step (> 1).
+        Fraction (0, 1] of black or white pixels of a clipped frame; its amount step (> 1).
     white_guard : float
         Fraction (0, 1] of saturated seed pixels above which the amount is halved instead
         of optimised.
@@ -197,6 +192,9 @@ class GTController(ControllerBase):
         Lift a frame with more than ``black_cap`` of its pixels black towards the amount
         where no more than that is predicted black (at most a stop a decision, never past
         ``saturation_cap``). Why: docs/decisions/016-black-lift.md.
+    dark_floor : float or None
+        Mean intensity in (0, 1) below which a decision may not darken the frame (None:
+        off, GT's default; T's 0.15). Why: docs/decisions/050-dark-floor.md.
 
     **Rate limit** (``rate``: :class:`~gcac.control.gt.rate_limit.RateLimit`)
     max_stops_per_step : float or None
@@ -205,6 +203,11 @@ class GTController(ControllerBase):
     jump_stops : float
         A measured light change of at least this many stops is compensated at once.
         Why both: docs/decisions/017-rate-limit.md.
+    far_stops, bad_fraction : float or None
+        A decision more than ``far_stops`` from the frame, one from a frame more than
+        ``bad_fraction`` black or saturated, and the first one apply at once (``far_move``:
+        :class:`~gcac.control.gt.far_move.FarMove`; None: off).
+        Why: docs/decisions/051-far-move.md.
 
     **kwargs
         ControllerBase options (bounds, settle_frames, max_step_stops, max_step_db).
@@ -212,7 +215,7 @@ class GTController(ControllerBase):
     Raises
     ------
     ValueError
-        Any option outside what is accepted; the message names the option.
+        Any option outside what is accepted, naming it.
     """
 
     name = "GT"
@@ -227,9 +230,11 @@ class GTController(ControllerBase):
                  white_guard: float = 0.4, hysteresis: float = 0.0,
                  saturation_cap: float | None = 0.3,
                  black_cap: float | None = 0.1, black_lift: bool = True,
+                 dark_floor: float | None = None,
                  reoptimize: str = "event",
                  light_tol_stops: float = 0.25, metric_tol: float = 0.5,
                  max_interval: int = 30, max_stops_per_step: float | None = 0.05,
+                 far_stops: float | None = 1.0, bad_fraction: float | None = 0.5,
                  jump_stops: float = 0.5, motion_blur: bool = True,
                  white_guard_jumps: bool = True,
                  anchors=CORNERS[:3], calibration: str = "adaptive",
@@ -260,10 +265,11 @@ class GTController(ControllerBase):
         self.monitor = PredictionMonitor(refit_tol=refit_tol, refit_after=refit_after)
         self.hold = HoldRule(hysteresis=hysteresis)
         self.cap = ClipCap(saturation_cap=saturation_cap, black_cap=black_cap,
-                           black_lift=black_lift)
+                           black_lift=black_lift, dark_floor=dark_floor)
         self.trigger = ChangeTrigger(reoptimize=reoptimize, light_tol_stops=light_tol_stops,
                                      metric_tol=metric_tol, max_interval=max_interval)
         self.rate = RateLimit(max_stops_per_step=max_stops_per_step, jump_stops=jump_stops)
+        self.far_move = FarMove(far_stops=far_stops, bad_fraction=bad_fraction)
         self.blur = MotionBlur(enabled=motion_blur)
         self.white_guard_jumps = check_bool("white_guard_jumps", white_guard_jumps)
         self.cap_probe = check_bool("cap_probe", cap_probe)
@@ -284,13 +290,14 @@ class GTController(ControllerBase):
     calibration, online_model, probe_stops = (
         _option("calibrator", n) for n in ("calibration", "online_model", "probe_stops"))
     hysteresis = _option("hold", "hysteresis")
-    saturation_cap, black_cap, black_lift = (_option("cap", n) for n in (
-        "saturation_cap", "black_cap", "black_lift"))
+    saturation_cap, black_cap, black_lift, dark_floor = (_option("cap", n) for n in (
+        "saturation_cap", "black_cap", "black_lift", "dark_floor"))
     reoptimize, light_tol_stops, metric_tol, max_interval = (
         _option("trigger", n) for n in ("reoptimize", "light_tol_stops", "metric_tol",
                                         "max_interval"))
     max_stops_per_step, jump_stops = (_option("rate", n)
                                       for n in ("max_stops_per_step", "jump_stops"))
+    far_stops, bad_fraction = (_option("far_move", n) for n in ("far_stops", "bad_fraction"))
     motion_blur = _option("blur", "enabled")
 
     # -- state ---------------------------------------------------------------------------
@@ -301,7 +308,7 @@ class GTController(ControllerBase):
         self._jump = False              # the next decision may jump (after clipped frames)
         self.last_result = None
         for piece in (self.calibrator, self.guard, self.monitor, self.hold, self.cap,
-                      self.trigger, self.rate, self.blur, self.objective):
+                      self.trigger, self.rate, self.far_move, self.blur, self.objective):
             piece.reset()
 
     # -- one decision --------------------------------------------------------------------
@@ -309,6 +316,11 @@ class GTController(ControllerBase):
         from ...synthesis import prepare_seed
         bits = frame.bits if image.dtype.itemsize == 2 else None
         if self.curve is None:
+            start = (None if self.calibrator.collecting else self.far_move.startup_factor(
+                image, bits, self.synth_max_side, self.guard.clipped_factor))
+            if start is not None:
+                factor, record.note = start
+                return self.space.scale_amount(frame, factor)
             return self._calibrate(frame, image, bits, record)
         t_start = time.perf_counter()
         seed = prepare_seed(image, self.curve, bits=bits, max_side=self.synth_max_side)
@@ -383,8 +395,10 @@ class GTController(ControllerBase):
                                      far_enough=self._probe_capped(image, bits))
         record.note = step.note
         if step.curve is None:
-            # the probe is reached in steps the tracker survives
-            return self.rate.limit(frame, step.command)
+            # the probe is reached in steps the tracker survives (at once from a start-up
+            # frame far from mid-grey: nothing there worth keeping)
+            return self.rate.limit(frame, step.command,
+                                   jump=self.far_move.far_start(image, bits))
         self.curve = step.curve
         self.rate.clear()
         return self._optimize(frame, image, bits, record)
@@ -450,9 +464,19 @@ class GTController(ControllerBase):
         light = self.trigger.light_stops
         self.trigger.remember(seed, t0, g0, self.bounds.clip(command), spread)
         # the compensation of a light change the tracker already saw passes at once, and so
-        # does the first decision after clipped frames (nothing left to keep tracking)
+        # do the first decision after clipped frames (nothing left to keep tracking) and a
+        # far move, after which the next decision frame optimises from where it landed
         jump, self._jump = self._jump, False
-        return self.rate.limit(frame, command, jump=jump,
+        far = self.far_move.far(frame, seed, self.bounds.clip(command), self._index)
+        self.far_move.decided()
+        if far is not None:
+            record.note = f"{record.note}; {far}" if record.note else far
+            if self.far_move.refine:
+                self.trigger.optimise_next("the last decision was a far move")
+        if self.far_move.undoing:
+            light = None          # a move back from a far move is reached at the rate
+            record.note = f"{record.note}; undoes a far move: at the rate".lstrip("; ")
+        return self.rate.limit(frame, command, jump=jump or far is not None,
                                allowance_stops=-light if light is not None else 0.0)
 
     def _seeds(self, here, current_value: float) -> list:
