@@ -53,8 +53,9 @@ SECTIONS = (
             ("", "memorial (8-bit film scans, 16 exposures 1/1024..32 s, factor 2)",
              "borealhdr (12-bit, walking camera, 60 frames, its own pcalib)")),
     Section("How good is the optimizer on the authors' real grids?", "optimizer",
-            ("", "Quality on the authors' real grids")),
-    Section("How good is the optimizer as GT runs it (its seed points)?", "optimizer_design"),
+            ("", "Quality on the authors' real grids"),
+            note="GT's seed points (current frame, warm start, anchors) on the same grids: "
+                 "[bench/results/optimizer_design.md](bench/results/optimizer_design.md)."),
     Section("How do the controllers compare on the bench (held-out seeds)?", "stable_gt",
             ("Verdict, 320x240 (held-out seeds)", "Verdict, 640x480 (held-out seeds)"),
             note="Machine: AMD EPYC, 2 cores, Python 3.11.7, OpenCV 5.1.0. 11 scenes, 200 "
@@ -72,16 +73,25 @@ SECTIONS = (
             note="Command: `python bench/judge.py noise-free --size 320 240` (and `--worlds`, "
                  "`verdicts`); the judges, the noise-free tables and the verdicts they change: "
                  "[bench/results/judge.md](bench/results/judge.md)."),
+    Section("How fast does a controller reach a good exposure from a bad start?",
+            "convergence", ("", "Over every scene and start"),
+            note="Per scene and start: [bench/results/convergence.md](bench/results/convergence.md); "
+                 "what it costs the trackers: "
+                 "[bench/results/convergence_tracking.md](bench/results/convergence_tracking.md); "
+                 "limit cycles in every bench trace: [bench/results/reversals.md](bench/results/reversals.md)."),
+    Section("Does ORB-SLAM3 tell good exposures from bad ones, and which controller helps it?",
+            "slam", ("", "Verdict"),
+            note="Per controller and mode: [bench/results/slam.md](bench/results/slam.md)."),
     Section("How does the camera's own auto exposure meet a light drop?", "camera_ae"),
     Section("How fast are the moving worlds, and how much detail do they hold?", "worlds"),
     Section("Is it reliable over long runs?", "soak", ("",),
             note="Property-based tests of every public entry point (examples run, calls per "
                  "function, each a finite result or a ValueError): the same file; faults "
                  "(dropped, late, lost frames, light x1000, stalls): "
-                 "[docs/failure_behaviour.md](docs/failure_behaviour.md)."),
-    Section("What does a full decision cost against the other steps of a long run?",
-            "soak_rates", ("",)),
-    Section("How much faster is the bench on two workers?", "parallel"),
+                 "[docs/failure_behaviour.md](docs/failure_behaviour.md); a decision against "
+                 "the other steps of a long run: "
+                 "[bench/results/soak_rates.md](bench/results/soak_rates.md); the bench on "
+                 "two workers: [bench/results/parallel.md](bench/results/parallel.md)."),
 )
 
 

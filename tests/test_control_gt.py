@@ -196,7 +196,9 @@ def test_a_failed_online_fit_never_locks_the_controller(monkeypatch):
                         lambda *a, **k: (_ for _ in ()).throw(RuntimeError("solver")))
     cam = camera(initial=Command(3000, 0))
     gt = GTController(settle_frames=1)
-    trace = run_loop(cam, gt, 40)       # the probe is reached in rate-limited steps
+    # the probe is reached in rate-limited steps; after the fallback decision a re-decision
+    # comes on an event or after max_interval (30) decision frames at the latest
+    trace = run_loop(cam, gt, 100)
     notes = [r.note for r in trace.rows]
     failed_at = next(i for i, n in enumerate(notes) if "online response fit failed" in n)
     after = trace.rows[failed_at + 1:]
