@@ -463,15 +463,20 @@ def _blur_along(rad: np.ndarray, flow: np.ndarray) -> np.ndarray:
     if not length >= 1.0:
         return rad
     n = 1 << math.ceil(math.log2(min(length, 4.0 * max(h, w))))
-    step = flow / np.float32(n)
     gx, gy = _pixel_grid(h, w)
     flags = dict(interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    back = np.float32(-(n - 1) / 2.0)
-    rad = cv2.remap(rad, gx + back * step[0], gy + back * step[1], **flags)
+    map_x, map_y, moved = (np.empty((h, w), np.float32) for _ in range(3))
+    # the maps gx + c flow, c = -(n - 1) / (2 n) for the centring shift, then 1 / n, 2 / n, ...
+    cv2.scaleAdd(flow[0], -(n - 1) / (2.0 * n), gx, dst=map_x)
+    cv2.scaleAdd(flow[1], -(n - 1) / (2.0 * n), gy, dst=map_y)
+    rad = cv2.remap(rad, map_x, map_y, **flags)
+    scale = 1.0 / n
     while n > 1:
-        moved = cv2.remap(rad, gx + step[0], gy + step[1], **flags)
-        rad = cv2.addWeighted(rad, 0.5, moved, 0.5, 0.0)
-        step = step * np.float32(2.0)
+        cv2.scaleAdd(flow[0], scale, gx, dst=map_x)
+        cv2.scaleAdd(flow[1], scale, gy, dst=map_y)
+        cv2.remap(rad, map_x, map_y, dst=moved, **flags)
+        cv2.addWeighted(rad, 0.5, moved, 0.5, 0.0, dst=rad)
+        scale *= 2.0
         n //= 2
     return rad
 

@@ -31,9 +31,11 @@ def _project(m, f, cx, cy, px, py, pz):
 
 
 @numba.njit(**_JIT)
-def _row(v, pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, rows, levels, tile_px, inv_tile,
+def _row(v, pose, xs, f, cy, mode, lo, hi, ground_y, dome_r, n, rows, levels, tile_px, inv_tile,
          mx, my, tx0, ty0, tx1, ty1, blend, depth):
-    """One image row: texel coordinates, and the z-depth into ``depth`` (float64 (W,))."""
+    """One image row: texel coordinates, and the z-depth into ``depth`` (float64 (W,));
+    ``xs`` the columns' ``(u - cx) / f``. (Divisions bound this vectorised loop: powers of
+    two are multiplied by their exact inverses.)"""
     w = mx.shape[1]
     c0, c1, c2 = pose[0, 3], pose[1, 3], pose[2, 3]
     cc = c0 * c0 + c1 * c1 + c2 * c2 - dome_r * dome_r
@@ -52,7 +54,7 @@ def _row(v, pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, rows, levels, ti
     inf = np.inf
     inv_texel = inv_tile * tile_px / f   # 1 / (f texel_m)
     for u in range(w):
-        x = (u - cx) / f
+        x = xs[u]
         d0 = r00 * x + r01 * y + r02
         d1 = r10 * x + r11 * y + r12
         d2 = r20 * x + r21 * y + r22
@@ -105,12 +107,12 @@ def _row(v, pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, rows, levels, ti
         l0 = ((1.0 if r >= 2.0 else 0.0) + (1.0 if r >= 4.0 else 0.0)
               + (1.0 if r >= 8.0 else 0.0) + (1.0 if r >= 16.0 else 0.0)
               + (1.0 if r >= 32.0 else 0.0) + (1.0 if r >= 64.0 else 0.0))
-        p0 = ((2.0 if r >= 2.0 else 1.0) * (2.0 if r >= 4.0 else 1.0)
-              * (2.0 if r >= 8.0 else 1.0) * (2.0 if r >= 16.0 else 1.0)
-              * (2.0 if r >= 32.0 else 1.0) * (2.0 if r >= 64.0 else 1.0))
+        ip0 = ((0.5 if r >= 2.0 else 1.0) * (0.5 if r >= 4.0 else 1.0)
+               * (0.5 if r >= 8.0 else 1.0) * (0.5 if r >= 16.0 else 1.0)
+               * (0.5 if r >= 32.0 else 1.0) * (0.5 if r >= 64.0 else 1.0))   # 2**-l0
         full = l0 >= 6.0
-        wl = 0.0 if full else min(max(r / p0 - 1.0, 0.0), 1.0)
-        s0 = tile_px / p0
+        wl = 0.0 if full else min(max(r * ip0 - 1.0, 0.0), 1.0)
+        s0 = tile_px * ip0
         s1 = s0 if full else 0.5 * s0
         fc = qc - np.floor(qc)
         fr = qr - np.floor(qr)
@@ -158,9 +160,12 @@ def coordinates(pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, tile_rows, m
     levels = mip_rows.shape[0] - 1   # mip level l starts 2 tile_px - 2 (tile_px >> l) + 2 l
     if levels != 6:
         raise ValueError("the kernel is unrolled for MIP_LEVELS = 6")
+    depth = np.empty(w)
+    xs = np.empty(w)
+    for u in range(w):
+        xs[u] = (u - cx) / f
     for v in range(h):
-        depth = np.empty(w)
-        _row(v, pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, tile_rows, levels,
+        _row(v, pose, xs, f, cy, mode, lo, hi, ground_y, dome_r, n, tile_rows, levels,
              float(tile_px), inv_tile, mx, my, tx0, ty0, tx1, ty1, blend, depth)
         if want_flow or want_depth:
             _extras(v, pose, f, cx, cy, depth, pose_a, pose_b, want_flow, want_depth, dep, flow)

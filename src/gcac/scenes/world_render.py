@@ -116,6 +116,7 @@ class Renderer:
         self._shape = (self.height, self.width)
         self._empty = np.zeros((1, 1), np.float32)
         self._empty3 = np.zeros((2, 1, 1), np.float32)
+        self._work = None
 
     # -- one frame -----------------------------------------------------------------------
     def render(self, pose_wc, weights, *, flow_poses=None, depth: bool = False,
@@ -145,13 +146,21 @@ class Renderer:
             return self._render_numba(fast, pose_wc, weights, flow_poses, depth)
         return self._render_numpy(pose_wc, weights, flow_poses, depth)
 
+    def _buffers(self):
+        """Per-frame work arrays, allocated once per renderer (fresh ones each frame cost
+        page faults): cube / texture texel coordinates, blend, the two texture levels' and
+        the cube map's samples, the coarse image motion."""
+        if self._work is None:
+            h, w = self._shape
+            coarse = (2, -(-h // FLOW_STEP), -(-w // FLOW_STEP))
+            self._work = ([np.empty(self._shape, np.float32) for _ in range(10)],
+                          np.empty(coarse, np.float32))
+        return self._work
+
     def _render_numba(self, fast, pose_wc, weights, flow_poses, depth):
-        h, w = self._shape
-        mx, my, tx0, ty0, tx1, ty1, blend = (np.empty(self._shape, np.float32)
-                                             for _ in range(7))
+        (mx, my, tx0, ty0, tx1, ty1, blend, mod0, mod1, lum), coarse = self._buffers()
         dep = np.empty(self._shape, np.float32) if depth else self._empty
-        coarse = (2, -(-h // FLOW_STEP), -(-w // FLOW_STEP))
-        flow = np.empty(coarse, np.float32) if flow_poses is not None else self._empty3
+        flow = coarse if flow_poses is not None else self._empty3
         pa, pb = flow_poses if flow_poses is not None else (pose_wc, pose_wc)
         k = self.K
         fast.coordinates(np.ascontiguousarray(pose_wc, dtype=np.float64), k[0, 0], k[0, 2],
@@ -161,11 +170,11 @@ class Renderer:
                          np.ascontiguousarray(pb, dtype=np.float64), flow_poses is not None,
                          depth, mx, my, tx0, ty0, tx1, ty1, blend, dep, flow)
         flags = dict(interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-        mod0 = cv2.remap(self.tiles, tx0, ty0, **flags)
-        mod1 = cv2.remap(self.tiles, tx1, ty1, **flags)
-        rad = tx0  # reused as the output buffer once the lookups are done
-        lums = [cv2.remap(cube, mx, my, **flags) for cube in self.cubes]
-        for i, (lum, wgt) in enumerate(zip(lums, weights)):
+        cv2.remap(self.tiles, tx0, ty0, dst=mod0, **flags)
+        cv2.remap(self.tiles, tx1, ty1, dst=mod1, **flags)
+        rad = np.empty(self._shape, np.float32)   # returned: the caller keeps it
+        for i, (cube, wgt) in enumerate(zip(self.cubes, weights)):
+            cv2.remap(cube, mx, my, dst=lum, **flags)
             fast.combine(rad, lum, mod0, mod1, blend, float(wgt), float(self.world.knee), i > 0)
         return rad, (dep if depth else None), (self._upsample(flow) if flow_poses is not None
                                                 else None)
