@@ -338,3 +338,22 @@ def test_motion_bound_is_an_upper_bound_of_the_image_motion():
         assert np.hypot(*flow).max() <= ren.motion_bound_px(a, b)
     still = world.pose(1.0)
     assert ren.motion_bound_px(still, still) == 0.0
+
+
+def test_a_frame_is_not_overwritten_by_the_next_render():
+    # the renderer reuses its work buffers from frame to frame: what it returns must not be
+    # one of them (a stereo pair renders the left frame, then the right one)
+    path = trajectories.Shake(start=(0.5, -0.2, 1.0))
+    world = World("m", _marker_map(MARKERS, h=256), ROOM, path, surfaces={})
+    ren = Renderer(world, 160, 120)
+    a, b = world.pose(0.2), world.pose(1.1)
+    flows = (world.pose(0.19), world.pose(0.21))
+    first = ren.render(a, (1.0,), depth=True, flow_poses=flows)
+    kept = [x.copy() for x in first]
+    second = ren.render(b, (1.0,), depth=True, flow_poses=(b, world.pose(1.2)))
+    assert not np.array_equal(second[0], kept[0])          # a different view
+    for x, y in zip(first, kept):
+        np.testing.assert_array_equal(x, y)
+    again = ren.render(a, (1.0,), depth=True, flow_poses=flows)
+    for x, y in zip(again, kept):                            # and the same view renders the same
+        np.testing.assert_array_equal(x, y)

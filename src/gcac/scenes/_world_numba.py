@@ -17,6 +17,10 @@ import numpy as np
 __all__ = ["coordinates", "combine", "warmup", "FLOW_STEP"]
 
 _JIT = {"cache": True, "nogil": True, "boundscheck": False, "error_model": "numpy"}
+#: Fast-math flags of the coordinate loop: reassociation, reciprocals, contraction, no signed
+#: zeros (23 % less time, docs/decisions/065-world-speed.md); infinities and NaNs keep their
+#: meaning (no "ninf" / "nnan": a ray parallel to a plane has t = inf).
+_FAST = {"nsz", "arcp", "contract", "afn", "reassoc"}
 #: The image motion is computed every FLOW_STEP pixels (it is smooth) and upsampled.
 FLOW_STEP = 4
 
@@ -30,7 +34,7 @@ def _project(m, f, cx, cy, px, py, pz):
     return f * x / z + cx, f * y / z + cy
 
 
-@numba.njit(**_JIT)
+@numba.njit(fastmath=_FAST, **_JIT)
 def _row(v, pose, xs, f, cy, mode, lo, hi, ground_y, dome_r, n, rows, levels, tile_px, inv_tile,
          mx, my, tx0, ty0, tx1, ty1, blend, depth):
     """One image row: texel coordinates, and the z-depth into ``depth`` (float64 (W,));
