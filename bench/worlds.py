@@ -220,9 +220,10 @@ def main() -> int:
         lines.append(f"| {key} | {ms:.2f} | {ms / ref:.2f} | {best[key]:.2f} | "
                      f"{best[key] / ref_best:.2f} | {blur[key]:.1f} |")
     lines += ["", "## Stages of one grab at t = 1 s (best of 30 interleaved calls, ms)", "",
-              "The hall panorama's whole grab is the reference (a short task: its best time is "
-              "near the undisturbed one); a world frame is estimated as the sum of its stages, "
-              "a stereo pair as twice that (the right camera repeats every stage).", "",
+              "The hall panorama's whole grab is the reference (a short task: its best time "
+              "over all 120 calls is near the undisturbed one); a world frame is estimated as "
+              "the sum of its stages, a stereo pair as twice that (the right camera repeats "
+              "every stage).", "",
               "| stage | " + " | ".join(SPEED_WORLDS) + " |",
               "|---|" + "---|" * len(SPEED_WORLDS)]
     keys = [k for k in parts[SPEED_WORLDS[0]] if k not in ("blur px (longest)",)]
@@ -232,8 +233,8 @@ def main() -> int:
     lines.append("| longest blur in the frame (px) | "
                  + " | ".join(f"{parts[n]['blur px (longest)']:.1f}" for n in SPEED_WORLDS) + " |")
     est = {}
+    hall = min(parts[n]["hall panorama, whole grab"] for n in SPEED_WORLDS)   # best of 120
     for n in SPEED_WORLDS:
-        hall = parts[n]["hall panorama, whole grab"]
         frame = sum(v for k, v in parts[n].items()
                     if k not in ("hall panorama, whole grab", "whole grab", "blur px (longest)"))
         est[n] = (frame / hall, frame / hall * PANORAMA_IDLE_MS)
@@ -249,8 +250,8 @@ def main() -> int:
                   "| scenario | map | panorama | world, map only | world (with albedo) |",
                   "|---|---|---|---|---|"]
         for name, shape, med, low in counts:
-            cells = " | ".join(f"{med[k]:.0f} (min {low[k]})" for k in ("panorama", "world, map only",
-                                                                        "world"))
+            cells = " | ".join(f"{med[k]:.0f} (min {low[k]})"
+                               for k in ("panorama", "world, map only", "world"))
             lines.append(f"| {name} | {shape[1]}x{shape[0]} | {cells} |")
     mono = [k for k in times if "stereo" not in k and "hall" not in k]
     pairs = [k for k in times if "stereo" in k]
