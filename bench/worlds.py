@@ -211,8 +211,9 @@ def main() -> int:
              f"## Frame time, 640x480, 10 ms / 6 dB, blur and noise on ({args.threads} "
              "thread(s); 5 interleaved rounds of 12 grabs)", "",
              "Median: the median of the rounds' medians; best: the fastest grab of all 60 "
-             "(under this load even the best long grab was preempted: see the stages below "
-             f"for the idle estimate; the hall panorama takes {PANORAMA_IDLE_MS} ms idle).", "",
+             "(12 grabs of one camera in a row: warm caches; a long grab is preempted by the "
+             "other jobs more often than a short one, so the idle estimate comes from the "
+             f"stages below; the hall panorama takes {PANORAMA_IDLE_MS} ms idle).", "",
              "| camera | median ms | x hall | best ms | best x hall | "
              "blur at the centre (px) |",
              "|---|---|---|---|---|---|"]
@@ -237,7 +238,9 @@ def main() -> int:
     for n in SPEED_WORLDS:
         frame = sum(v for k, v in parts[n].items()
                     if k not in ("hall panorama, whole grab", "whole grab", "blur px (longest)"))
-        est[n] = (frame / hall, frame / hall * PANORAMA_IDLE_MS)
+        est[n] = (frame / hall, frame / hall * PANORAMA_IDLE_MS, frame)
+    lines.append(f"| sum of the stages, ms (the hall grab's best: {hall:.2f} ms) | "
+                 + " | ".join(f"{est[n][2]:.1f}" for n in SPEED_WORLDS) + " |")
     lines.append("| **sum of the stages / hall grab** | "
                  + " | ".join(f"**{est[n][0]:.2f}**" for n in SPEED_WORLDS) + " |")
     lines.append(f"| **idle estimate, frame (x {PANORAMA_IDLE_MS} ms)** | "
@@ -261,8 +264,10 @@ def main() -> int:
               f"{ref:.1f} ms in the same run), stereo pairs {min(times[k] for k in pairs):.1f}-"
               f"{max(times[k] for k in pairs):.1f} ms; from the stages, an undisturbed frame "
               f"takes about {min(frame_ms):.1f}-{max(frame_ms):.1f} ms and a pair "
-              f"{2 * min(frame_ms):.1f}-{2 * max(frame_ms):.1f} ms: the 6 ms / 12 ms targets "
-              f"are {'met' if max(frame_ms) <= 6 else 'NOT met'} "
+              f"{2 * min(frame_ms):.1f}-{2 * max(frame_ms):.1f} ms (scaled by the hall "
+              f"panorama's {PANORAMA_IDLE_MS} ms idle; the stages' own best times add up to "
+              f"{min(e[2] for e in est.values()):.1f}-{max(e[2] for e in est.values()):.1f} ms): "
+              f"the 6 ms / 12 ms targets are {'met' if max(frame_ms) <= 6 else 'NOT met'} "
               f"/ {'met' if 2 * max(frame_ms) <= 12 else 'NOT met'}.", ""]
     if counts:
         gain = [r[2]["world"] / max(r[2]["panorama"], 1) for r in counts]
