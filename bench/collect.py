@@ -83,7 +83,13 @@ SECTIONS = (
             "slam", ("", "Verdict"),
             note="Per controller and mode: [bench/results/slam.md](bench/results/slam.md)."),
     Section("How does the camera's own auto exposure meet a light drop?", "camera_ae"),
-    Section("How fast are the moving worlds, and how much detail do they hold?", "worlds"),
+    Section("How fast are the moving worlds, and how much detail do they hold?", "worlds",
+            ("", "Frame time, 640x480, 10 ms / 6 dB, blur and noise on (1 thread(s); 5 "
+                 "interleaved rounds of 12 grabs)",
+             "ORB features per frame (nfeatures 5000; median, min over 12 noise-free frames "
+             "along the path, median pixel at 40 % of full scale)"),
+            note="Where a frame's time goes, stage by stage: "
+                 "[bench/results/worlds.md](bench/results/worlds.md)."),
     Section("Is it reliable over long runs?", "soak", ("",),
             note="Property-based tests of every public entry point (examples run, calls per "
                  "function, each a finite result or a ValueError): the same file; faults "
