@@ -271,10 +271,10 @@ def noise_free_tables(data: dict, summary: dict | None = None, label: str = "") 
                   f"{v.max():.2f} px (threshold 1); above 1 px: {int((v > 1).sum())}, of which "
                   f"{fine} with both frames exposed within [{DARK}, {BRIGHT}] and steady light."]
     if sup.size and grid.size:
-        lines += ["", f"Over every pair with >= 30 inliers at every setting: the new rule's "
+        lines += ["", f"Over every pair with >= 30 inliers at every setting: the support rule's "
                   f"support error median {np.median(sup):.2f} px, 99.9th percentile "
                   f"{np.percentile(sup, 99.9):.2f} px, max {sup.max():.2f} px (threshold 3); "
-                  f"the old rule's grid error median {np.median(grid):.2f} px, 99.9th "
+                  f"the grid rule's error median {np.median(grid):.2f} px, 99.9th "
                   f"percentile {np.percentile(grid, 99.9):.2f} px, max {grid.max():.2f} px "
                   "(threshold 5)."]
     return lines
@@ -313,7 +313,7 @@ def verdict_tables(data: dict) -> list:
     runs = data["runs"]
     opts = data["meta"][0]["options"]
     secs = sum(m["seconds"] for m in data["meta"])
-    lines = ["## Verdicts under the old and the new judge", "",
+    lines = ["## Verdicts under the `fast5-grid` (old) and `orbslam` (new) judges", "",
              f"Command: `{data['command']}` ({opts['frames']} frames per run at "
              f"{opts['width']}x{opts['height']}, seeds {opts['seeds']}; {secs:.0f} s over "
              f"{len(data['meta'])} invocations; {data['machine']}; load at the end "
@@ -433,9 +433,9 @@ def report(a=None) -> int:
         body += noise_free_tables(_read(path), tot, label) + [""]
         verdict.append(
             f"On noise-free renders{' of the moving worlds' if label else ''} at "
-            f"{tot['size'][0]}x{tot['size'][1]} the new judge fails "
+            f"{tot['size'][0]}x{tot['size'][1]} the `orbslam` judge fails "
             f"{tot['false']['new']} of {tot['pairs']} pairs falsely at the scenes' best fixed "
-            f"settings (the old {tot['false']['old']}; FAST 20/7 with the old grid rule "
+            f"settings (`fast5-grid` {tot['false']['old']}; FAST 20/7 with the grid rule "
             f"{tot['false']['FAST 20/7 + grid rule']})"
             + (f"; its other {tot['all']['new']} failures there are dark frames or light "
                "steps" if tot['all']['new'] else "")
@@ -448,7 +448,7 @@ def report(a=None) -> int:
     lines += body
     oracle = RESULTS / "judge_oracle.json.gz"
     if oracle.exists():
-        lines += oracle_tables(_read(oracle)) + ["", "Per-scene detail under the new "
+        lines += oracle_tables(_read(oracle)) + ["", "Per-scene detail under the `orbslam` "
                                                     "judge: [judge_oracle.md](judge_oracle.md).",
                                                     ""]
     path = RESULTS / "judge_verdicts.json"

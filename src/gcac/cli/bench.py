@@ -1,9 +1,11 @@
 """``gcac bench [--quick] [--out DIR] [--json]``: every controller on every built-in scene.
 
 Runs GT, T, AE, camera-AE (the camera firmware's own AE), shim2014, zhang2017 and fixed (the
-manual reference) on the moving simulated scenes (procedural: corridor, office, sunset, tunnel; real-map panoramas: hall,
-sunrise, cloud, lights, entrance, dusk, night) and the BorealHDR emulation (exposure only), each controller on its own camera with the same scene and noise seed,
-and scores the frame streams by downstream tracking (ORB + RANSAC inliers, failures under
+manual reference) on the simulated scenes (procedural: corridor, office, sunset, tunnel;
+real-map panoramas: hall, sunrise, cloud, lights, entrance, dusk, night; moving worlds:
+hall-lights, night-walk, dusk-drive, tunnel-drive, cellar-walk, window-turn, sun-walk,
+sun-glare, steady-walk, night-street) and the BorealHDR emulation (exposure only), each
+controller on its own camera with the same scene and noise seed, and scores the frame streams by downstream tracking (ORB + RANSAC inliers, failures under
 the pair rule of ``--judge``, KLT track length, errors against the true motion; see
 docs/judge.md); adds each controller's
 decision time per module and the optimizer's quality on the authors' metric grids.
@@ -30,9 +32,9 @@ without it a vocabulary is trained from the real images once and cached (``gcac 
 See docs/slam.md.
 
 ``--quick`` (CI): corridor, office and entrance, 200 frames at 320x240 (102 s measured on the
-2-core machine at load 5.6); the full run: 450 frames at 640x480 on 12 scenes (not timed since
-the 7 real-map scenes joined; the 5 earlier ones took 967 s on a 2-core machine, so expect about
-40 minutes serially, about half with ``--workers 2``).
+2-core machine at load 5.6); the full run: 450 frames at 640x480 on the 22 default scenes and
+8 controllers (not timed: several hours serially on a 2-core machine, about half with
+``--workers 2``).
 """
 from __future__ import annotations
 
@@ -88,7 +90,7 @@ def add_parser(sub) -> None:
                    help="frame-pair judges (gcac.evaluate.tracking.JUDGES): the first scores "
                    "the report, the others are recorded beside it in the JSON (default "
                    "orbslam: FAST 20 with fallback 7, SPEC section 7's pair rule; "
-                   "fast5-grid: the earlier FAST 5 and 5 x 5 grid rule)")
+                   "fast5-grid: FAST 5 and the 5 x 5 grid rule, kept for comparisons)")
     p.add_argument("--no-plots", action="store_true", help="skip the plots")
     p.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
     add_engine_args(p)

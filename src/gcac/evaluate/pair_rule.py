@@ -214,7 +214,7 @@ def rotation_grid_error_px(k, xy0, xy1, h_true, shape) -> float:
 
 def grid_rule_failed(n_inliers: int, grid_error: float, *, min_inliers: int = MIN_INLIERS,
                      max_grid_error_px: float = MAX_GRID_ERROR_PX) -> bool:
-    """The earlier rule, for comparisons: < ``min_inliers`` inliers, or the homography's
+    """The grid rule (judge ``fast5-grid``), kept for comparisons: < ``min_inliers`` inliers, or the homography's
     mean error on the 5 x 5 image grid (:func:`grid_error_px`) above ``max_grid_error_px``
     (``NaN``: no truth, passes)."""
     return too_few_inliers(n_inliers, min_inliers) or (

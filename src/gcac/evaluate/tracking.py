@@ -18,7 +18,7 @@ not what a cleverer pipeline could extract):
    mean error over the inliers' own points > 3 px; essential matrix: the inliers' mean
    Sampson distance under the true essential matrix > 1 px). Reported beside it, not
    judged: the homography's mean error on a 5 x 5 grid spanning the image
-   (``motion_error_px``, the earlier rule's quantity: ``rule="grid"`` fails pairs on it
+   (``motion_error_px``, the grid rule's quantity: ``rule="grid"`` fails pairs on it
    above 5 px) and, with ``K``, the whole-image error of the rotation fitted to the inliers.
 3. **KLT tracks** (:class:`KLTTracker`): ``cv2.goodFeaturesToTrack`` corners followed with
    pyramidal Lucas-Kanade (``cv2.calcOpticalFlowPyrLK``) and a forward-backward check;
@@ -53,7 +53,7 @@ ORB_FEATURES = 1000
 RATIO = 0.8
 RANSAC_PX = 3.0
 ESSENTIAL_RANSAC_PX = 1.0
-#: The pair rules: ``"support"`` (SPEC section 7) and ``"grid"`` (the earlier one).
+#: The pair rules: ``"support"`` (SPEC section 7) and ``"grid"`` (5 px on a 5 x 5 image grid, kept for comparisons).
 RULES = ("support", "grid")
 #: Named judges: FAST threshold (None: ORB-SLAM's 20 with fallback 7) and pair rule.
 JUDGES = {"orbslam": {"fast_threshold": None, "rule": "support"},
@@ -702,7 +702,7 @@ def evaluate_stream(frames, *, true_h=None, poses_wc=None, K=None, rule: str = "
         the fitted rotation's whole-image error (``rotation_error_px``).
     rule : {"support", "grid"}
         The pair rule (:meth:`PairResult.failed`): SPEC section 7's (default), or the
-        earlier 5 x 5 grid rule kept for comparisons.
+        5 x 5 grid rule kept for comparisons.
     min_inliers : int
         A pair with fewer RANSAC inliers is a failure (default 30).
     max_support_error_px, max_sampson_px, max_motion_error_px : float
