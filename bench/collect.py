@@ -80,8 +80,10 @@ SECTIONS = (
                  "[bench/results/convergence_tracking.md](bench/results/convergence_tracking.md); "
                  "limit cycles in every bench trace: [bench/results/reversals.md](bench/results/reversals.md)."),
     Section("Does ORB-SLAM3 tell good exposures from bad ones, and which controller helps it?",
-            "slam", ("", "Verdict"),
-            note="Per controller and mode: [bench/results/slam.md](bench/results/slam.md)."),
+            "slam_tunnel", ("", "Verdict"),
+            note="Per controller and mode: [bench/results/slam_tunnel.md](bench/results/slam_tunnel.md); "
+                 "at constant light (walks): [bench/results/slam.md](bench/results/slam.md), "
+                 "[bench/results/slam_cellar.md](bench/results/slam_cellar.md)."),
     Section("How does the camera's own auto exposure meet a light drop?", "camera_ae"),
     Section("How fast are the moving worlds, and how much detail do they hold?", "worlds",
             ("", "Frame time, 640x480, 10 ms / 6 dB, blur and noise on (1 thread(s); 5 "
