@@ -56,13 +56,12 @@ SECTIONS = (
             ("", "Quality on the authors' real grids"),
             note="GT's seed points (current frame, warm start, anchors) on the same grids: "
                  "[bench/results/optimizer_design.md](bench/results/optimizer_design.md)."),
-    Section("How do the controllers compare on the bench (held-out seeds)?", "stable_gt",
-            ("Verdict, 320x240 (held-out seeds)", "Verdict, 640x480 (held-out seeds)"),
-            note="Machine: AMD EPYC, 2 cores, Python 3.11.7, OpenCV 5.1.0. 11 scenes, 200 "
-                 "frames a run, noise seeds 2-6 (no default was chosen on them). Reproduce "
-                 "(the same numbers, per scene and paired against AE): `gcac bench --size "
-                 "320 240 --frames 200 --seeds 2 3 4 5 6 --controllers GT GT:preset=paper "
-                 f"AE --scenes {SCENES11}` (and `--size 640 480`). Every run and option set: "
+    Section("How do the controllers compare on the bench (held-out seeds)?", "controllers",
+            ("", "Over all scenes, judge `orbslam`", "Over all scenes, judge `fast5-grid`"),
+            note="Reproduce: the `gcac bench` command below, then `python bench/controllers.py "
+                 "OUT`. Per scene, paired against AE, and each controller's decision time: "
+                 "[bench/results/controllers.md](bench/results/controllers.md). Earlier GT "
+                 "option sets on the same seeds: "
                  "[bench/results/stable_gt.md](bench/results/stable_gt.md)."),
     Section("What would the best possible exposure give the trackers (the oracle)?",
             "judge_oracle",
