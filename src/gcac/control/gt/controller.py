@@ -90,6 +90,11 @@ PRESETS = {
 }
 
 
+def _add_note(record: StepRecord, note: str) -> None:
+    """Append ``note`` to the step's note ("; "-separated)."""
+    record.note = f"{record.note}; {note}" if record.note else note
+
+
 def _option(piece: str, name: str) -> property:
     """A read-only attribute ``name`` of the controller that is ``piece``'s option."""
     return property(lambda self: getattr(getattr(self, piece), name),
@@ -458,24 +463,25 @@ class GTController(ControllerBase):
                                       exposure_amount_us(command.exposure_us, command.gain_db))
         if capped is not None:
             command = space.with_amount(command, capped)
-            record.note = f"{record.note}; {note}" if record.note else note
+            _add_note(record, note)
         values = np.asarray(result.values, dtype=float)
         spread = float(np.nanmax(values) - np.nanmin(values)) if values.size else 0.0
         light = self.trigger.light_stops
-        self.trigger.remember(seed, t0, g0, self.bounds.clip(command), spread)
+        decided = self.bounds.clip(command)
+        self.trigger.remember(seed, t0, g0, decided, spread)
         # the compensation of a light change the tracker already saw passes at once, and so
         # do the first decision after clipped frames (nothing left to keep tracking) and a
         # far move, after which the next decision frame optimises from where it landed
         jump, self._jump = self._jump, False
-        far = self.far_move.far(frame, seed, self.bounds.clip(command), self._index)
+        far = self.far_move.far(frame, seed, decided, self._index)
         self.far_move.decided()
         if far is not None:
-            record.note = f"{record.note}; {far}" if record.note else far
+            _add_note(record, far)
             if self.far_move.refine:
                 self.trigger.optimise_next("the last decision was a far move")
         if self.far_move.undoing:
             light = None          # a move back from a far move is reached at the rate
-            record.note = f"{record.note}; undoes a far move: at the rate".lstrip("; ")
+            _add_note(record, "undoes a far move: at the rate")
         return self.rate.limit(frame, command, jump=jump or far is not None,
                                allowance_stops=-light if light is not None else 0.0)
 
