@@ -306,19 +306,21 @@ def _klt_deaths(controller, frames=30):
     return deaths, shot
 
 
-def test_gt_calibrates_without_costing_the_tracker_its_tracks():
-    """A calibration probe applied at once (2 stops) kills every KLT track twice in the first
-    five frames (~300 tracks); reached in rate-limited steps, the tracks survive. The one
-    larger step is the first decision, which the far-move rule applies at once (start-up)."""
+def test_gt_start_up_costs_the_tracker_two_steps_at_most():
+    """Start-up is over in the first frames: the 1-stop calibration probe and the first
+    decision apply at once (nothing to keep at a start), then every step is at the rate.
+    The paper's probe (2 stops each way, no rate limit) kills every KLT track about three
+    times over (~470 deaths); the start-up here about once."""
     deaths, shot = _klt_deaths({"name": "GT", "options": {}})
     old, _ = _klt_deaths({"name": "GT", "options": {"max_stops_per_step": None,
                                                     "probe_stops": 2.0}})
     assert old > 300                       # the old probe: every track dies at least once
-    assert deaths < 0.25 * old, (deaths, old)
+    assert deaths < 0.5 * old, (deaths, old)
     stops = np.log2([f.exposure_us * 10 ** (f.gain_db / 20) for f in shot])
     steps = np.abs(np.diff(stops))
-    assert np.count_nonzero(steps > 0.05 + 0.02) == 1      # the first decision only
-    assert np.max(steps) <= 1.0                           # within far_stops of the frame
+    big = np.flatnonzero(steps > 0.05 + 0.02)
+    assert 1 <= len(big) <= 2 and big.max() <= 5, steps     # the probe and the first decision
+    assert abs(steps[big[0]] - 1.0) < 0.05                   # the probe: probe_stops at once
 
 
 def test_calibration_waits_for_a_rate_limited_approach():

@@ -35,8 +35,8 @@ One decision, :meth:`GTController._decide`, reads top-down as its named pieces:
 
 Between 3-4 and 5 the **trigger** (:class:`~gcac.control.gt.trigger.ChangeTrigger`) asks
 whether anything changed since the last decision; if not, the frame only steps on
-towards the goal (or holds). The online calibration's probe is reached through the rate
-limit as well, so the tracker survives it. ``control.get("GT", preset="paper")`` is the
+towards the goal (or holds). A recalibration's probe is reached through the rate limit as
+well, so the tracker survives it (start-up's applies at once). ``control.get("GT", preset="paper")`` is the
 controller as published (:data:`PRESETS`).
 
 Every option is checked when the controller is built (ValueError naming it). Why each
@@ -400,10 +400,14 @@ class GTController(ControllerBase):
                                      far_enough=self._probe_capped(image, bits))
         record.note = step.note
         if step.curve is None:
-            # the probe is reached in steps the tracker survives (at once from a start-up
-            # frame far from mid-grey: nothing there worth keeping)
-            return self.rate.limit(frame, step.command,
-                                   jump=self.far_move.far_start(image, bits))
+            # a recalibration's probe is reached in steps the tracker survives; start-up's
+            # at once (nothing there worth keeping) unless it would saturate the frame
+            cap = self.saturation_cap if self.saturation_cap is not None else self.white_guard
+            jump = self.far_move.probe_at_once(
+                image, bits, self.synth_max_side,
+                step.command.exposure_us / max(float(frame.exposure_us), 1e-9),
+                cap if self.cap_probe else None)
+            return self.rate.limit(frame, step.command, jump=jump)
         self.curve = step.curve
         self.rate.clear()
         return self._optimize(frame, image, bits, record)

@@ -20,9 +20,10 @@ Before the first decision there is no response curve yet. A badly exposed start-
 is first scaled towards mid-grey by the clip guard's factor (:meth:`FarMove.startup_factor`):
 a response fitted from two mostly saturated frames predicts the next ones poorly (office
 from 3 stops too bright: the prediction monitor recalibrated 45 frames later and GT moved
-again). The calibration probe is applied at once from a start-up frame whose mean
-intensity is outside :data:`START_MEANS` (:meth:`FarMove.far_start`), and reached at the
-rate limit from one near mid-grey, whose tracks are worth keeping.
+again). The calibration probe of start-up is applied at once too (a start is no steady
+state whose tracks are worth a slow approach: a 1-stop probe at the rate took 20 frames),
+unless it brightens a frame that would then saturate beyond the saturation cap
+(:meth:`FarMove.probe_at_once`); a recalibration's probe later on goes at the rate limit.
 
 A decision in the opposite direction to a far move of the last :data:`UNDO_FRAMES`
 frames is not far, and no measured light change passes it at once either
@@ -36,17 +37,15 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .._options import check_number
 from .guards import _fractions as clipped_fractions
 from .guards import frame_fractions
 from .rate_limit import amount_step_stops
 
-__all__ = ["FarMove", "START_MEANS", "UNDO_FRAMES"]
+__all__ = ["FarMove", "UNDO_FRAMES"]
 
-#: Mean intensities (fraction of full scale) outside which a start-up frame is far from
-#: mid-grey: on a linear response 0.2 is 1.3 stops under 0.5; 0.8 leaves a fifth of the
-#: range above the mean.
-START_MEANS = (0.2, 0.8)
 #: Frames after a far move in which a move back is not far: the reversal check's window
 #: (docs/decisions/052-convergence-measure.md).
 UNDO_FRAMES = 10
@@ -115,15 +114,31 @@ class FarMove:
         return step, (f"far move: start-up frame badly exposed ({100 * dark:.0f} % black, "
                       f"{100 * white:.0f} % saturated); exposure amount x{step:g}")
 
-    def far_start(self, image, bits) -> bool:
-        """True at start-up for a frame whose mean intensity is outside
-        :data:`START_MEANS` (``image``, ``bits`` as
-        :func:`~gcac.control.gt.guards.frame_fractions`)."""
+    def probe_at_once(self, image, bits, max_side: int | None, ratio: float,
+                      cap: float | None) -> bool:
+        """True at start-up when the calibration probe, ``ratio`` times the frame's
+        exposure, applies at once: a darkening one always; a brightening one unless more
+        than ``cap`` of the frame would saturate on a linear response (codes at or above
+        full scale / ``ratio``: an upper bound for the concave response of most cameras).
+        Such a probe is approached at the rate and stopped short at the cap instead
+        (GT's ``cap_probe``): at once, the white guard would jump back from it.
+
+        Parameters
+        ----------
+        image, bits, max_side
+            As :func:`~gcac.control.gt.guards.frame_fractions`.
+        ratio : float
+            Probe exposure over the frame's (> 0).
+        cap : float or None
+            Saturated fraction in [0, 1] the probe may reach at once; None: no limit.
+        """
         if not self.starting:
             return False
-        from ..._image import downsample, to_float, to_gray
-        mean = float(to_float(downsample(to_gray(image), 64), bits).mean())
-        return not START_MEANS[0] <= mean <= START_MEANS[1]
+        if ratio <= 1.0 or cap is None:
+            return True
+        from ...synthesis import seed_codes
+        codes, _, sat_code = seed_codes(image, bits=bits, max_side=max_side)
+        return float(np.count_nonzero(codes >= sat_code / ratio)) / codes.size <= cap
 
     def far(self, frame, seed, command, index: int) -> str | None:
         """Why the decision ``command`` from ``frame`` (prepared as ``seed``) is far, or
