@@ -23,7 +23,11 @@ class TController(GTController):
         The fixed gain, inside the bounds' gain range (default: the bounds' minimum).
     metric : str
         As GT's, default ``"ewg"``.
-    saturation_cap, black_cap, max_stops_per_step : float or None
+    saturation_cap : float or None
+        As GT's, default 0.3 (GT's): without it T's decision and the white guard undo
+        each other (more than a stop out and back within 10 frames on sunrise, sunset and
+        lights; docs/decisions/050-dark-floor.md).
+    black_cap, max_stops_per_step : float or None
         As GT's, default None (off): T stays the published controller.
     bad_fraction : float or None
         As GT's, default None: T applies every decision at once already (no rate limit),
@@ -31,9 +35,9 @@ class TController(GTController):
         which on sunrise, dusk and night made T's start a 2-stop move and back:
         bench/results/reversals.md).
     dark_floor : float or None
-        As GT's, default 0.15: a frame darker than that on average is not darkened
+        As GT's, default 0.15: no decision darkens a frame below that predicted mean
         (without it T limit-cycles between 20 ms and 1.5-4 ms in the dark corridor at
-        0 dB; docs/decisions/050-dark-floor.md).
+        0 dB, and between 20 ms and 1 ms at dusk; docs/decisions/050-dark-floor.md).
     reoptimize : {"event", "always"}
         As GT's, default ``"always"`` (the published loop). T shares GT's other defaults,
         among them ``hysteresis=0`` (the ICRA 2018 controller has no hold margin) and the
@@ -48,7 +52,7 @@ class TController(GTController):
     PRESETS: dict = {}      # T is the published controller already
 
     def __init__(self, *, gain_db: float | None = None, metric: str = "ewg",
-                 saturation_cap: float | None = None, black_cap: float | None = None,
+                 saturation_cap: float | None = 0.3, black_cap: float | None = None,
                  reoptimize: str = "always", max_stops_per_step: float | None = None,
                  motion_blur: bool = False, dark_floor: float | None = 0.15,
                  bad_fraction: float | None = None, **kwargs):

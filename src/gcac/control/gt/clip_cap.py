@@ -32,13 +32,15 @@ no lift without a saturation cap, nor when the pixels that must leave black have
 value 0 (a code on the curve's flat toe, an unlit corner: no amount lifts them, so none is
 tried).
 
-**Dark floor** (``dark_floor``; docs/decisions/050-dark-floor.md): a frame whose mean
-intensity is below ``dark_floor`` is never darkened. In such a frame most of the image
-lies in the metric's lowest entropy bin, where EWG's saturation mask counts it as flat;
+**Dark floor** (``dark_floor``; docs/decisions/050-dark-floor.md): a decision never
+darkens a frame below a predicted mean intensity of ``dark_floor``
+(:func:`min_darkening_for_mean`; a frame already below it is not darkened at all). In
+such a frame most of the image lies in the metric's lowest entropy bin, where EWG's saturation mask counts it as flat;
 the frame's metric is then near 0 and its sign is noise, and every darker render scales
 it towards the 0 of a black image. A negative draw made the optimizer dive to the
 shortest exposure and the next, black, frame brought it back (T in the dark corridor
-at 0 dB: 20 ms <-> 1.5-4 ms).
+at 0 dB: 20 ms <-> 1.5-4 ms; at dusk the same dive came from frames just above the floor,
+20 ms <-> 1 ms, hence the prediction).
 """
 from __future__ import annotations
 
@@ -49,7 +51,8 @@ import numpy as np
 from .._options import check_bool, check_number
 from .guards import BLACK_LEVEL
 
-__all__ = ["ClipCap", "max_brightening", "max_darkening", "min_brightening"]
+__all__ = ["ClipCap", "max_brightening", "max_darkening", "min_brightening",
+           "min_darkening_for_mean"]
 
 #: Largest lift of one decision (:func:`min_brightening`): one stop.
 LIFT_MAX_RATIO = 2.0
@@ -160,6 +163,38 @@ def min_brightening(seed, cap: float) -> float:
     return math.inf if v <= 0 else max(1.0, l_black / v)
 
 
+def min_darkening_for_mean(seed, floor: float) -> float:
+    """Smallest exposure-amount ratio ``r <= 1`` at which the render of ``seed`` is
+    predicted to keep a mean intensity of at least ``floor`` (1 when the seed's mean is
+    below it already).
+
+    Parameters
+    ----------
+    seed : Seed
+        As :func:`max_darkening` (``curve`` too).
+    floor : float
+        Mean intensity in (0, 1].
+    """
+    counts = np.diff(seed.cumulative, prepend=0).astype(np.float64)
+    used = counts > 0
+    weights, linear = counts[used] / counts.sum(), _linear_table(seed)[used].astype(np.float64)
+    curve = seed.curve
+
+    def mean_at(ratio: float) -> float:
+        return float(weights @ np.interp(np.minimum(ratio * linear, 1.0), curve.exposure,
+                                         curve.intensity))
+
+    if mean_at(1.0) <= floor:
+        return 1.0
+    lo, hi = 0.0, 1.0                       # mean_at(lo) < floor <= mean_at(hi)
+    if mean_at(lo) >= floor:
+        return 0.0
+    for _ in range(30):                     # the mean is non-decreasing in the ratio
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if mean_at(mid) >= floor else (mid, hi)
+    return hi
+
+
 class ClipCap:
     """Caps how far a decision may move the exposure amount into clipping.
 
@@ -176,6 +211,9 @@ class ClipCap:
         where no more than that is predicted black (at most :data:`LIFT_MAX_RATIO` a
         decision, never past ``saturation_cap``'s ratio), whatever the decision; not
         without a saturation cap, nor when no ratio lifts them (module docstring).
+    dark_floor : float or None
+        Predicted mean intensity, in (0, 1], below which a decision may not darken the
+        frame (:func:`min_darkening_for_mean`); None: no floor.
 
     Raises
     ------
@@ -216,9 +254,11 @@ class ClipCap:
         lifted = self._lift(seed, here, amount)
         if lifted is not None:
             return lifted
-        if self.dark_floor is not None and amount < here and seed.mean < self.dark_floor:
-            return here, (f"dark floor: amount x{amount / here:.2f} -> x1 (mean "
-                          f"{seed.mean:.2f} < {self.dark_floor:g})")
+        if self.dark_floor is not None and amount < here:
+            floor = min_darkening_for_mean(seed, self.dark_floor)
+            if amount < here * floor * (1 - 1e-9):
+                return here * floor, (f"dark floor: amount x{amount / here:.2f} -> "
+                                      f"x{floor:.2f} (predicted mean >= {self.dark_floor:g})")
         if self.saturation_cap is not None and amount > here:
             ratio, cap, what = max_brightening(seed, self.saturation_cap), \
                 self.saturation_cap, "saturated"

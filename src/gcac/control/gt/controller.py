@@ -198,8 +198,8 @@ class GTController(ControllerBase):
         where no more than that is predicted black (at most a stop a decision, never past
         ``saturation_cap``). Why: docs/decisions/016-black-lift.md.
     dark_floor : float or None
-        Mean intensity in (0, 1) below which a decision may not darken the frame (None:
-        off, GT's default; T's 0.15). Why: docs/decisions/050-dark-floor.md.
+        Predicted mean intensity in (0, 1) below which a decision may not darken the
+        frame (None: off, GT's default; T's 0.15). Why: docs/decisions/050-dark-floor.md.
 
     **Rate limit** (``rate``: :class:`~gcac.control.gt.rate_limit.RateLimit`)
     max_stops_per_step : float or None
