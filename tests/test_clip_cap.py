@@ -7,6 +7,7 @@ import pytest
 
 from gcac import control
 from gcac.control.gt.clip_cap import (LIFT_MAX_RATIO, ClipCap, max_brightening, max_darkening,
+                                      min_darkening_for_mean,
                                     min_brightening)
 from gcac.control.gt.guards import BLACK_LEVEL
 from gcac.control.gt.space import ExposureGainBox, GainLine
@@ -146,6 +147,7 @@ def test_gt_with_the_black_cap_does_not_dive_into_a_black_frame():
     runs = {cap: run_controller("night", "GT", frames=12, width=160, height=120, seed=0,
                                 score=False, options={"black_cap": cap,
                                                       "saturation_cap": None,
+                                                      "dark_floor": None,
                                                       # GT without trigger / rate limit, but the cap
                                                       "reoptimize": "always",
                                                       "max_stops_per_step": None,
@@ -174,7 +176,7 @@ def test_black_cap_holds_the_largest_amount_in_a_scene_too_dark_for_the_box():
         b = ctl.bounds
         top = b.exposure_us_max * 10 ** (b.gain_db_max / 20)
         return (trace.column("exposure_us") * 10 ** (trace.column("gain_db") / 20))[-10:] / top
-    off = dict(saturation_cap=None, black_cap=None)
+    off = dict(saturation_cap=None, black_cap=None, dark_floor=None)
     assert np.min(last_amounts(**off)) < 0.1              # the limit cycle, caps off
     assert np.all(last_amounts(**{**off, "black_cap": 0.3}) >= 0.5)
 
@@ -183,7 +185,7 @@ def test_gt_has_the_caps_by_default_t_and_the_paper_switch_do_not():
     gt = control.get("GT")
     assert (gt.saturation_cap, gt.black_cap) == (0.3, 0.1)
     t = control.get("T")
-    assert (t.saturation_cap, t.black_cap) == (None, None)
+    assert (t.saturation_cap, t.black_cap) == (0.3, None)   # the cap stops its white cycle
     paper = control.get("GT", saturation_cap=None, black_cap=None)
     assert (paper.saturation_cap, paper.black_cap) == (None, None)
 
@@ -366,7 +368,37 @@ def test_dark_floor_is_checked(bad):
         control.get("T", dark_floor=bad)
 
 
-def test_t_has_the_dark_floor_by_default_gt_does_not():
+def test_gt_and_t_have_the_dark_floor_by_default_the_paper_preset_does_not():
     assert control.get("T").dark_floor == 0.15
-    assert control.get("GT").dark_floor is None
+    assert control.get("GT").dark_floor == 0.15
+    assert control.get("GT", preset="paper").dark_floor is None
     assert control.get("T", dark_floor=None).dark_floor is None
+
+
+def rendered_mean(seed, ratio):
+    img, _ = seed.render(4000.0 * ratio, 0.0, seed_exposure_us=4000.0, seed_gain_db=0.0)
+    return float(np.mean(img))
+
+
+@pytest.mark.parametrize("floor", [0.1, 0.15, 0.3])
+@pytest.mark.parametrize("gamma", [1.0, 2.2])
+def test_the_dark_floor_ratio_is_where_the_render_mean_reaches_the_floor(floor, gamma):
+    """Just above the predicted ratio the render (the synthesis) keeps a mean of at least
+    ``floor``, just below it falls under; a decision darker than it is raised to it."""
+    rng = np.random.default_rng(5)
+    seed = seed_of(rng.integers(40, 256, size=(60, 80)).astype(np.uint8), gamma)
+    r = min_darkening_for_mean(seed, floor)
+    assert 0 < r < 1
+    assert rendered_mean(seed, r * 1.02) >= floor - 2e-3
+    assert rendered_mean(seed, r * 0.95) < floor
+    cap = ClipCap(dark_floor=floor)
+    amount, note = cap.limit(seed, 4000.0, 4000.0 * r * 0.5)
+    assert amount == pytest.approx(4000.0 * r) and note.startswith("dark floor")
+    assert cap.limit(seed, 4000.0, 4000.0 * r * 1.1) == (None, "")     # above: untouched
+    assert cap.limit(seed, 4000.0, 8000.0) == (None, "")               # brightening: untouched
+
+
+def test_the_dark_floor_keeps_a_frame_already_below_it():
+    seed = seed_of(np.full((60, 80), 20, np.uint8))          # mean 0.08
+    assert min_darkening_for_mean(seed, 0.15) == 1.0
+    assert ClipCap(dark_floor=0.15).limit(seed, 4000.0, 1000.0)[0] == pytest.approx(4000.0)

@@ -113,3 +113,18 @@ def test_t_does_not_limit_cycle_in_the_dark_corridor():
     before = run_controller("corridor", "T", frames=260, width=320, height=240, seed=0,
                             options={"dark_floor": None}, score=False)
     assert len(reversals(before)) >= 1
+
+
+@pytest.mark.parametrize("scene, frames, off", [
+    ("lights", 40, {"saturation_cap": None}),      # decision and white guard undo each other
+    ("dusk", 245, {"dark_floor": None})])           # a dive to 1 ms and back, from 0.18 mean
+def test_t_does_not_cycle_where_it_did(scene, frames, off):
+    """T, 320x240, noise seed 2: no reversal of more than a stop within 10 frames; without
+    the saturation cap (lights) or the dark floor (dusk) the same run has one."""
+    from conftest import data_path
+    from gcac.evaluate.bench import run_controller
+    if scene == "lights":
+        data_path("hdri", "peppermint_powerplant_1k.hdr")
+    kw = dict(frames=frames, width=320, height=240, seed=2, score=False)
+    assert reversals(run_controller(scene, "T", **kw)) == []
+    assert len(reversals(run_controller(scene, "T", options=off, **kw))) >= 1

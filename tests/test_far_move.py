@@ -103,16 +103,20 @@ def test_a_badly_exposed_start_up_frame_is_scaled_before_calibrating():
     white[:, :20] = 120                                 # 69 % saturated
     black = np.zeros((48, 64), np.uint8)
     black[:, :20] = 90                                  # 69 % black
-    assert rule.startup_factor(white, None, None, 4.0)[0] == 0.25
-    assert rule.startup_factor(black, None, None, 4.0)[0] == 4.0
+    assert rule.startup_factor(white, None, None, 4.0, 0.6)[0] == 0.25
+    assert rule.startup_factor(black, None, None, 4.0, 0.6)[0] == 4.0
+    # no more than full_fraction clipped: the square root of the step (one stop of two)
+    assert rule.startup_factor(white, None, None, 4.0, 0.9)[0] == 0.5
+    assert rule.startup_factor(black, None, None, 4.0, 0.9)[0] == 2.0
     assert rule.startup_factor(mid_image(), None, None, 4.0) is None
     assert FarMove(bad_fraction=None).startup_factor(white, None, None, 4.0) is None
     rule.decided()
     assert rule.startup_factor(white, None, None, 4.0) is None
-    # GT's first command from a saturated frame: a quarter of its amount, no probe yet
+    # GT's first command from a frame 69 % saturated (under its clip guard's 0.9): half
+    # its amount, no probe yet
     gt = control.get("GT")
     command = gt.step(Frame(image=white, exposure_us=8000.0, gain_db=0.0))
-    assert command.exposure_us * 10 ** (command.gain_db / 20) == pytest.approx(2000.0)
+    assert command.exposure_us * 10 ** (command.gain_db / 20) == pytest.approx(4000.0)
     assert "start-up frame badly exposed" in gt.last_record.note
     assert not gt.calibrator.collecting
 
@@ -131,3 +135,31 @@ def test_a_move_back_within_ten_frames_of_a_far_move_is_not_far():
     assert not rule.undoing
     rule.reset()
     assert not rule.undoing and rule.starting
+
+
+def test_the_start_up_probe_applies_at_once_unless_it_would_saturate():
+    """Start-up: a darkening probe always at once; a brightening one at once when under
+    ``cap`` of the frame would saturate at the probe on a linear response (codes at or
+    above full scale / ratio), else at the rate; after start-up never at once."""
+    rule = FarMove()
+    image = np.full((48, 64), 100, np.uint8)
+    image[:, :16] = 200                                   # a quarter above 255 / 2
+    assert rule.probe_at_once(image, None, None, 0.5, 0.3)
+    assert rule.probe_at_once(image, None, None, 2.0, 0.3)        # 25 % <= 30 %
+    assert not rule.probe_at_once(image, None, None, 2.0, 0.2)    # 25 % > 20 %
+    assert not rule.probe_at_once(image, None, None, 2.6, 0.3)    # 100 >= 255 / 2.6: all
+    assert rule.probe_at_once(image, None, None, 2.6, None)
+    rule.decided()
+    assert not rule.probe_at_once(image, None, None, 0.5, 0.3)
+
+
+def test_gt_takes_its_start_up_probe_in_one_frame():
+    """From a frame near mid-grey GT's 1-stop probe is one step, not twenty at 0.05."""
+    from gcac.cameras.simulated import SimulatedCamera
+    from gcac.evaluate.loop import run_loop
+    cam = SimulatedCamera("static", width=160, height=120, seed=0,
+                          response=ResponseCurve.gamma(2.2), initial=Command(4000, 0))
+    trace = run_loop(cam, control.get("GT"), 12)
+    notes = [r.note for r in trace.rows]
+    fitted = [i for i, n in enumerate(notes) if n.startswith("response fitted online")]
+    assert fitted and fitted[0] <= 4, notes

@@ -85,7 +85,8 @@ PRESETS = {
                   saturation_cap=None, black_cap=None, black_lift=False, cap_probe=False,
                   calibration="bounds",
                   reoptimize="always", max_stops_per_step=None, far_stops=None,
-                  bad_fraction=None, motion_blur=False, unknown_pixels="saturated"),
+                  bad_fraction=None, dark_floor=None, motion_blur=False,
+                  unknown_pixels="saturated"),
     "light": dict(synth_max_side=80, n_max=10),
 }
 
@@ -199,7 +200,7 @@ class GTController(ControllerBase):
         ``saturation_cap``). Why: docs/decisions/016-black-lift.md.
     dark_floor : float or None
         Predicted mean intensity in (0, 1) below which a decision may not darken the
-        frame (None: off, GT's default; T's 0.15). Why: docs/decisions/050-dark-floor.md.
+        frame (None: off, the paper's). Why: docs/decisions/050-dark-floor.md.
 
     **Rate limit** (``rate``: :class:`~gcac.control.gt.rate_limit.RateLimit`)
     max_stops_per_step : float or None
@@ -235,7 +236,7 @@ class GTController(ControllerBase):
                  white_guard: float = 0.4, hysteresis: float = 0.0,
                  saturation_cap: float | None = 0.3,
                  black_cap: float | None = 0.1, black_lift: bool = True,
-                 dark_floor: float | None = None,
+                 dark_floor: float | None = 0.15,
                  reoptimize: str = "event",
                  light_tol_stops: float = 0.25, metric_tol: float = 0.5,
                  max_interval: int = 30, max_stops_per_step: float | None = 0.05,
@@ -322,7 +323,8 @@ class GTController(ControllerBase):
         bits = frame.bits if image.dtype.itemsize == 2 else None
         if self.curve is None:
             start = (None if self.calibrator.collecting else self.far_move.startup_factor(
-                image, bits, self.synth_max_side, self.guard.clipped_factor))
+                image, bits, self.synth_max_side, self.guard.clipped_factor,
+                self.guard.clipped_fraction))
             if start is not None:
                 factor, record.note = start
                 return self.space.scale_amount(frame, factor)

@@ -92,11 +92,14 @@ class FarMove:
         """A decision was handed out: start-up is over."""
         self.started = True
 
-    def startup_factor(self, image, bits, max_side: int | None,
-                       factor: float) -> tuple[float, str] | None:
+    def startup_factor(self, image, bits, max_side: int | None, factor: float,
+                       full_fraction: float = 1.0) -> tuple[float, str] | None:
         """At start-up, ``(exposure-amount factor, note)`` for a badly exposed frame:
-        ``factor`` when it is more black than saturated, ``1 / factor`` otherwise; None
-        after start-up, without ``bad_fraction``, or for a frame exposed well enough.
+        ``factor`` when it is more black than saturated, ``1 / factor`` otherwise, and
+        only ``sqrt(factor)`` of it while no more than ``full_fraction`` is clipped (a
+        frame half clipped is a stop or two off: two stops overshot the corridor from 53 %
+        saturated to a mean of 0.26, and the probe came back a stop); None after start-up,
+        without ``bad_fraction``, or for a frame exposed well enough.
 
         Parameters
         ----------
@@ -104,12 +107,17 @@ class FarMove:
             As :func:`~gcac.control.gt.guards.frame_fractions`.
         factor : float
             The step (> 1; GT passes its clip guard's ``clipped_factor``).
+        full_fraction : float
+            Clipped fraction in (0, 1] beyond which the frame carries nothing to read
+            (GT passes its clip guard's ``clipped_fraction``).
         """
         if not self.starting or self.bad_fraction is None:
             return None
         dark, white = frame_fractions(image, bits, max_side)
         if dark + white <= self.bad_fraction:
             return None
+        if dark + white <= full_fraction:
+            factor = math.sqrt(factor)
         step = factor if dark > white else 1.0 / factor
         return step, (f"far move: start-up frame badly exposed ({100 * dark:.0f} % black, "
                       f"{100 * white:.0f} % saturated); exposure amount x{step:g}")
