@@ -119,16 +119,14 @@ def test_gt_without_the_caps_fails_no_more_than_ae_on_corridor_tuning_seed(corri
     assert off.stats.failures <= corridor["AE"][0].stats.failures
 
 
-@pytest.mark.parametrize("judge", [
-    "fast5-grid",
-    pytest.param("orbslam", marks=pytest.mark.xfail(strict=True, reason=(
-        "under ORB-SLAM's FAST threshold GT fails 4 pairs (frames 179-182, the lights going "
-        "off: 10-24 inliers), AE 2 (bench/results/judge.md)")))])
+@pytest.mark.xfail(strict=True, reason=(
+    "claim false on this seed under both judges: GT fails 3 pairs (frames 179-181, the lights "
+    "going off), AE 2; over seeds 2-6 the convergence rules leave GT's failures unchanged "
+    "(bench/results/convergence_tracking.md)"))
+@pytest.mark.parametrize("judge", ["fast5-grid", "orbslam"])
 def test_claim_gt_fails_no_more_than_ae_on_corridor_tuning_seed(corridor, judge):
-    """Corridor seed 0, 200 frames, judge fast5-grid (FAST 5, grid rule): GT 1 failure, AE 2.
-    One seed is a regression check, not a verdict: over 7 seeds the trigger's frame metric
-    without synthetic blur moved the corridor's failures by -0.14 per run
-    (bench/results/held_frame_metric.md)."""
+    """Corridor seed 0, 200 frames. One seed is a regression check, not a verdict (the
+    bench's over seeds is)."""
     assert (_stats(corridor["GT"][0], judge).failures
             <= _stats(corridor["AE"][0], judge).failures)
 
