@@ -14,7 +14,7 @@ import importlib
 import os
 import warnings
 
-__all__ = ["kernels", "numba_disabled"]
+__all__ = ["kernels", "numba_disabled", "numba_threads"]
 
 _LOADED: dict = {}      # module name -> module, or None once it failed
 
@@ -41,3 +41,13 @@ def kernels(name: str):
         module = None
     _LOADED[name] = module
     return module
+
+
+def numba_threads() -> int:
+    """numba's thread count (``NUMBA_NUM_THREADS``, default the cores; 1 without numba):
+    kernels with a parallel variant use it above 1."""
+    try:
+        import numba
+    except ImportError:  # pragma: no cover - numba is a default dependency
+        return 1
+    return int(numba.get_num_threads())

@@ -62,6 +62,7 @@ from ..scenes import PHOTONS_PER_LUX_S, Scene, get as get_scene
 from ..scenes import panorama
 from ..scenes.world import World
 from ..scenes.world_render import Renderer as WorldRenderer
+from .._accel import kernels, numba_threads
 from ..types import Bounds, Command, Frame
 from .base import CameraBase, CameraError
 
@@ -399,16 +400,20 @@ class SimulatedCamera(CameraBase):
         glow = cv2.warpAffine(self.scene.emission, hom[:2], size, **flags)
         return cv2.addWeighted(rad, light, glow, emit, 0.0)
 
-    def _add_noise(self, mu: np.ndarray) -> np.ndarray:
-        """Electrons with shot and read noise (module docstring, step 4), in ``mu``'s buffer
-        for the Gaussian model."""
-        sensor = self.sensor
-        noise = self._noise
+    def _draw_normal(self, noise: np.ndarray) -> np.ndarray:
+        """N(0, 1) draws into ``noise`` (float32, in place) from ``noise_backend``."""
         if self.noise_backend == "opencv":
             cv2.setRNGSeed(int(self._rng.integers(2 ** 31 - 1)))
             cv2.randn(noise, 0.0, 1.0)
         else:
             self._rng.standard_normal(dtype=np.float32, out=noise)
+        return noise
+
+    def _add_noise(self, mu: np.ndarray) -> np.ndarray:
+        """Electrons with shot and read noise (module docstring, step 4), in ``mu``'s buffer
+        for the Gaussian model."""
+        sensor = self.sensor
+        noise = self._draw_normal(self._noise)
         if self.shot_noise == "poisson":
             e = self._rng.poisson(mu).astype(np.float32)
             noise *= np.float32(sensor.read_noise_e)
@@ -435,6 +440,10 @@ class SimulatedCamera(CameraBase):
         docstring, steps 3-7)."""
         sensor = self.sensor
         e_per_unit = self.scene.lux * PHOTONS_PER_LUX_S * sensor.quantum_efficiency * exp_s
+        fast = kernels("gcac.cameras._simulated_numba") if self.shot_noise == "gaussian" \
+            else None
+        if fast is not None:
+            return self._expose_numba(fast, rad, e_per_unit, exp_s, gain_db)
         mu = rad  # reuse the buffer: electrons from here on
         mu *= np.float32(e_per_unit)
         if sensor.dark_current_e_s > 0:
@@ -445,6 +454,21 @@ class SimulatedCamera(CameraBase):
         np.clip(e, 0.0, np.float32(sensor.white_dn), out=e)
         codes = np.rint(e, out=e).astype(np.uint16)
         return self._lut[codes]
+
+    def _expose_numba(self, fast, rad, e_per_unit, exp_s, gain_db):
+        """:meth:`_expose` in one pass (``gcac.cameras._simulated_numba.expose``)."""
+        sensor = self.sensor
+        noise = self._noise
+        if self.noise:
+            self._draw_normal(noise)
+        kernel = fast.expose_parallel if numba_threads() > 1 else fast.expose
+        out = np.empty(rad.shape, self._lut.dtype)
+        f32 = np.float32
+        kernel(np.ascontiguousarray(rad, dtype=np.float32), noise, f32(e_per_unit),
+               f32(max(sensor.dark_current_e_s, 0.0) * exp_s), f32(sensor.read_noise_e ** 2),
+               self.noise, f32(sensor.full_well_e), f32(sensor.system_gain(gain_db)),
+               f32(sensor.white_dn), self._lut, out)
+        return out
 
 
 @lru_cache(maxsize=4)
