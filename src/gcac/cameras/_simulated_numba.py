@@ -1,11 +1,12 @@
-"""numba kernels of :class:`gcac.cameras.simulated.SimulatedCamera`: the sensor's steps 3-7
-in one pass (module docstring there).
+"""numba kernels of :class:`gcac.cameras.simulated.SimulatedCamera` (module docstring
+there): the sensor's steps 3-7 in one pass, and the upsampling of a world frame's image motion for its blur.
 
 ``expose`` turns radiance into output codes without temporaries (electrons, shot and read
 noise from a N(0, 1) buffer, full well, gain, ADC, response lookup table): the same float32
 operations, in the same order, as the NumPy / OpenCV path of ``SimulatedCamera._expose``.
 A row's codes are formed in a vectorised loop, then looked up. ``expose_parallel`` runs
-bands of rows on numba's threads.
+bands of rows on numba's threads. ``upsample_flow`` interpolates the renderer's coarse
+image motion to every pixel.
 Loaded lazily by :func:`gcac._accel.kernels`.
 """
 from __future__ import annotations
@@ -13,7 +14,9 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["expose", "expose_parallel", "warmup"]
+from ..scenes._world_numba import FLOW_STEP
+
+__all__ = ["expose", "expose_parallel", "upsample_flow", "upsample_flow_parallel", "warmup"]
 
 _JIT = {"cache": True, "nogil": True, "boundscheck": False, "error_model": "numpy"}
 
@@ -57,6 +60,57 @@ def expose_parallel(rad, noise, e_per_unit, dark_e, read2, with_noise, well, gai
                         white, lut, codes, out)
 
 
+@numba.njit(fastmath=True, **_JIT)
+def _upsample_row(v, coarse, rx, ry, flow):
+    """Row ``v`` of :func:`upsample_flow`: the two grid rows around it blended into ``rx`` /
+    ``ry`` (one replicated point past the end), then interpolated along the row."""
+    gh, gw = coarse.shape[1], coarse.shape[2]
+    i0 = v // FLOW_STEP
+    fy = np.float32((v - i0 * FLOW_STEP) * (1.0 / FLOW_STEP))
+    i0 = min(i0, gh - 1)
+    i1 = min(i0 + 1, gh - 1)
+    for j in range(gw):
+        rx[j] = coarse[0, i0, j] + fy * (coarse[0, i1, j] - coarse[0, i0, j])
+        ry[j] = coarse[1, i0, j] + fy * (coarse[1, i1, j] - coarse[1, i0, j])
+    rx[gw] = rx[gw - 1]
+    ry[gw] = ry[gw - 1]
+    w = flow.shape[2]
+    full = w // FLOW_STEP
+    for k in range(FLOW_STEP):
+        fx = np.float32(k * (1.0 / FLOW_STEP))
+        for j in range(full):
+            flow[0, v, j * FLOW_STEP + k] = rx[j] + fx * (rx[j + 1] - rx[j])
+            flow[1, v, j * FLOW_STEP + k] = ry[j] + fx * (ry[j + 1] - ry[j])
+    for u in range(full * FLOW_STEP, w):
+        fx = np.float32((u - full * FLOW_STEP) * (1.0 / FLOW_STEP))
+        flow[0, v, u] = rx[full] + fx * (rx[full + 1] - rx[full])
+        flow[1, v, u] = ry[full] + fx * (ry[full + 1] - ry[full])
+
+
+@numba.njit(**_JIT)
+def upsample_flow(coarse, flow):
+    """Image motion on the ``FLOW_STEP`` grid ``coarse`` (2, h', w') -> every pixel of
+    ``flow`` (2, H, W), bilinear with a replicated border, float32: as
+    :func:`gcac.scenes.world_render.upsample_flow` (``cv2.warpAffine``) in a third of the
+    time."""
+    rx = np.empty(coarse.shape[2] + 1, np.float32)
+    ry = np.empty(coarse.shape[2] + 1, np.float32)
+    for v in range(flow.shape[1]):
+        _upsample_row(v, coarse, rx, ry, flow)
+
+
+@numba.njit(parallel=True, **_JIT)
+def upsample_flow_parallel(coarse, flow):
+    """:func:`upsample_flow` over numba's threads."""
+    h = flow.shape[1]
+    band = 16
+    for b in numba.prange((h + band - 1) // band):
+        rx = np.empty(coarse.shape[2] + 1, np.float32)
+        ry = np.empty(coarse.shape[2] + 1, np.float32)
+        for v in range(b * band, min(h, (b + 1) * band)):
+            _upsample_row(v, coarse, rx, ry, flow)
+
+
 def warmup() -> None:
     """Compile (or load from the cache) the kernels on a tiny frame."""
     rad = np.ones((8, 8), np.float32)
@@ -64,3 +118,5 @@ def warmup() -> None:
     for lut in (np.zeros(4096, np.uint8), np.zeros(4096, np.uint16)):
         for fn in (expose, expose_parallel):
             fn(rad, rad, f32, f32, f32, True, f32, f32, f32, lut, np.empty(rad.shape, lut.dtype))
+    for fn in (upsample_flow, upsample_flow_parallel):
+        fn(np.zeros((2, 2, 2), np.float32), np.empty((2, 8, 8), np.float32))

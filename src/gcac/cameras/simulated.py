@@ -61,7 +61,7 @@ from ..response.curve import ResponseCurve
 from ..scenes import PHOTONS_PER_LUX_S, Scene, get as get_scene
 from ..scenes import panorama
 from ..scenes.world import World
-from ..scenes.world_render import Renderer as WorldRenderer
+from ..scenes.world_render import FLOW_STEP, Renderer as WorldRenderer, upsample_flow
 from .._accel import kernels, numba_threads
 from ..types import Bounds, Command, Frame
 from .base import CameraBase, CameraError
@@ -351,10 +351,11 @@ class SimulatedCamera(CameraBase):
         light, emit = self._factors(t0_s, exp_s)
         moving = self.motion_blur and self._world.motion_bound_px(*poses[1:]) >= 1.0
         rad, depth, flow = self._world.render(poses[0], (light, emit), depth=self.depth,
-                                              flow_poses=poses[1:] if moving else None)
-        cy, cx = (self.height - 1) // 2, (self.width - 1) // 2
-        blur = (0.0, 0.0) if flow is None else (float(flow[0, cy, cx]), float(flow[1, cy, cx]))
+                                              flow_poses=poses[1:] if moving else None,
+                                              coarse_flow=True)
+        blur = (0.0, 0.0)
         if flow is not None:
+            blur = _flow_at(flow, (self.width - 1) // 2, (self.height - 1) // 2)
             rad = _blur_along(rad, flow)
         meta = {"pose_wc": poses[0], "K": self._world.K.copy(), "light": light, "emit": emit,
                 "lux": self.scene.lux * light, "blur_px": blur, "scene": self.scene.name}
@@ -479,28 +480,51 @@ def _pixel_grid(h: int, w: int) -> tuple[np.ndarray, np.ndarray]:
     return gx, gy
 
 
-def _blur_along(rad: np.ndarray, flow: np.ndarray) -> np.ndarray:
-    """The mean of ``rad`` over each pixel's motion ``flow`` (2, H, W), centred on it
-    (module docstring, step 2); ``rad`` unchanged below a pixel of motion."""
+def _flow_at(coarse: np.ndarray, x: int, y: int) -> tuple[float, float]:
+    """The image motion at pixel ``(x, y)`` from the ``FLOW_STEP`` grid (bilinear)."""
+    gh, gw = coarse.shape[1:]
+    i0, j0 = min(y // FLOW_STEP, gh - 1), min(x // FLOW_STEP, gw - 1)
+    i1, j1 = min(i0 + 1, gh - 1), min(j0 + 1, gw - 1)
+    fy, fx = (y - i0 * FLOW_STEP) / FLOW_STEP, (x - j0 * FLOW_STEP) / FLOW_STEP
+    fy, fx = min(fy, 1.0) if i1 > i0 else 0.0, min(fx, 1.0) if j1 > j0 else 0.0
+    c = coarse.astype(np.float64)
+    top = c[:, i0, j0] + fx * (c[:, i0, j1] - c[:, i0, j0])
+    bottom = c[:, i1, j0] + fx * (c[:, i1, j1] - c[:, i1, j0])
+    out = top + fy * (bottom - top)
+    return float(out[0]), float(out[1])
+
+
+def _blur_along(rad: np.ndarray, coarse: np.ndarray) -> np.ndarray:
+    """The mean of ``rad`` over each pixel's motion, centred on it (module docstring, step
+    2), the motion on the renderer's ``FLOW_STEP`` grid ``coarse`` (2, h', w'); ``rad``
+    unchanged below a pixel of motion (the motion upsampled by
+    ``gcac.cameras._simulated_numba.upsample_flow`` when numba is there)."""
     h, w = rad.shape
-    length = float(np.sqrt(np.max(flow[0, ::4, ::4] ** 2 + flow[1, ::4, ::4] ** 2)))
+    length = float(np.sqrt(np.max(coarse[0] ** 2 + coarse[1] ** 2)))
     if not length >= 1.0:
         return rad
     n = 1 << math.ceil(math.log2(min(length, 4.0 * max(h, w))))
+    fast = kernels("gcac.cameras._simulated_numba")
+    if fast is not None:
+        flow = np.empty((2, h, w), np.float32)
+        (fast.upsample_flow_parallel if numba_threads() > 1 else fast.upsample_flow)(coarse, flow)
+    else:
+        flow = upsample_flow(coarse, w, h)
     gx, gy = _pixel_grid(h, w)
-    flags = dict(interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     map_x, map_y, moved = (np.empty((h, w), np.float32) for _ in range(3))
-    # the maps gx + c flow, c = -(n - 1) / (2 n) for the centring shift, then 1 / n, 2 / n, ...
-    cv2.scaleAdd(flow[0], -(n - 1) / (2.0 * n), gx, dst=map_x)
-    cv2.scaleAdd(flow[1], -(n - 1) / (2.0 * n), gy, dst=map_y)
+
+    def maps(c):
+        cv2.scaleAdd(flow[0], c, gx, dst=map_x)
+        cv2.scaleAdd(flow[1], c, gy, dst=map_y)
+    flags = dict(interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    # the maps pixel + c flow, c = -(n - 1) / (2 n) for the centring shift, then 1 / n, 2 / n, ...
+    maps(-(n - 1) / (2.0 * n))
     rad = cv2.remap(rad, map_x, map_y, **flags)
     scale = 1.0 / n
     while n > 1:
-        cv2.scaleAdd(flow[0], scale, gx, dst=map_x)
-        cv2.scaleAdd(flow[1], scale, gy, dst=map_y)
+        maps(scale)
         cv2.remap(rad, map_x, map_y, dst=moved, **flags)
         cv2.addWeighted(rad, 0.5, moved, 0.5, 0.0, dst=rad)
         scale *= 2.0
         n //= 2
     return rad
-

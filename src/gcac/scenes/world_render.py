@@ -40,7 +40,7 @@ from .panorama import intrinsics
 from .textures import modulation
 from .world import Room, World
 
-__all__ = ["Renderer", "COL_AXIS", "ROW_AXIS", "MIP_LEVELS", "FLOW_STEP"]
+__all__ = ["Renderer", "upsample_flow", "COL_AXIS", "ROW_AXIS", "MIP_LEVELS", "FLOW_STEP"]
 
 #: The image motion is computed every FLOW_STEP pixels (it is smooth) and upsampled
 #: bilinearly (the kernel's constant of the same name).
@@ -82,6 +82,16 @@ def _tiles(world: World):
     return atlas, rows, offsets, tile_px
 
 
+def upsample_flow(coarse: np.ndarray, width: int, height: int) -> np.ndarray:
+    """Image motion on the ``FLOW_STEP`` grid (2, h', w') -> every pixel, float32 (2,
+    height, width), bilinear: grid point ``(i, j)`` is pixel ``(FLOW_STEP j, FLOW_STEP i)``
+    (a replicated border beyond the last one)."""
+    up = np.array([[1.0 / FLOW_STEP, 0.0, 0.0], [0.0, 1.0 / FLOW_STEP, 0.0]])
+    flags = dict(flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE)
+    return np.stack([cv2.warpAffine(np.ascontiguousarray(c), up, (width, height), **flags)
+                     for c in coarse])
+
+
 class Renderer:
     """Frames of one world at one image size (module docstring).
 
@@ -120,7 +130,7 @@ class Renderer:
 
     # -- one frame -----------------------------------------------------------------------
     def render(self, pose_wc, weights, *, flow_poses=None, depth: bool = False,
-               numba: bool = True):
+               numba: bool = True, coarse_flow: bool = False):
         """Radiance seen from ``pose_wc``, float32 (height, width), in white-diffuser units.
 
         Parameters
@@ -136,6 +146,10 @@ class Renderer:
             Also return the z-depth, metres, float32 (height, width).
         numba : bool
             Use the numba kernel when available (False: the NumPy reference).
+        coarse_flow : bool
+            Return the image motion on the ``FLOW_STEP`` grid only, float32 (2,
+            ceil(height / FLOW_STEP), ceil(width / FLOW_STEP)): grid point ``(i, j)`` is
+            pixel ``(FLOW_STEP j, FLOW_STEP i)`` (:func:`upsample_flow` gives every pixel's).
 
         Returns
         -------
@@ -143,8 +157,12 @@ class Renderer:
         """
         fast = kernels("gcac.scenes._world_numba") if numba else None
         if fast is not None:
-            return self._render_numba(fast, pose_wc, weights, flow_poses, depth)
-        return self._render_numpy(pose_wc, weights, flow_poses, depth)
+            rad, dep, flow = self._render_numba(fast, pose_wc, weights, flow_poses, depth)
+        else:
+            rad, dep, flow = self._render_numpy(pose_wc, weights, flow_poses, depth)
+        if flow is not None and not coarse_flow:
+            flow = upsample_flow(flow, self.width, self.height)
+        return rad, dep, flow
 
     def _buffers(self):
         """Per-frame work arrays, allocated once per renderer (fresh ones each frame cost
@@ -176,18 +194,7 @@ class Renderer:
         for i, (cube, wgt) in enumerate(zip(self.cubes, weights)):
             cv2.remap(cube, mx, my, dst=lum, **flags)
             fast.combine(rad, lum, mod0, mod1, blend, float(wgt), float(self.world.knee), i > 0)
-        return rad, (dep if depth else None), (self._upsample(flow) if flow_poses is not None
-                                                else None)
-
-    def _upsample(self, coarse: np.ndarray) -> np.ndarray:
-        """Image motion on the ``FLOW_STEP`` grid (2, h', w') -> every pixel (2, H, W),
-        bilinear: grid point ``(i, j)`` is pixel ``(FLOW_STEP j, FLOW_STEP i)``."""
-        up = np.array([[1.0 / FLOW_STEP, 0.0, 0.0], [0.0, 1.0 / FLOW_STEP, 0.0]])
-        flags = dict(flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
-                     borderMode=cv2.BORDER_REPLICATE)
-        size = (self.width, self.height)
-        return np.stack([cv2.warpAffine(np.ascontiguousarray(c), up, size, **flags)
-                         for c in coarse])
+        return rad, (dep if depth else None), (flow.copy() if flow_poses is not None else None)
 
     def _hit(self, pose_wc):
         """``(t, surface, P, d)`` of every pixel's ray: z-depth (N,), surface id (N,), the
@@ -257,7 +264,7 @@ class Renderer:
         if flow_poses is not None:
             ends = [self.project(q, p) for q in flow_poses]
             full = (ends[1] - ends[0]).reshape((2,) + self._shape).astype(np.float32)
-            flow = self._upsample(full[:, ::FLOW_STEP, ::FLOW_STEP])
+            flow = np.ascontiguousarray(full[:, ::FLOW_STEP, ::FLOW_STEP])
         return rad, dep, flow
 
     def motion_bound_px(self, pose_a, pose_b) -> float:
