@@ -152,7 +152,7 @@ def test_frame_period_is_max_of_exposure_and_readout():
     assert d.stamp_ns - c.stamp_ns == 30_000_000
 
 
-@pytest.mark.parametrize("backend", ["opencv", "numpy"])
+@pytest.mark.parametrize("backend", ["numba", "opencv", "numpy"])
 def test_deterministic_under_seed(backend):
     def run(seed):
         cam = SimulatedCamera("office", width=64, height=48, seed=seed, noise_backend=backend)
@@ -160,6 +160,42 @@ def test_deterministic_under_seed(backend):
     a, b, c = run(1), run(1), run(2)
     assert all(np.array_equal(x, y) for x, y in zip(a, b))
     assert not np.array_equal(a[0], c[0])
+
+
+def test_numba_normal_draws_are_standard_normal_and_independent():
+    pytest.importorskip("numba")
+    scipy_stats = pytest.importorskip("scipy.stats")
+    from gcac._accel import kernels
+    fast = kernels("gcac.cameras._simulated_numba")
+    assert fast is not None
+    out = np.empty((480, 640), np.float32)
+    frames = []
+    for key in (1, 2, 2 ** 63 + 5):
+        fast.normal(np.uint64(key), out)
+        frames.append(out.copy())
+    x = np.concatenate([f.ravel() for f in frames]).astype(np.float64)
+    se = 1.0 / np.sqrt(x.size)
+    assert abs(x.mean()) < 5 * se
+    assert abs(x.var() - 1.0) < 5 * np.sqrt(2.0) * se
+    for z in (1.0, 2.0, 3.0, 4.0):             # both tails, out to 4 sigma
+        p = 2 * scipy_stats.norm.sf(z)
+        assert abs(np.mean(np.abs(x) > z) - p) < 5 * np.sqrt(p * (1 - p) / x.size), z
+    assert scipy_stats.kstest(x[::5], "norm").pvalue > 1e-3
+    a = frames[0]
+    for u, v in ((a[:, :-1], a[:, 1:]), (a[:-1], a[1:]), (a[:, :320], a[:, 320:]),
+                 (frames[0], frames[1])):           # neighbours, the pair halves, two keys
+        assert abs(np.corrcoef(u.ravel(), v.ravel())[0, 1]) < 5 / np.sqrt(u.size)
+    again = np.empty_like(out)
+    fast.normal_parallel(np.uint64(1), again)      # the same draws on any thread count
+    np.testing.assert_array_equal(again, frames[0])
+
+
+def test_numba_noise_backend_on_an_odd_width():
+    cam = SimulatedCamera("office", width=65, height=48, noise_backend="numba")
+    quiet = SimulatedCamera("office", width=65, height=48, noise=False)
+    img, ref = cam.grab().image.astype(float), quiet.grab().image.astype(float)
+    assert img.shape == (48, 65)
+    assert np.std(img[:, -1] - ref[:, -1]) > 0.5 * np.std(img[:, :-1] - ref[:, :-1])
 
 
 def test_poisson_shot_noise_variance():

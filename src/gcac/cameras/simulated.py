@@ -23,7 +23,8 @@ Per frame (``grab``), for the settings in force (exposure ``t``, gain ``g``):
 3. **Electrons.** ``mu_e = radiance * lux * PHOTONS_PER_LUX_S * QE * t + dark * t``.
 4. **Noise.** Shot and read noise in one Gaussian draw:
    ``e = mu_e + sqrt(mu_e + sigma_r^2) n``, ``n ~ N(0, 1)`` drawn into a preallocated
-   float32 buffer (``noise_backend``) (EMVA 1288: the same mean and variance as Poisson + Gaussian read noise; the
+   float32 buffer (``noise_backend``) (EMVA 1288: the same mean and variance as Poisson +
+   Gaussian read noise; the
    Gaussian shape is exact to < 1 % for ``mu_e`` above ~20 e-). ``shot_noise="poisson"``
    draws true Poisson electrons (slower).
 5. **Full well.** ``e`` is clipped at the full well (after the read-noise add: a 7 e-
@@ -112,12 +113,15 @@ class SimulatedCamera(CameraBase):
         Blur along the image motion during the exposure.
     shot_noise : {"gaussian", "poisson"}
         Noise model (module docstring).
-    noise_backend : {"opencv", "numpy"}
-        Where the N(0, 1) draws come from: ``cv2.randn`` (default; ~4x faster than numpy's
-        float32 ziggurat, why: docs/decisions/021-noise-backend.md), reseeded every frame
-        from the camera's own ``numpy.random.Generator`` so frames are deterministic under
-        ``seed`` (this resets OpenCV's per-thread global RNG); or
-        ``Generator.standard_normal(out=...)``.
+    noise_backend : {"numba", "opencv", "numpy"}
+        Where the N(0, 1) draws come from, all keyed every frame by the camera's own
+        ``numpy.random.Generator`` so frames are deterministic under ``seed``: a
+        counter-based Box-Muller generator in numba (default; 4x faster than
+        ``cv2.randn``, the same draws on any number of threads, why:
+        docs/decisions/065-world-speed.md; ``cv2.randn`` when numba is missing);
+        ``cv2.randn`` (4x faster than numpy's float32 ziggurat,
+        docs/decisions/021-noise-backend.md; this resets OpenCV's per-thread global RNG);
+        or ``Generator.standard_normal(out=...)``.
     initial : Command, optional
         Settings before any :meth:`set` (default 5 ms, 0 dB, clipped to ``bounds``).
     seed : int
@@ -142,7 +146,7 @@ class SimulatedCamera(CameraBase):
                  bounds: Bounds = DEFAULT_BOUNDS, width: int = 640, height: int = 480,
                  output_bits: int = 8, latency_frames: int = 1, readout_us: float = 16_667.0,
                  motion_blur: bool = True, shot_noise: str = "gaussian",
-                 noise_backend: str = "opencv", initial: Command | None = None, seed: int = 0,
+                 noise_backend: str = "numba", initial: Command | None = None, seed: int = 0,
                  noise: bool = True, depth: bool = False, stereo_baseline_m: float | None = None):
         scene = scene if isinstance(scene, (Scene, World)) else get_scene(scene)
         if lux is not None:
@@ -160,8 +164,9 @@ class SimulatedCamera(CameraBase):
             raise ValueError(f"latency_frames must be an integer >= 0, got {latency_frames!r}")
         if not (math.isfinite(readout_us) and readout_us > 0):
             raise ValueError(f"readout_us must be a finite number > 0, got {readout_us}")
-        if noise_backend not in ("opencv", "numpy"):
-            raise ValueError(f'noise_backend must be "opencv" or "numpy", got {noise_backend!r}')
+        if noise_backend not in ("numba", "opencv", "numpy"):
+            raise ValueError(f'noise_backend must be "numba", "opencv" or "numpy", got '
+                             f'{noise_backend!r}')
         if shot_noise not in ("gaussian", "poisson"):
             raise ValueError(f'shot_noise must be "gaussian" or "poisson", got {shot_noise!r}')
         self._check_world_options(scene, depth, stereo_baseline_m)
@@ -188,7 +193,10 @@ class SimulatedCamera(CameraBase):
         self.noise_backend = noise_backend
         self._rng = np.random.Generator(np.random.PCG64(seed))
         self._lut = _output_lut(self.response, sensor.bits, self.output_bits)
-        self._noise = np.empty((self.height, self.width), np.float32)
+        # numba's generator draws pairs: an even width, of which [:, :width] is used
+        self._noise_full = np.empty((self.height, self.width + (
+            self.width % 2 if noise_backend == "numba" else 0)), np.float32)
+        self._noise = self._noise_full[:, :self.width]
         self._current = bounds.clip(initial or Command(5_000.0, 0.0))
         self._pending: deque[tuple[int, Command]] = deque()
         self._index = 0
@@ -401,9 +409,16 @@ class SimulatedCamera(CameraBase):
         glow = cv2.warpAffine(self.scene.emission, hom[:2], size, **flags)
         return cv2.addWeighted(rad, light, glow, emit, 0.0)
 
-    def _draw_normal(self, noise: np.ndarray) -> np.ndarray:
-        """N(0, 1) draws into ``noise`` (float32, in place) from ``noise_backend``."""
-        if self.noise_backend == "opencv":
+    def _draw_normal(self) -> np.ndarray:
+        """The frame's N(0, 1) draws, float32 (H, W), from ``noise_backend`` into the
+        camera's buffer."""
+        noise = self._noise
+        fast = kernels("gcac.cameras._simulated_numba") if self.noise_backend == "numba" \
+            else None
+        if fast is not None:
+            key = np.uint64(self._rng.integers(2 ** 63))
+            (fast.normal_parallel if numba_threads() > 1 else fast.normal)(key, self._noise_full)
+        elif self.noise_backend != "numpy":   # opencv, or numba without numba
             cv2.setRNGSeed(int(self._rng.integers(2 ** 31 - 1)))
             cv2.randn(noise, 0.0, 1.0)
         else:
@@ -414,7 +429,7 @@ class SimulatedCamera(CameraBase):
         """Electrons with shot and read noise (module docstring, step 4), in ``mu``'s buffer
         for the Gaussian model."""
         sensor = self.sensor
-        noise = self._draw_normal(self._noise)
+        noise = self._draw_normal()
         if self.shot_noise == "poisson":
             e = self._rng.poisson(mu).astype(np.float32)
             noise *= np.float32(sensor.read_noise_e)
@@ -459,9 +474,7 @@ class SimulatedCamera(CameraBase):
     def _expose_numba(self, fast, rad, e_per_unit, exp_s, gain_db):
         """:meth:`_expose` in one pass (``gcac.cameras._simulated_numba.expose``)."""
         sensor = self.sensor
-        noise = self._noise
-        if self.noise:
-            self._draw_normal(noise)
+        noise = self._draw_normal() if self.noise else self._noise
         kernel = fast.expose_parallel if numba_threads() > 1 else fast.expose
         out = np.empty(rad.shape, self._lut.dtype)
         f32 = np.float32
