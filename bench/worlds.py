@@ -7,7 +7,9 @@ Run:  nice python bench/worlds.py [--threads 1|2]
    world scenarios (a room, a ground under a dome, a world with an emitter layer), a
    stereo pair (``stereo_baseline_m=0.12``), and the "hall" panorama in the same run as
    the reference (medians and best-of of interleaved rounds), and the stages of one
-   world grab (coordinate kernel, lookups, blur, sensor; best of 30).
+   world grab (coordinate kernel, lookups, blur, sensor; best of 30). The hall grab runs
+   on the NumPy / OpenCV paths (``GCAC_NO_NUMBA``, noise from ``cv2.randn``): the work
+   whose idle time is :data:`PANORAMA_IDLE_MS`, whatever the kernels become.
 2. Texture: ORB features (nfeatures 5000, OpenCV defaults otherwise) per frame on 12
    noise-free frames along each scenario's path, exposed so the median pixel sits at 40 %
    of full scale, against the same views rendered from the map alone: as a panorama
@@ -49,13 +51,27 @@ def _timed(fn, repeat: int):
     return times[len(times) // 2], times[0]
 
 
+def _reference(fn):
+    """``fn`` on the NumPy / OpenCV paths (``GCAC_NO_NUMBA``): the hall panorama's grab as
+    it was when its idle time (:data:`PANORAMA_IDLE_MS`) was measured, so the reference
+    stays the same work while the world kernels change."""
+    def run():
+        os.environ["GCAC_NO_NUMBA"] = "1"
+        try:
+            return fn()
+        finally:
+            os.environ.pop("GCAC_NO_NUMBA", None)
+    return run
+
+
 def speed(rounds: int = 5, repeat: int = 12):
     """Per camera: median grab ms (median of the rounds' medians), best grab ms (the
     minimum over all grabs: the least disturbed by other jobs), blur at the centre px."""
     import numpy as np
     from gcac.cameras.simulated import SimulatedCamera
     from gcac.types import Command
-    cams = {"hall (panorama)": SimulatedCamera("hall", width=640, height=480)}
+    cams = {"hall (panorama)": SimulatedCamera("hall", width=640, height=480,
+                                               noise_backend="opencv")}
     for name in SPEED_WORLDS:
         cams[name] = SimulatedCamera(name, width=640, height=480)
         cams[name + " stereo pair"] = SimulatedCamera(name, width=640, height=480,
@@ -68,7 +84,7 @@ def speed(rounds: int = 5, repeat: int = 12):
             cam.grab()
     for _ in range(rounds):
         for key, cam in cams.items():
-            m, b = _timed(cam.grab, repeat)
+            m, b = _timed(_reference(cam.grab) if key.startswith("hall") else cam.grab, repeat)
             med[key].append(m)
             best[key].append(b)
     blur = {k: float(np.hypot(*cams[k].grab().meta["blur_px"])) for k in cams}
@@ -87,37 +103,40 @@ def stages(name: str, rounds: int = 30):
     from gcac._accel import kernels
     from gcac.cameras.simulated import SimulatedCamera, _blur_along
     from gcac.types import Command
-    pano = SimulatedCamera("hall", width=640, height=480)
+    pano = SimulatedCamera("hall", width=640, height=480, noise_backend="opencv")
     cam = SimulatedCamera(name, width=640, height=480)
     for c in (pano, cam):
         c.set(Command(10_000.0, 6.0))
         c.grab()
     ren, fast, t0, exp_s = cam._world, kernels("gcac.scenes._world_numba"), 1.0, 0.01
     poses = [np.ascontiguousarray(cam.scene.pose(t)) for t in (t0 + exp_s / 2, t0, t0 + exp_s)]
-    rad, _, flow = ren.render(poses[0], (1.0, 0.5), flow_poses=poses[1:])
+    rad, _, flow = ren.render(poses[0], (1.0, 0.5), flow_poses=poses[1:], coarse_flow=True)
     (mx, my, tx0, ty0, tx1, ty1, blend, mod0, mod1, lum), coarse = ren._buffers()
+    threads = int(os.environ.get("NUMBA_NUM_THREADS", "1"))
+    coordinates = fast.coordinates_parallel if threads > 1 else fast.coordinates
+    combine = fast.combine_parallel if threads > 1 else fast.combine
     k = ren.K
     flags = dict(interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
 
     def coords():
-        fast.coordinates(poses[0], k[0, 0], k[0, 2], k[1, 2], ren.mode, ren.lo, ren.hi,
+        coordinates(poses[0], k[0, 0], k[0, 2], k[1, 2], ren.mode, ren.lo, ren.hi,
                          ren.ground_y, ren.dome_r, ren.cube_n, ren.tile_rows, ren.mip_rows,
                          ren.tile_px, float(ren.world.tile_m), poses[1], poses[2], True, False,
                          mx, my, tx0, ty0, tx1, ty1, blend, ren._empty, coarse)
     coords()
-    fns = {"hall panorama, whole grab": pano.grab,
+    fns = {"hall panorama, whole grab": _reference(pano.grab),
            "coordinate kernel (numba, with image motion)": coords,
            "two texture mip lookups (cv2.remap)": lambda: (
                cv2.remap(ren.tiles, tx0, ty0, dst=mod0, **flags),
                cv2.remap(ren.tiles, tx1, ty1, dst=mod1, **flags)),
            "cube-map lookup (cv2.remap)": lambda: cv2.remap(ren.cubes[0], mx, my, dst=lum,
                                                             **flags),
-           "radiance from the lookups (numba)": lambda: fast.combine(
+           "radiance from the lookups (numba)": lambda: combine(
                rad.copy(), lum, mod0, mod1, blend, 1.0, float(ren.world.knee), False),
-           "image motion upsampling": lambda: ren._upsample(coarse),
-           "motion blur":
+           "motion blur (image motion upsampling included)":
                lambda: _blur_along(rad.copy(), flow),
-           "sensor (electrons, noise, ADC, LUT)": lambda: cam._expose(rad.copy(), exp_s, 6.0),
+           "sensor (N(0, 1) draw, electrons, noise, ADC, LUT)":
+               lambda: cam._expose(rad.copy(), exp_s, 6.0),
            "whole grab": cam.grab}
     times = {key: [] for key in fns}
     for _ in range(rounds):
@@ -186,7 +205,7 @@ def main() -> int:
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--threads", type=int, default=1, choices=(1, 2),
-                   help="OpenCV threads for the speed part (default 1; the world kernels are serial)")
+                   help="OpenCV and numba threads for the speed part (default 1)")
     p.add_argument("--no-orb", action="store_true",
                    help="skip the ORB feature counts (speed only)")
     args = p.parse_args()

@@ -3,7 +3,8 @@
 ``coordinates`` computes, per pixel and without branches (so LLVM vectorises it), the ray /
 proxy hit, the cube-map texel of the hit's direction, its texture texel, and on request its
 z-depth and image motion between two poses; ``cv2.remap`` then samples the atlases and
-``combine`` forms the radiance. Same formulas as the NumPy reference in
+``combine`` forms the radiance (``*_parallel``: the same over numba's threads, in bands of
+rows). Same formulas as the NumPy reference in
 :mod:`gcac.scenes.world_render` (``tests/test_world.py`` compares them). Loaded lazily by
 :func:`gcac._accel.kernels`.
 """
@@ -14,7 +15,8 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["coordinates", "combine", "warmup", "FLOW_STEP"]
+__all__ = ["coordinates", "coordinates_parallel", "combine", "combine_parallel", "warmup",
+           "FLOW_STEP"]
 
 _JIT = {"cache": True, "nogil": True, "boundscheck": False, "error_model": "numpy"}
 #: Fast-math flags of the coordinate loop: reassociation, reciprocals, contraction, no signed
@@ -153,43 +155,74 @@ def _extras(v, pose, f, cx, cy, depth, pose_a, pose_b, want_flow, want_depth, de
 
 
 @numba.njit(**_JIT)
-def coordinates(pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, tile_rows, mip_rows,
-                tile_px, tile_m, pose_a, pose_b, want_flow, want_depth, mx, my, tx0, ty0, tx1,
-                ty1, blend, dep, flow):
-    """Fill the cube (``mx``, ``my``) and the two mip levels' texture (``tx*``, ``ty*``)
-    texel coordinates and ``blend`` of every pixel, and ``dep`` / ``flow`` when asked
-    (module docstring)."""
-    inv_tile = 1.0 / tile_m
-    h, w = mx.shape
-    levels = mip_rows.shape[0] - 1   # mip level l starts 2 tile_px - 2 (tile_px >> l) + 2 l
-    if levels != 6:
-        raise ValueError("the kernel is unrolled for MIP_LEVELS = 6")
+def _coordinate_rows(v0, v1, pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, tile_rows,
+                     tile_px, inv_tile, pose_a, pose_b, want_flow, want_depth, mx, my, tx0, ty0,
+                     tx1, ty1, blend, dep, flow):
+    w = mx.shape[1]
     depth = np.empty(w)
     xs = np.empty(w)
     for u in range(w):
         xs[u] = (u - cx) / f
-    for v in range(h):
-        _row(v, pose, xs, f, cy, mode, lo, hi, ground_y, dome_r, n, tile_rows, levels,
+    for v in range(v0, v1):
+        _row(v, pose, xs, f, cy, mode, lo, hi, ground_y, dome_r, n, tile_rows, 6,
              float(tile_px), inv_tile, mx, my, tx0, ty0, tx1, ty1, blend, depth)
         if want_flow or want_depth:
             _extras(v, pose, f, cx, cy, depth, pose_a, pose_b, want_flow, want_depth, dep, flow)
 
 
 @numba.njit(**_JIT)
+def coordinates(pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, tile_rows, mip_rows,
+                tile_px, tile_m, pose_a, pose_b, want_flow, want_depth, mx, my, tx0, ty0, tx1,
+                ty1, blend, dep, flow):
+    """Fill the cube (``mx``, ``my``) and the two mip levels' texture (``tx*``, ``ty*``)
+    texel coordinates and ``blend`` of every pixel, and ``dep`` / ``flow`` when asked
+    (module docstring)."""
+    if mip_rows.shape[0] - 1 != 6:   # level l starts 2 tile_px - 2 (tile_px >> l) + 2 l
+        raise ValueError("the kernel is unrolled for MIP_LEVELS = 6")
+    _coordinate_rows(0, mx.shape[0], pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n,
+                     tile_rows, tile_px, 1.0 / tile_m, pose_a, pose_b, want_flow, want_depth,
+                     mx, my, tx0, ty0, tx1, ty1, blend, dep, flow)
+
+
+@numba.njit(parallel=True, **_JIT)
+def coordinates_parallel(pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, tile_rows,
+                         mip_rows, tile_px, tile_m, pose_a, pose_b, want_flow, want_depth, mx,
+                         my, tx0, ty0, tx1, ty1, blend, dep, flow):
+    """:func:`coordinates` over numba's threads, in bands of rows."""
+    if mip_rows.shape[0] - 1 != 6:
+        raise ValueError("the kernel is unrolled for MIP_LEVELS = 6")
+    h = mx.shape[0]
+    band = 8 * FLOW_STEP
+    for b in numba.prange((h + band - 1) // band):
+        _coordinate_rows(b * band, min(h, (b + 1) * band), pose, f, cx, cy, mode, lo, hi,
+                         ground_y, dome_r, n, tile_rows, tile_px, 1.0 / tile_m, pose_a, pose_b,
+                         want_flow, want_depth, mx, my, tx0, ty0, tx1, ty1, blend, dep, flow)
+
+
+@numba.njit(**_JIT)
+def _combine_row(v, out, lum, mod0, mod1, blend, wk, k, add):
+    for u in range(out.shape[1]):
+        lv = lum[v, u]
+        lit = min(lv, k)
+        m0 = mod0[v, u]
+        mod = m0 + blend[v, u] * (mod1[v, u] - m0)
+        val = wk * (lit * mod + (lv - lit))
+        out[v, u] = out[v, u] + val if add else val
+
+
+@numba.njit(**_JIT)
 def combine(out, lum, mod0, mod1, blend, weight, knee, add):
     """``out (+)= weight (min(lum, knee) mod + max(lum - knee, 0))`` with ``mod = mod0 +
     blend (mod1 - mod0)``, float32 in place."""
-    h, w = out.shape
-    wk = np.float32(weight)
-    k = np.float32(knee)
-    for v in range(h):
-        for u in range(w):
-            lv = lum[v, u]
-            lit = min(lv, k)
-            m0 = mod0[v, u]
-            mod = m0 + blend[v, u] * (mod1[v, u] - m0)
-            val = wk * (lit * mod + (lv - lit))
-            out[v, u] = out[v, u] + val if add else val
+    for v in range(out.shape[0]):
+        _combine_row(v, out, lum, mod0, mod1, blend, np.float32(weight), np.float32(knee), add)
+
+
+@numba.njit(parallel=True, **_JIT)
+def combine_parallel(out, lum, mod0, mod1, blend, weight, knee, add):
+    """:func:`combine` over numba's threads."""
+    for v in numba.prange(out.shape[0]):
+        _combine_row(v, out, lum, mod0, mod1, blend, np.float32(weight), np.float32(knee), add)
 
 
 def warmup() -> None:
@@ -197,9 +230,11 @@ def warmup() -> None:
     pose = np.eye(4)
     rows = np.zeros(7, np.int64)
     a = [np.zeros((4, 4), np.float32) for _ in range(8)]
-    for mode in (0, 1):
-        coordinates(pose, 4.0, 1.5, 1.5, mode, -np.ones(3), np.ones(3), 1.0, 100.0, 4, rows,
-                    np.zeros(7, np.int64), 64, 1.0, pose, pose, True, True, *a,
-                    np.empty((2, 1, 1), np.float32))
-    for add in (False, True):
-        combine(a[0], a[1], a[2], a[3], a[4], 1.0, 1.0, add)
+    for fn in (coordinates, coordinates_parallel):
+        for mode in (0, 1):
+            fn(pose, 4.0, 1.5, 1.5, mode, -np.ones(3), np.ones(3), 1.0, 100.0, 4, rows,
+               np.zeros(7, np.int64), 64, 1.0, pose, pose, True, True, *a,
+               np.empty((2, 1, 1), np.float32))
+    for fn in (combine, combine_parallel):
+        for add in (False, True):
+            fn(a[0], a[1], a[2], a[3], a[4], 1.0, 1.0, add)

@@ -34,7 +34,7 @@ from __future__ import annotations
 import numpy as np
 import cv2
 
-from .._accel import kernels
+from .._accel import kernels, numba_threads
 from .cubemap import cube_coordinates
 from .panorama import intrinsics
 from .textures import modulation
@@ -145,7 +145,8 @@ class Renderer:
         depth : bool
             Also return the z-depth, metres, float32 (height, width).
         numba : bool
-            Use the numba kernel when available (False: the NumPy reference).
+            Use the numba kernels when available (False: the NumPy reference), over
+            numba's threads when it has more than one (``NUMBA_NUM_THREADS``).
         coarse_flow : bool
             Return the image motion on the ``FLOW_STEP`` grid only, float32 (2,
             ceil(height / FLOW_STEP), ceil(width / FLOW_STEP)): grid point ``(i, j)`` is
@@ -181,7 +182,10 @@ class Renderer:
         flow = coarse if flow_poses is not None else self._empty3
         pa, pb = flow_poses if flow_poses is not None else (pose_wc, pose_wc)
         k = self.K
-        fast.coordinates(np.ascontiguousarray(pose_wc, dtype=np.float64), k[0, 0], k[0, 2],
+        parallel = numba_threads() > 1
+        coordinates = fast.coordinates_parallel if parallel else fast.coordinates
+        combine = fast.combine_parallel if parallel else fast.combine
+        coordinates(np.ascontiguousarray(pose_wc, dtype=np.float64), k[0, 0], k[0, 2],
                          k[1, 2], self.mode, self.lo, self.hi, self.ground_y, self.dome_r,
                          self.cube_n, self.tile_rows, self.mip_rows, self.tile_px,
                          float(self.world.tile_m), np.ascontiguousarray(pa, dtype=np.float64),
@@ -193,7 +197,7 @@ class Renderer:
         rad = np.empty(self._shape, np.float32)   # returned: the caller keeps it
         for i, (cube, wgt) in enumerate(zip(self.cubes, weights)):
             cv2.remap(cube, mx, my, dst=lum, **flags)
-            fast.combine(rad, lum, mod0, mod1, blend, float(wgt), float(self.world.knee), i > 0)
+            combine(rad, lum, mod0, mod1, blend, float(wgt), float(self.world.knee), i > 0)
         return rad, (dep if depth else None), (flow.copy() if flow_poses is not None else None)
 
     def _hit(self, pose_wc):
