@@ -112,9 +112,9 @@ def stages(name: str, rounds: int = 30):
     poses = [np.ascontiguousarray(cam.scene.pose(t)) for t in (t0 + exp_s / 2, t0, t0 + exp_s)]
     rad, _, flow = ren.render(poses[0], (1.0, 0.5), flow_poses=poses[1:], coarse_flow=True)
     (mx, my, tx0, ty0, tx1, ty1, blend, mod0, mod1, lum), coarse = ren._buffers()
-    threads = int(os.environ.get("NUMBA_NUM_THREADS", "1"))
-    coordinates = fast.coordinates_parallel if threads > 1 else fast.coordinates
-    combine = fast.combine_parallel if threads > 1 else fast.combine
+    from gcac._accel import numba_parallel
+    coordinates = fast.coordinates_parallel if numba_parallel() else fast.coordinates
+    combine = fast.combine_parallel if numba_parallel() else fast.combine
     k = ren.K
     flags = dict(interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
 
@@ -205,7 +205,8 @@ def main() -> int:
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--threads", type=int, default=1, choices=(1, 2),
-                   help="OpenCV and numba threads for the speed part (default 1)")
+                   help="OpenCV and numba threads for the speed part (default 1; 2 also sets "
+                        "GCAC_NUMBA_PARALLEL)")
     p.add_argument("--no-orb", action="store_true",
                    help="skip the ORB feature counts (speed only)")
     args = p.parse_args()
@@ -213,6 +214,7 @@ def main() -> int:
         one_thread()
     else:
         os.environ.setdefault("NUMBA_NUM_THREADS", "2")
+        os.environ.setdefault("GCAC_NUMBA_PARALLEL", "1")
     import gcac.scenes as scenes
     load_before = _load()
     times, best, blur = speed()

@@ -14,7 +14,7 @@ import importlib
 import os
 import warnings
 
-__all__ = ["kernels", "numba_disabled", "numba_threads"]
+__all__ = ["kernels", "numba_disabled", "numba_parallel"]
 
 _LOADED: dict = {}      # module name -> module, or None once it failed
 
@@ -43,11 +43,10 @@ def kernels(name: str):
     return module
 
 
-def numba_threads() -> int:
-    """numba's thread count (``NUMBA_NUM_THREADS``, default the cores; 1 without numba):
-    kernels with a parallel variant use it above 1."""
-    try:
-        import numba
-    except ImportError:  # pragma: no cover - numba is a default dependency
-        return 1
-    return int(numba.get_num_threads())
+
+def numba_parallel() -> bool:
+    """True when ``GCAC_NUMBA_PARALLEL`` (anything but "" or "0") asks the kernels that have
+    a parallel variant to run it over numba's threads (``NUMBA_NUM_THREADS``). Off by
+    default: on a loaded machine, or with one worker per core, a parallel region waits for
+    its slowest thread (2-3x slower at load 8-11, docs/decisions/065-world-speed.md)."""
+    return os.environ.get("GCAC_NUMBA_PARALLEL", "0") not in ("", "0")

@@ -16,6 +16,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from .._accel import numba_parallel
 from ..scenes._world_numba import FLOW_STEP
 
 __all__ = ["expose", "expose_parallel", "normal", "normal_parallel", "upsample_flow", "upsample_flow_parallel", "warmup"]
@@ -203,13 +204,14 @@ def normal_parallel(key, out):
 
 
 def warmup() -> None:
-    """Compile (or load from the cache) the kernels on a tiny frame."""
+    """Compile (or load from the cache) the kernels on a tiny frame (the parallel variants
+    when :func:`gcac._accel.numba_parallel` asks for them)."""
+    parallel = numba_parallel()
     rad = np.ones((8, 8), np.float32)
     f32 = np.float32(1.0)
     for lut in (np.zeros(4096, np.uint8), np.zeros(4096, np.uint16)):
-        for fn in (expose, expose_parallel):
+        for fn in (expose_parallel if parallel else expose,):
             fn(rad, rad, f32, f32, f32, True, f32, f32, f32, lut, np.empty(rad.shape, lut.dtype))
-    for fn in (normal, normal_parallel):
-        fn(np.uint64(1), rad)
-    for fn in (upsample_flow, upsample_flow_parallel):
-        fn(np.zeros((2, 2, 2), np.float32), np.empty((2, 8, 8), np.float32))
+    (normal_parallel if parallel else normal)(np.uint64(1), rad)
+    (upsample_flow_parallel if parallel else upsample_flow)(np.zeros((2, 2, 2), np.float32),
+                                                            np.empty((2, 8, 8), np.float32))

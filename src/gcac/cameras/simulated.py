@@ -63,7 +63,7 @@ from ..scenes import PHOTONS_PER_LUX_S, Scene, get as get_scene
 from ..scenes import panorama
 from ..scenes.world import World
 from ..scenes.world_render import FLOW_STEP, Renderer as WorldRenderer, upsample_flow
-from .._accel import kernels, numba_threads
+from .._accel import kernels, numba_parallel
 from ..types import Bounds, Command, Frame
 from .base import CameraBase, CameraError
 
@@ -417,7 +417,7 @@ class SimulatedCamera(CameraBase):
             else None
         if fast is not None:
             key = np.uint64(self._rng.integers(2 ** 63))
-            (fast.normal_parallel if numba_threads() > 1 else fast.normal)(key, self._noise_full)
+            (fast.normal_parallel if numba_parallel() else fast.normal)(key, self._noise_full)
         elif self.noise_backend != "numpy":   # opencv, or numba without numba
             cv2.setRNGSeed(int(self._rng.integers(2 ** 31 - 1)))
             cv2.randn(noise, 0.0, 1.0)
@@ -475,7 +475,7 @@ class SimulatedCamera(CameraBase):
         """:meth:`_expose` in one pass (``gcac.cameras._simulated_numba.expose``)."""
         sensor = self.sensor
         noise = self._draw_normal() if self.noise else self._noise
-        kernel = fast.expose_parallel if numba_threads() > 1 else fast.expose
+        kernel = fast.expose_parallel if numba_parallel() else fast.expose
         out = np.empty(rad.shape, self._lut.dtype)
         f32 = np.float32
         kernel(np.ascontiguousarray(rad, dtype=np.float32), noise, f32(e_per_unit),
@@ -520,7 +520,7 @@ def _blur_along(rad: np.ndarray, coarse: np.ndarray) -> np.ndarray:
     fast = kernels("gcac.cameras._simulated_numba")
     if fast is not None:
         flow = np.empty((2, h, w), np.float32)
-        (fast.upsample_flow_parallel if numba_threads() > 1 else fast.upsample_flow)(coarse, flow)
+        (fast.upsample_flow_parallel if numba_parallel() else fast.upsample_flow)(coarse, flow)
     else:
         flow = upsample_flow(coarse, w, h)
     gx, gy = _pixel_grid(h, w)

@@ -226,15 +226,17 @@ def combine_parallel(out, lum, mod0, mod1, blend, weight, knee, add):
 
 
 def warmup() -> None:
-    """Compile (or load from the cache) the kernels on a tiny frame."""
+    """Compile (or load from the cache) the kernels on a tiny frame (the parallel variants
+    when :func:`gcac._accel.numba_parallel` asks for them)."""
+    from .._accel import numba_parallel
+    parallel = numba_parallel()
     pose = np.eye(4)
     rows = np.zeros(7, np.int64)
     a = [np.zeros((4, 4), np.float32) for _ in range(8)]
-    for fn in (coordinates, coordinates_parallel):
-        for mode in (0, 1):
-            fn(pose, 4.0, 1.5, 1.5, mode, -np.ones(3), np.ones(3), 1.0, 100.0, 4, rows,
+    coords = coordinates_parallel if parallel else coordinates
+    for mode in (0, 1):
+        coords(pose, 4.0, 1.5, 1.5, mode, -np.ones(3), np.ones(3), 1.0, 100.0, 4, rows,
                np.zeros(7, np.int64), 64, 1.0, pose, pose, True, True, *a,
                np.empty((2, 1, 1), np.float32))
-    for fn in (combine, combine_parallel):
-        for add in (False, True):
-            fn(a[0], a[1], a[2], a[3], a[4], 1.0, 1.0, add)
+    for add in (False, True):
+        (combine_parallel if parallel else combine)(a[0], a[1], a[2], a[3], a[4], 1.0, 1.0, add)

@@ -34,7 +34,7 @@ from __future__ import annotations
 import numpy as np
 import cv2
 
-from .._accel import kernels, numba_threads
+from .._accel import kernels, numba_parallel
 from .cubemap import cube_coordinates
 from .panorama import intrinsics
 from .textures import modulation
@@ -146,7 +146,8 @@ class Renderer:
             Also return the z-depth, metres, float32 (height, width).
         numba : bool
             Use the numba kernels when available (False: the NumPy reference), over
-            numba's threads when it has more than one (``NUMBA_NUM_THREADS``).
+            numba's threads when ``GCAC_NUMBA_PARALLEL`` is set
+            (:func:`gcac._accel.numba_parallel`).
         coarse_flow : bool
             Return the image motion on the ``FLOW_STEP`` grid only, float32 (2,
             ceil(height / FLOW_STEP), ceil(width / FLOW_STEP)): grid point ``(i, j)`` is
@@ -182,7 +183,7 @@ class Renderer:
         flow = coarse if flow_poses is not None else self._empty3
         pa, pb = flow_poses if flow_poses is not None else (pose_wc, pose_wc)
         k = self.K
-        parallel = numba_threads() > 1
+        parallel = numba_parallel()
         coordinates = fast.coordinates_parallel if parallel else fast.coordinates
         combine = fast.combine_parallel if parallel else fast.combine
         coordinates(np.ascontiguousarray(pose_wc, dtype=np.float64), k[0, 0], k[0, 2],
