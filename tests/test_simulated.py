@@ -188,6 +188,19 @@ def test_numba_normal_draws_are_standard_normal_and_independent():
     again = np.empty_like(out)
     fast.normal_parallel(np.uint64(1), again)      # the same draws on any thread count
     np.testing.assert_array_equal(again, frames[0])
+    from gcac.cameras._normal import normal
+    for key in (1, 2 ** 64 - 1):                   # and from the NumPy twin
+        fast.normal(np.uint64(key), out)
+        np.testing.assert_array_equal(normal(np.uint64(key), np.empty_like(out)), out)
+
+
+def test_noisy_frames_are_the_same_without_numba(monkeypatch):
+    def frame():
+        cam = SimulatedCamera("office", width=66, height=48, seed=4, output_bits=16)
+        return cam.grab().image
+    fast = frame()
+    monkeypatch.setenv("GCAC_NO_NUMBA", "1")
+    np.testing.assert_array_equal(frame(), fast)
 
 
 def test_numba_noise_backend_on_an_odd_width():

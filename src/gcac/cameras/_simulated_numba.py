@@ -127,13 +127,14 @@ def _mix(x):
     return x ^ (x >> np.uint64(31))
 
 
-@numba.njit(fastmath=True, **_JIT)
+@numba.njit(**_JIT)
 def _normal_row(key, row, half, bits, uf, mf, out):
     """``2 half`` N(0, 1) draws into ``out[row]`` by Box-Muller on 64 hashed bits per pair
     (``key``, ``row``, column): 24 bits for the radius' uniform, 2 for the quadrant and 24
     for the angle within it; the logarithm from the float's exponent and mantissa (an
     atanh series), sine and cosine by Taylor polynomials on [-pi/4, pi/4] (float32
-    accuracy, branch-free so the loops vectorise)."""
+    accuracy, branch-free so the loops vectorise; IEEE float32 operations without
+    fast-math, so ``gcac.cameras._normal.normal`` in NumPy gives the same draws)."""
     f32 = np.float32
     base = key + np.uint64(row) * np.uint64(half) * _GOLDEN
     ui = uf.view(np.int32)

@@ -65,6 +65,7 @@ from ..scenes.world import World
 from ..scenes.world_render import FLOW_STEP, Renderer as WorldRenderer, upsample_flow
 from .._accel import kernels, numba_parallel
 from ..types import Bounds, Command, Frame
+from ._normal import normal
 from .base import CameraBase, CameraError
 
 __all__ = ["SimulatedCamera", "DEFAULT_BOUNDS"]
@@ -117,8 +118,9 @@ class SimulatedCamera(CameraBase):
         Where the N(0, 1) draws come from, all keyed every frame by the camera's own
         ``numpy.random.Generator`` so frames are deterministic under ``seed``: a
         counter-based Box-Muller generator in numba (default; 4x faster than
-        ``cv2.randn``, the same draws on any number of threads, why:
-        docs/decisions/065-world-speed.md; ``cv2.randn`` when numba is missing);
+        ``cv2.randn``, the same draws on any number of threads and, 70x slower, from its
+        NumPy twin without numba: :mod:`gcac.cameras._normal`, why:
+        docs/decisions/065-world-speed.md);
         ``cv2.randn`` (4x faster than numpy's float32 ziggurat,
         docs/decisions/021-noise-backend.md; this resets OpenCV's per-thread global RNG);
         or ``Generator.standard_normal(out=...)``.
@@ -413,12 +415,15 @@ class SimulatedCamera(CameraBase):
         """The frame's N(0, 1) draws, float32 (H, W), from ``noise_backend`` into the
         camera's buffer."""
         noise = self._noise
-        fast = kernels("gcac.cameras._simulated_numba") if self.noise_backend == "numba" \
-            else None
-        if fast is not None:
+        if self.noise_backend == "numba":
             key = np.uint64(self._rng.integers(2 ** 63))
-            (fast.normal_parallel if numba_parallel() else fast.normal)(key, self._noise_full)
-        elif self.noise_backend != "numpy":   # opencv, or numba without numba
+            fast = kernels("gcac.cameras._simulated_numba")
+            if fast is None:
+                normal(key, self._noise_full)   # the NumPy twin: the same draws
+            else:
+                (fast.normal_parallel if numba_parallel() else fast.normal)(key,
+                                                                            self._noise_full)
+        elif self.noise_backend == "opencv":
             cv2.setRNGSeed(int(self._rng.integers(2 ** 31 - 1)))
             cv2.randn(noise, 0.0, 1.0)
         else:
