@@ -280,6 +280,9 @@ def main() -> int:
     mono = [k for k in times if "stereo" not in k and "hall" not in k]
     pairs = [k for k in times if "stereo" in k]
     frame_ms = [e[1] for e in est.values()]
+    raw = [e[2] for e in est.values()]
+    fast_mono = [best[k] for k in mono]
+    fast_pairs = [best[k] for k in pairs]
     lines += ["", f"Verdict: world frames take {min(times[k] for k in mono):.1f}-"
               f"{max(times[k] for k in mono):.1f} ms median under this load (the hall panorama "
               f"{ref:.1f} ms in the same run), stereo pairs {min(times[k] for k in pairs):.1f}-"
@@ -287,9 +290,18 @@ def main() -> int:
               f"takes about {min(frame_ms):.1f}-{max(frame_ms):.1f} ms and a pair "
               f"{2 * min(frame_ms):.1f}-{2 * max(frame_ms):.1f} ms (scaled by the hall "
               f"panorama's {PANORAMA_IDLE_MS} ms idle; the stages' own best times add up to "
-              f"{min(e[2] for e in est.values()):.1f}-{max(e[2] for e in est.values()):.1f} ms): "
+              f"{min(raw):.1f}-{max(raw):.1f} ms): "
               f"the 6 ms / 12 ms targets are {'met' if max(frame_ms) <= 6 else 'NOT met'} "
               f"/ {'met' if 2 * max(frame_ms) <= 12 else 'NOT met'}.", ""]
+    if ref_best < PANORAMA_IDLE_MS:
+        lines += [f"The hall panorama's fastest grab in this run, {ref_best:.2f} ms, is below "
+                  f"its {PANORAMA_IDLE_MS} ms idle reference, so the scaled estimate is an "
+                  f"upper bound. Unscaled: the fastest whole grabs take {min(fast_mono):.1f}-"
+                  f"{max(fast_mono):.1f} ms a frame ({sum(b <= 6 for b in fast_mono)} of "
+                  f"{len(fast_mono)} within 6 ms) and {min(fast_pairs):.1f}-{max(fast_pairs):.1f}"
+                  f" ms a pair ({sum(b <= 12 for b in fast_pairs)} of {len(fast_pairs)} within "
+                  f"12 ms); the stages add up to {min(raw):.1f}-{max(raw):.1f} ms a frame "
+                  f"({sum(r <= 6 for r in raw)} of {len(raw)} within 6 ms).", ""]
     if counts:
         gain = [r[2]["world"] / max(r[2]["panorama"], 1) for r in counts]
         lines += [f"The albedo photographs give {min(gain):.1f}-{max(gain):.1f}x the ORB "

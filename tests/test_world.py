@@ -89,9 +89,12 @@ def test_markers_land_where_pose_and_k_project_them_over_a_walk():
 
 def _orb_translation_errors(cam, times, gap_s, exposure_us):
     """Angle between the translation ORB + essential matrix recover between frames
-    ``gap_s`` apart and the true one (from the poses), degrees, per start time."""
+    ``gap_s`` apart and the true one (from the poses), degrees, per start time. The matched
+    keypoints are refined to sub-pixel corners (``cv2.cornerSubPix``, 11x11 window); a
+    keypoint that moves more than 2 px is dropped."""
     orb = cv2.ORB_create(3000, fastThreshold=5)
     bf = cv2.BFMatcher(cv2.NORM_HAMMING)
+    stop = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_COUNT, 40, 0.001)
     errs = []
     for t in times:
         f1 = cam.capture(exposure_us, 0.0, t_s=float(t))
@@ -102,6 +105,12 @@ def _orb_translation_errors(cam, times, gap_s, exposure_us):
         pairs = np.unique(np.float64([k1[m.queryIdx].pt + k2[m.trainIdx].pt for m in good]),
                           axis=0)          # ORB repeats keypoints; a repeat breaks RANSAC
         p1, p2, k = pairs[:, :2], pairs[:, 2:], f1.meta["K"]
+        q1, q2 = (np.float32(p).reshape(-1, 1, 2) for p in (p1, p2))
+        cv2.cornerSubPix(f1.image, q1, (5, 5), (-1, -1), stop)
+        cv2.cornerSubPix(f2.image, q2, (5, 5), (-1, -1), stop)
+        q1, q2 = (np.float64(q).reshape(-1, 2) for q in (q1, q2))
+        keep = (np.hypot(*(q1 - p1).T) < 2.0) & (np.hypot(*(q2 - p2).T) < 2.0)
+        p1, p2 = q1[keep], q2[keep]
         e, mask = cv2.findEssentialMat(p1, p2, k, cv2.USAC_MAGSAC, 0.9999, 1.0)
         _, _, t_est, _ = cv2.recoverPose(e[:3], p1, p2, k, mask=mask)
         rel = np.linalg.inv(f2.meta["pose_wc"]) @ f1.meta["pose_wc"]    # cam 1 -> cam 2
@@ -111,12 +120,12 @@ def _orb_translation_errors(cam, times, gap_s, exposure_us):
 
 
 def test_essential_matrix_recovers_the_true_translation_direction():
-    # A car at 6 m/s, frames 10 apart at 30 fps (2 m). ORB's integer keypoints (0.5-1 px
-    # of localisation error) need that much parallax: on a 0.4 m walk even exact
+    # A car at 6 m/s, frames 10 apart at 30 fps (2 m). ORB's keypoints, refined to
+    # sub-pixel corners, need that much parallax: on a 0.4 m walk even exact
     # correspondences with 0.5 px of noise miss the direction by 1-9 degrees (forward
     # motion confounds it with rotation at a 60-degree view; a wall seen square on is a
-    # plane). One pair in eight, where exact correspondences with that noise give 1.2
-    # degrees, reaches 3: seven of eight must be within 2 degrees.
+    # plane). Unrefined, one pair in eight missed by 13 degrees; refined, all eight are
+    # within 2 (a 0.1 m error in the second pose, 3 degrees of direction, fails it).
     path = trajectories.Drive(start=(-4.0, 0.3, -12.0), speed_m_s=6.0, duration_s=3.0,
                               pitch_deg=-8.0)
     world = scenes.get(str(data_path("hdri", "san_giuseppe_bridge_2k.hdr")), path=path,
@@ -124,7 +133,7 @@ def test_essential_matrix_recovers_the_true_translation_direction():
     cam = SimulatedCamera(world, width=640, height=480, motion_blur=False, bounds=WIDE,
                           noise=False)
     errs = _orb_translation_errors(cam, np.linspace(0.1, 2.4, 8), 10 / 30, 7000.0)
-    assert np.median(errs) < 1.0 and np.sum(errs < 2.0) >= 7, errs
+    assert np.median(errs) < 1.0 and np.all(errs < 2.0), errs
 
 
 def test_stereo_disparity_matches_depth():
