@@ -4,7 +4,8 @@ Run:  python bench/camera.py        (writes bench/results/camera.md)
 
 1. Frame time of SimulatedCamera.grab() at 640x480 for every scene (median of repeats,
    one thread), procedural and real-map panoramas (a rotating pinhole, remap) in the same
-   run, and the noise draw alone: cv2.randn vs numpy standard_normal(out=).
+   run, and the noise draw alone: the numba counter-based generator (the default in
+   worlds) vs cv2.randn (the default here) vs numpy standard_normal(out=).
 2. Exposure at 0 dB that puts the office view's median at 40 % of full scale for the
    paper's lux levels (photometric constant in gcac.scenes._scene).
 3. BorealHDR: every bracket rendered from its neighbour one stop shorter / longer in the
@@ -34,7 +35,8 @@ PAPER = {10: (19.5, 9), 50: (12.5, 0), 80: (5.5, 0), 100: (5.0, 0), 320: (7.0, 1
 
 
 def frame_times():
-    """Rows (scene, kind, cv2 ms, numpy ms), every scene in one run, interleaved rounds."""
+    """Rows (scene, kind, numba ms, cv2 ms, numpy ms) of the noise backends, every scene in
+    one run."""
     order = ([n for n in names() if n != "memorial" and n not in REAL_SCENES
               and n not in SCENARIOS] + ["memorial"]
              + list(REAL_SCENES))
@@ -43,17 +45,17 @@ def frame_times():
         try:
             scene = get_scene(name)
         except (ValueError, OSError) as exc:
-            rows.append((name, "-", f"skipped: {exc}", ""))
+            rows.append((name, "-", f"skipped: {exc}", "", ""))
             continue
         kind = "panorama" if scene.projection == "equirect" else "flat"
         if scene.emission is not None and kind == "panorama":
             kind = "panorama, 2 maps"
         times = []
-        for backend in ("opencv", "numpy"):
+        for backend in ("numba", "opencv", "numpy"):
             cam = SimulatedCamera(scene, width=640, height=480, noise_backend=backend)
             cam.set(Command(10_000.0, 6.0))
             times.append(median_time_s(cam.grab, repeat=60, warmup=5))
-        rows.append((name, kind, f"{times[0] * 1e3:.2f}", f"{times[1] * 1e3:.2f}"))
+        rows.append((name, kind) + tuple(f"{t * 1e3:.2f}" for t in times))
     return rows
 
 
@@ -65,7 +67,11 @@ def noise_times():
     def ocv():
         cv2.setRNGSeed(1)
         cv2.randn(buf, 0.0, 1.0)
-    return (median_time_s(ocv, repeat=60) * 1e3,
+    from gcac._accel import kernels
+    fast = kernels("gcac.cameras._simulated_numba")
+    nb = (median_time_s(lambda: fast.normal(np.uint64(1), buf), repeat=60) * 1e3
+          if fast is not None else float("nan"))
+    return (nb, median_time_s(ocv, repeat=60) * 1e3,
             median_time_s(lambda: rng.standard_normal(dtype=np.float32, out=buf), repeat=60) * 1e3)
 
 
@@ -114,23 +120,25 @@ def boreal_errors():
 def main() -> None:
     lines = ["# Simulated camera and bracketed emulation", "",
              f"Machine: {machine()}", "", "Reproduce: `python bench/camera.py`", ""]
-    ocv, npy = noise_times()
+    nb, ocv, npy = noise_times()
     import subprocess
     rows = frame_times()
     load = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
     lines += ["## Frame time, 640x480, 10 ms / 6 dB, one thread (median of 60)", "",
               f"Load when measured: `{load}` (2 cores shared; compare rows of one run).", "",
-              "| scene | map | grab() ms (cv2.randn noise, default) | grab() ms (numpy noise) |",
-              "|---|---|---|---|"]
-    lines += [f"| {a} | {k} | {b} | {c} |" for a, k, b, c in rows]
-    flat = [float(b) for a, k, b, c in rows if k == "flat" and a != "flat"]
-    pano = [float(b) for a, k, b, c in rows if k.startswith("panorama")]
+              "| scene | map | grab() ms (numba noise) | grab() ms (cv2.randn noise, default) "
+              "| grab() ms (numpy noise) |",
+              "|---|---|---|---|---|"]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    flat = [float(r[3]) for r in rows if r[1] == "flat" and r[0] != "flat"]
+    pano = [float(r[3]) for r in rows if r[1].startswith("panorama")]
     if flat and pano:
         lines += ["", f"Panorama frames: median {np.median(pano):.2f} ms (max {max(pano):.2f}) "
                   f"against {np.median(flat):.2f} ms for the procedural (flat) scenes in this "
                   f"run: x{np.median(pano) / np.median(flat):.2f}."]
-    lines += ["", f"Noise draw alone (307,200 N(0,1) float32): cv2.randn {ocv:.2f} ms, "
-              f"numpy Generator.standard_normal(out=) {npy:.2f} ms.", "",
+    lines += ["", f"Noise draw alone (307,200 N(0,1) float32): numba counter-based {nb:.2f} ms, "
+              f"cv2.randn {ocv:.2f} ms, numpy Generator.standard_normal(out=) {npy:.2f} ms.",
+              "",
               "## Lux calibration (office view, `static` scene)", "",
               "Exposure at 0 dB that puts the view's median at 40 % of full scale, vs. the "
               "paper's NEWG optimum at that lux (their scenes differ per lux level).", "",

@@ -46,10 +46,11 @@ def test_output_bits(bits, dtype):
     assert img.dtype == dtype and int(img.max()) == 2 ** bits - 1
 
 
-def test_photon_transfer_curve_slope_is_system_gain():
+@pytest.mark.parametrize("backend", ["opencv", "numba"])
+def test_photon_transfer_curve_slope_is_system_gain(backend):
     # EMVA 1288 PTC: temporal variance (from the difference of two frames) vs mean is a
     # line of slope K G with intercept (K G sigma_r)^2 + 1/12.
-    cam = _flat_cam(bounds=WIDE)
+    cam = _flat_cam(bounds=WIDE, noise_backend=backend)
     sensor = cam.sensor
     for gain_db in (0.0, 6.0):
         means, variances = [], []
@@ -196,7 +197,8 @@ def test_numba_normal_draws_are_standard_normal_and_independent():
 
 def test_noisy_frames_are_the_same_without_numba(monkeypatch):
     def frame():
-        cam = SimulatedCamera("office", width=66, height=48, seed=4, output_bits=16)
+        cam = SimulatedCamera("office", width=66, height=48, seed=4, output_bits=16,
+                              noise_backend="numba")
         return cam.grab().image
     fast = frame()
     monkeypatch.setenv("GCAC_NO_NUMBA", "1")
@@ -204,6 +206,7 @@ def test_noisy_frames_are_the_same_without_numba(monkeypatch):
 
 
 def test_numba_noise_backend_on_an_odd_width():
+    assert SimulatedCamera("office", width=64, height=48).noise_backend == "opencv"   # auto
     cam = SimulatedCamera("office", width=65, height=48, noise_backend="numba")
     quiet = SimulatedCamera("office", width=65, height=48, noise=False)
     img, ref = cam.grab().image.astype(float), quiet.grab().image.astype(float)

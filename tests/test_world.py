@@ -289,6 +289,7 @@ def test_stereo_right_image_has_its_own_noise():
     right = f.meta["right_image"]
     assert right.shape == f.image.shape and right.dtype == f.image.dtype
     assert f.meta["baseline_m"] == 0.12
+    assert cam.noise_backend == "numba"            # "auto" in a world
     twin = SimulatedCamera(world, width=64, height=48, stereo_baseline_m=0.12, noise=False)
     g = twin.grab()
     assert not np.array_equal(f.meta["right_image"], g.meta["right_image"])

@@ -114,13 +114,14 @@ class SimulatedCamera(CameraBase):
         Blur along the image motion during the exposure.
     shot_noise : {"gaussian", "poisson"}
         Noise model (module docstring).
-    noise_backend : {"numba", "opencv", "numpy"}
+    noise_backend : {"auto", "numba", "opencv", "numpy"}
         Where the N(0, 1) draws come from, all keyed every frame by the camera's own
-        ``numpy.random.Generator`` so frames are deterministic under ``seed``: a
-        counter-based Box-Muller generator in numba (default; 4x faster than
-        ``cv2.randn``, the same draws on any number of threads and, 70x slower, from its
-        NumPy twin without numba: :mod:`gcac.cameras._normal`, why:
-        docs/decisions/065-world-speed.md);
+        ``numpy.random.Generator`` so frames are deterministic under ``seed``. ``"auto"``
+        (default): ``"numba"`` in a world, ``"opencv"`` otherwise (the panorama and flat
+        scenes keep the draws their recorded results were measured with). ``"numba"``: a
+        counter-based Box-Muller generator (4x faster than ``cv2.randn``, the same draws
+        on any number of threads and, 70x slower, from its NumPy twin without numba:
+        :mod:`gcac.cameras._normal`; why: docs/decisions/065-world-speed.md);
         ``cv2.randn`` (4x faster than numpy's float32 ziggurat,
         docs/decisions/021-noise-backend.md; this resets OpenCV's per-thread global RNG);
         or ``Generator.standard_normal(out=...)``.
@@ -148,7 +149,7 @@ class SimulatedCamera(CameraBase):
                  bounds: Bounds = DEFAULT_BOUNDS, width: int = 640, height: int = 480,
                  output_bits: int = 8, latency_frames: int = 1, readout_us: float = 16_667.0,
                  motion_blur: bool = True, shot_noise: str = "gaussian",
-                 noise_backend: str = "numba", initial: Command | None = None, seed: int = 0,
+                 noise_backend: str = "auto", initial: Command | None = None, seed: int = 0,
                  noise: bool = True, depth: bool = False, stereo_baseline_m: float | None = None):
         scene = scene if isinstance(scene, (Scene, World)) else get_scene(scene)
         if lux is not None:
@@ -166,9 +167,11 @@ class SimulatedCamera(CameraBase):
             raise ValueError(f"latency_frames must be an integer >= 0, got {latency_frames!r}")
         if not (math.isfinite(readout_us) and readout_us > 0):
             raise ValueError(f"readout_us must be a finite number > 0, got {readout_us}")
-        if noise_backend not in ("numba", "opencv", "numpy"):
-            raise ValueError(f'noise_backend must be "numba", "opencv" or "numpy", got '
-                             f'{noise_backend!r}')
+        if noise_backend not in ("auto", "numba", "opencv", "numpy"):
+            raise ValueError(f'noise_backend must be "auto", "numba", "opencv" or "numpy", '
+                             f'got {noise_backend!r}')
+        if noise_backend == "auto":
+            noise_backend = "numba" if isinstance(scene, World) else "opencv"
         if shot_noise not in ("gaussian", "poisson"):
             raise ValueError(f'shot_noise must be "gaussian" or "poisson", got {shot_noise!r}')
         self._check_world_options(scene, depth, stereo_baseline_m)
