@@ -23,7 +23,8 @@ Per frame (``grab``), for the settings in force (exposure ``t``, gain ``g``):
 3. **Electrons.** ``mu_e = radiance * lux * PHOTONS_PER_LUX_S * QE * t + dark * t``.
 4. **Noise.** Shot and read noise in one Gaussian draw:
    ``e = mu_e + sqrt(mu_e + sigma_r^2) n``, ``n ~ N(0, 1)`` drawn into a preallocated
-   float32 buffer (``noise_backend``) (EMVA 1288: the same mean and variance as Poisson + Gaussian read noise; the
+   float32 buffer (``noise_backend``) (EMVA 1288: the same mean and variance as Poisson +
+   Gaussian read noise; the
    Gaussian shape is exact to < 1 % for ``mu_e`` above ~20 e-). ``shot_noise="poisson"``
    draws true Poisson electrons (slower).
 5. **Full well.** ``e`` is clipped at the full well (after the read-noise add: a 7 e-
@@ -61,8 +62,10 @@ from ..response.curve import ResponseCurve
 from ..scenes import PHOTONS_PER_LUX_S, Scene, get as get_scene
 from ..scenes import panorama
 from ..scenes.world import World
-from ..scenes.world_render import Renderer as WorldRenderer
+from ..scenes.world_render import FLOW_STEP, Renderer as WorldRenderer, upsample_flow
+from .._accel import kernels, numba_parallel
 from ..types import Bounds, Command, Frame
+from ._normal import normal
 from .base import CameraBase, CameraError
 
 __all__ = ["SimulatedCamera", "DEFAULT_BOUNDS"]
@@ -111,12 +114,17 @@ class SimulatedCamera(CameraBase):
         Blur along the image motion during the exposure.
     shot_noise : {"gaussian", "poisson"}
         Noise model (module docstring).
-    noise_backend : {"opencv", "numpy"}
-        Where the N(0, 1) draws come from: ``cv2.randn`` (default; ~4x faster than numpy's
-        float32 ziggurat, why: docs/decisions/021-noise-backend.md), reseeded every frame
-        from the camera's own ``numpy.random.Generator`` so frames are deterministic under
-        ``seed`` (this resets OpenCV's per-thread global RNG); or
-        ``Generator.standard_normal(out=...)``.
+    noise_backend : {"auto", "numba", "opencv", "numpy"}
+        Where the N(0, 1) draws come from, all keyed every frame by the camera's own
+        ``numpy.random.Generator`` so frames are deterministic under ``seed``. ``"auto"``
+        (default): ``"numba"`` in a world, ``"opencv"`` otherwise (the panorama and flat
+        scenes keep the draws their recorded results were measured with). ``"numba"``: a
+        counter-based Box-Muller generator (4x faster than ``cv2.randn``, the same draws
+        on any number of threads and, 70x slower, from its NumPy twin without numba:
+        :mod:`gcac.cameras._normal`; why: docs/decisions/065-world-speed.md);
+        ``cv2.randn`` (4x faster than numpy's float32 ziggurat,
+        docs/decisions/021-noise-backend.md; this resets OpenCV's per-thread global RNG);
+        or ``Generator.standard_normal(out=...)``.
     initial : Command, optional
         Settings before any :meth:`set` (default 5 ms, 0 dB, clipped to ``bounds``).
     seed : int
@@ -141,7 +149,7 @@ class SimulatedCamera(CameraBase):
                  bounds: Bounds = DEFAULT_BOUNDS, width: int = 640, height: int = 480,
                  output_bits: int = 8, latency_frames: int = 1, readout_us: float = 16_667.0,
                  motion_blur: bool = True, shot_noise: str = "gaussian",
-                 noise_backend: str = "opencv", initial: Command | None = None, seed: int = 0,
+                 noise_backend: str = "auto", initial: Command | None = None, seed: int = 0,
                  noise: bool = True, depth: bool = False, stereo_baseline_m: float | None = None):
         scene = scene if isinstance(scene, (Scene, World)) else get_scene(scene)
         if lux is not None:
@@ -159,8 +167,11 @@ class SimulatedCamera(CameraBase):
             raise ValueError(f"latency_frames must be an integer >= 0, got {latency_frames!r}")
         if not (math.isfinite(readout_us) and readout_us > 0):
             raise ValueError(f"readout_us must be a finite number > 0, got {readout_us}")
-        if noise_backend not in ("opencv", "numpy"):
-            raise ValueError(f'noise_backend must be "opencv" or "numpy", got {noise_backend!r}')
+        if noise_backend not in ("auto", "numba", "opencv", "numpy"):
+            raise ValueError(f'noise_backend must be "auto", "numba", "opencv" or "numpy", '
+                             f'got {noise_backend!r}')
+        if noise_backend == "auto":
+            noise_backend = "numba" if isinstance(scene, World) else "opencv"
         if shot_noise not in ("gaussian", "poisson"):
             raise ValueError(f'shot_noise must be "gaussian" or "poisson", got {shot_noise!r}')
         self._check_world_options(scene, depth, stereo_baseline_m)
@@ -187,7 +198,10 @@ class SimulatedCamera(CameraBase):
         self.noise_backend = noise_backend
         self._rng = np.random.Generator(np.random.PCG64(seed))
         self._lut = _output_lut(self.response, sensor.bits, self.output_bits)
-        self._noise = np.empty((self.height, self.width), np.float32)
+        # numba's generator draws pairs: an even width, of which [:, :width] is used
+        self._noise_full = np.empty((self.height, self.width + (
+            self.width % 2 if noise_backend == "numba" else 0)), np.float32)
+        self._noise = self._noise_full[:, :self.width]
         self._current = bounds.clip(initial or Command(5_000.0, 0.0))
         self._pending: deque[tuple[int, Command]] = deque()
         self._index = 0
@@ -350,10 +364,11 @@ class SimulatedCamera(CameraBase):
         light, emit = self._factors(t0_s, exp_s)
         moving = self.motion_blur and self._world.motion_bound_px(*poses[1:]) >= 1.0
         rad, depth, flow = self._world.render(poses[0], (light, emit), depth=self.depth,
-                                              flow_poses=poses[1:] if moving else None)
-        cy, cx = (self.height - 1) // 2, (self.width - 1) // 2
-        blur = (0.0, 0.0) if flow is None else (float(flow[0, cy, cx]), float(flow[1, cy, cx]))
+                                              flow_poses=poses[1:] if moving else None,
+                                              coarse_flow=True)
+        blur = (0.0, 0.0)
         if flow is not None:
+            blur = _flow_at(flow, (self.width - 1) // 2, (self.height - 1) // 2)
             rad = _blur_along(rad, flow)
         meta = {"pose_wc": poses[0], "K": self._world.K.copy(), "light": light, "emit": emit,
                 "lux": self.scene.lux * light, "blur_px": blur, "scene": self.scene.name}
@@ -399,16 +414,30 @@ class SimulatedCamera(CameraBase):
         glow = cv2.warpAffine(self.scene.emission, hom[:2], size, **flags)
         return cv2.addWeighted(rad, light, glow, emit, 0.0)
 
-    def _add_noise(self, mu: np.ndarray) -> np.ndarray:
-        """Electrons with shot and read noise (module docstring, step 4), in ``mu``'s buffer
-        for the Gaussian model."""
-        sensor = self.sensor
+    def _draw_normal(self) -> np.ndarray:
+        """The frame's N(0, 1) draws, float32 (H, W), from ``noise_backend`` into the
+        camera's buffer."""
         noise = self._noise
-        if self.noise_backend == "opencv":
+        if self.noise_backend == "numba":
+            key = np.uint64(self._rng.integers(2 ** 63))
+            fast = kernels("gcac.cameras._simulated_numba")
+            if fast is None:
+                normal(key, self._noise_full)   # the NumPy twin: the same draws
+            else:
+                (fast.normal_parallel if numba_parallel() else fast.normal)(key,
+                                                                            self._noise_full)
+        elif self.noise_backend == "opencv":
             cv2.setRNGSeed(int(self._rng.integers(2 ** 31 - 1)))
             cv2.randn(noise, 0.0, 1.0)
         else:
             self._rng.standard_normal(dtype=np.float32, out=noise)
+        return noise
+
+    def _add_noise(self, mu: np.ndarray) -> np.ndarray:
+        """Electrons with shot and read noise (module docstring, step 4), in ``mu``'s buffer
+        for the Gaussian model."""
+        sensor = self.sensor
+        noise = self._draw_normal()
         if self.shot_noise == "poisson":
             e = self._rng.poisson(mu).astype(np.float32)
             noise *= np.float32(sensor.read_noise_e)
@@ -435,6 +464,10 @@ class SimulatedCamera(CameraBase):
         docstring, steps 3-7)."""
         sensor = self.sensor
         e_per_unit = self.scene.lux * PHOTONS_PER_LUX_S * sensor.quantum_efficiency * exp_s
+        fast = kernels("gcac.cameras._simulated_numba") if self.shot_noise == "gaussian" \
+            else None
+        if fast is not None:
+            return self._expose_numba(fast, rad, e_per_unit, exp_s, gain_db)
         mu = rad  # reuse the buffer: electrons from here on
         mu *= np.float32(e_per_unit)
         if sensor.dark_current_e_s > 0:
@@ -446,6 +479,19 @@ class SimulatedCamera(CameraBase):
         codes = np.rint(e, out=e).astype(np.uint16)
         return self._lut[codes]
 
+    def _expose_numba(self, fast, rad, e_per_unit, exp_s, gain_db):
+        """:meth:`_expose` in one pass (``gcac.cameras._simulated_numba.expose``)."""
+        sensor = self.sensor
+        noise = self._draw_normal() if self.noise else self._noise
+        kernel = fast.expose_parallel if numba_parallel() else fast.expose
+        out = np.empty(rad.shape, self._lut.dtype)
+        f32 = np.float32
+        kernel(np.ascontiguousarray(rad, dtype=np.float32), noise, f32(e_per_unit),
+               f32(max(sensor.dark_current_e_s, 0.0) * exp_s), f32(sensor.read_noise_e ** 2),
+               self.noise, f32(sensor.full_well_e), f32(sensor.system_gain(gain_db)),
+               f32(sensor.white_dn), self._lut, out)
+        return out
+
 
 @lru_cache(maxsize=4)
 def _pixel_grid(h: int, w: int) -> tuple[np.ndarray, np.ndarray]:
@@ -455,28 +501,51 @@ def _pixel_grid(h: int, w: int) -> tuple[np.ndarray, np.ndarray]:
     return gx, gy
 
 
-def _blur_along(rad: np.ndarray, flow: np.ndarray) -> np.ndarray:
-    """The mean of ``rad`` over each pixel's motion ``flow`` (2, H, W), centred on it
-    (module docstring, step 2); ``rad`` unchanged below a pixel of motion."""
+def _flow_at(coarse: np.ndarray, x: int, y: int) -> tuple[float, float]:
+    """The image motion at pixel ``(x, y)`` from the ``FLOW_STEP`` grid (bilinear)."""
+    gh, gw = coarse.shape[1:]
+    i0, j0 = min(y // FLOW_STEP, gh - 1), min(x // FLOW_STEP, gw - 1)
+    i1, j1 = min(i0 + 1, gh - 1), min(j0 + 1, gw - 1)
+    fy, fx = (y - i0 * FLOW_STEP) / FLOW_STEP, (x - j0 * FLOW_STEP) / FLOW_STEP
+    fy, fx = min(fy, 1.0) if i1 > i0 else 0.0, min(fx, 1.0) if j1 > j0 else 0.0
+    c = coarse.astype(np.float64)
+    top = c[:, i0, j0] + fx * (c[:, i0, j1] - c[:, i0, j0])
+    bottom = c[:, i1, j0] + fx * (c[:, i1, j1] - c[:, i1, j0])
+    out = top + fy * (bottom - top)
+    return float(out[0]), float(out[1])
+
+
+def _blur_along(rad: np.ndarray, coarse: np.ndarray) -> np.ndarray:
+    """The mean of ``rad`` over each pixel's motion, centred on it (module docstring, step
+    2), the motion on the renderer's ``FLOW_STEP`` grid ``coarse`` (2, h', w'); ``rad``
+    unchanged below a pixel of motion (the motion upsampled by
+    ``gcac.cameras._simulated_numba.upsample_flow`` when numba is there)."""
     h, w = rad.shape
-    length = float(np.sqrt(np.max(flow[0, ::4, ::4] ** 2 + flow[1, ::4, ::4] ** 2)))
+    length = float(np.sqrt(np.max(coarse[0] ** 2 + coarse[1] ** 2)))
     if not length >= 1.0:
         return rad
     n = 1 << math.ceil(math.log2(min(length, 4.0 * max(h, w))))
+    fast = kernels("gcac.cameras._simulated_numba")
+    if fast is not None:
+        flow = np.empty((2, h, w), np.float32)
+        (fast.upsample_flow_parallel if numba_parallel() else fast.upsample_flow)(coarse, flow)
+    else:
+        flow = upsample_flow(coarse, w, h)
     gx, gy = _pixel_grid(h, w)
-    flags = dict(interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     map_x, map_y, moved = (np.empty((h, w), np.float32) for _ in range(3))
-    # the maps gx + c flow, c = -(n - 1) / (2 n) for the centring shift, then 1 / n, 2 / n, ...
-    cv2.scaleAdd(flow[0], -(n - 1) / (2.0 * n), gx, dst=map_x)
-    cv2.scaleAdd(flow[1], -(n - 1) / (2.0 * n), gy, dst=map_y)
+
+    def maps(c):
+        cv2.scaleAdd(flow[0], c, gx, dst=map_x)
+        cv2.scaleAdd(flow[1], c, gy, dst=map_y)
+    flags = dict(interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    # the maps pixel + c flow, c = -(n - 1) / (2 n) for the centring shift, then 1 / n, 2 / n, ...
+    maps(-(n - 1) / (2.0 * n))
     rad = cv2.remap(rad, map_x, map_y, **flags)
     scale = 1.0 / n
     while n > 1:
-        cv2.scaleAdd(flow[0], scale, gx, dst=map_x)
-        cv2.scaleAdd(flow[1], scale, gy, dst=map_y)
+        maps(scale)
         cv2.remap(rad, map_x, map_y, dst=moved, **flags)
         cv2.addWeighted(rad, 0.5, moved, 0.5, 0.0, dst=rad)
         scale *= 2.0
         n //= 2
     return rad
-
