@@ -78,11 +78,16 @@ SECTIONS = (
                  "what it costs the trackers: "
                  "[bench/results/convergence_tracking.md](bench/results/convergence_tracking.md); "
                  "limit cycles in every bench trace: [bench/results/reversals.md](bench/results/reversals.md)."),
-    Section("Does ORB-SLAM3 tell good exposures from bad ones, and which controller helps it?",
-            "slam_tunnel", ("", "Verdict"),
-            note="Per controller and mode: [bench/results/slam_tunnel.md](bench/results/slam_tunnel.md); "
-                 "at constant light (walks): [bench/results/slam.md](bench/results/slam.md), "
+    Section("When the lights go off on a walk, does ORB-SLAM3 tell exposures apart, and which "
+            "controller helps it?", "slam_hall", ("", "Verdict"),
+            note="Per controller and mode, paired against AE: "
+                 "[bench/results/slam_hall.md](bench/results/slam_hall.md); at constant light "
+                 "(walks): [bench/results/slam.md](bench/results/slam.md), "
                  "[bench/results/slam_cellar.md](bench/results/slam_cellar.md)."),
+    Section("Driving into a tunnel, does ORB-SLAM3 tell exposures apart, and which controller "
+            "helps it?", "slam_tunnel", ("", "Verdict"),
+            note="Per controller and mode, paired against AE: "
+                 "[bench/results/slam_tunnel.md](bench/results/slam_tunnel.md)."),
     Section("How does the camera's own auto exposure meet a light drop?", "camera_ae"),
     Section("How fast are the moving worlds, and how much detail do they hold?", "worlds",
             ("", "Frame time, 640x480, 10 ms / 6 dB, blur and noise on (1 thread(s); 5 "

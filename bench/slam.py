@@ -90,12 +90,14 @@ def main() -> int:
                      f"spread {100 * d['tracked_spread']:.1f}), ATE "
                      f"{100 * d['ate_diff_m']:.2f} cm (spread {100 * d['ate_spread_m']:.2f}): "
                      + ("the judge discriminates." if d["discriminates"]
-                        else "no difference beyond the repeat spread: too easy a scene."))
-    target = 5 * len(args.scenes) * n_rows
-    lines += ["", f"Cost of the full table (>= 5 seeds, these {n_rows} rows, "
-              f"{len(args.scenes)} scene(s), {args.repeats} repeats, mono + stereo): "
-              f"{target} tasks x ~{task_s / 60:.1f} min = ~{target * task_s / 3600:.1f} h on one "
-              "worker at this load.", ""]
+                        else "no difference beyond the repeat spread: too easy (or too hard) a scene."))
+    if args.seeds < 5:                     # a verdict needs >= 5 seeds: what they cost
+        target = 5 * len(args.scenes) * n_rows
+        lines += ["", f"Cost of the full table (>= 5 seeds, these {n_rows} rows, "
+                  f"{len(args.scenes)} scene(s), {args.repeats} repeats, mono + stereo): "
+                  f"{target} tasks x ~{task_s / 60:.1f} min = ~{target * task_s / 3600:.1f} h "
+                  "on one worker at this load."]
+    lines += [""]
     md = to_markdown(result, command=command)
     lines += md.split("\n")[2:]
     out = Path(args.out)
