@@ -181,7 +181,7 @@ def test_black_cap_holds_the_largest_amount_in_a_scene_too_dark_for_the_box():
     assert np.all(last_amounts(**{**off, "black_cap": 0.3}) >= 0.5)
 
 
-def test_gt_has_the_caps_by_default_t_and_the_paper_switch_do_not():
+def test_gt_has_both_caps_by_default_t_the_saturation_cap_the_paper_switch_none():
     gt = control.get("GT")
     assert (gt.saturation_cap, gt.black_cap) == (0.3, 0.1)
     t = control.get("T")
@@ -258,6 +258,10 @@ def test_gt_black_lift_option():
         control.get("GT", bounds=BOUNDS, black_lift="yes")
 
 
+@pytest.mark.xfail(strict=True, reason=(
+    "premise false with the start-up probe at once: GT no longer dives on the night map "
+    "(10.7 % black in frames 50-70 without the lift, about the cap), so the lift has nothing "
+    "to lift here; the lift's rule is tested on synthetic seeds above"))
 def test_gt_black_lift_brightens_the_night_that_newg_would_keep_dark():
     """The real night map: NEWG asks for ~3 stops darker than the calibration's frame and
     the black cap only stops the dive (the frame keeps ~18 % of its pixels black); the lift
@@ -271,7 +275,7 @@ def test_gt_black_lift_brightens_the_night_that_newg_would_keep_dark():
     def run(lift):
         r, frames = run_controller("night", "GT", frames=70, width=160, height=120, seed=0,
                                    score=False, keep_frames=True,
-                                   options={"black_lift": lift})
+                                   options={"black_lift": lift, "dark_floor": None})
         black = [np.mean(to_uint8(f.image, bits=f.bits) <= 2) for f in frames[50:]]
         amount = r.exposure_us * 10 ** (r.gain_db / 20)
         return float(np.median(amount[50:])), float(np.median(black))
@@ -402,3 +406,17 @@ def test_the_dark_floor_keeps_a_frame_already_below_it():
     seed = seed_of(np.full((60, 80), 20, np.uint8))          # mean 0.08
     assert min_darkening_for_mean(seed, 0.15) == 1.0
     assert ClipCap(dark_floor=0.15).limit(seed, 4000.0, 1000.0)[0] == pytest.approx(4000.0)
+
+
+def test_the_stricter_of_the_dark_floor_and_the_black_cap_limits_a_darkening():
+    """A frame of dark shadows and bright areas: its mean stays above the floor far darker
+    than the black cap allows, so the black cap's ratio holds; without the cap the floor's."""
+    image = np.full((60, 80), 230, np.uint8)
+    image[:, :20] = 12                                       # a quarter in deep shadow
+    seed = seed_of(image)
+    floor, black = min_darkening_for_mean(seed, 0.15), max_darkening(seed, 0.1)
+    assert black > floor                                     # the cap is the stricter here
+    both = ClipCap(dark_floor=0.15, black_cap=0.1).limit(seed, 4000.0, 4000.0 * floor * 0.5)
+    assert both[0] == pytest.approx(4000.0 * black) and both[1].startswith("clip cap")
+    alone = ClipCap(dark_floor=0.15).limit(seed, 4000.0, 4000.0 * floor * 0.5)
+    assert alone[0] == pytest.approx(4000.0 * floor)

@@ -118,7 +118,7 @@ def test_t_does_not_limit_cycle_in_the_dark_corridor():
 @pytest.mark.parametrize("scene, frames, off", [
     ("lights", 40, {"saturation_cap": None}),      # decision and white guard undo each other
     ("dusk", 245, {"dark_floor": None})])           # a dive to 1 ms and back, from 0.18 mean
-def test_t_does_not_cycle_where_it_did(scene, frames, off):
+def test_t_does_not_cycle_on_lights_or_dusk(scene, frames, off):
     """T, 320x240, noise seed 2: no reversal of more than a stop within 10 frames; without
     the saturation cap (lights) or the dark floor (dusk) the same run has one."""
     from conftest import data_path

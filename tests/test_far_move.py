@@ -140,7 +140,7 @@ def test_a_move_back_within_ten_frames_of_a_far_move_is_not_far():
 def test_the_start_up_probe_applies_at_once_unless_it_would_saturate():
     """Start-up: a darkening probe always at once; a brightening one at once when under
     ``cap`` of the frame would saturate at the probe on a linear response (codes at or
-    above full scale / ratio), else at the rate; after start-up never at once."""
+    above the saturated code / ratio), else at the rate; after start-up never at once."""
     rule = FarMove()
     image = np.full((48, 64), 100, np.uint8)
     image[:, :16] = 200                                   # a quarter above 255 / 2

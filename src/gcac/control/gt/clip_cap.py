@@ -165,15 +165,18 @@ def min_brightening(seed, cap: float) -> float:
 
 def min_darkening_for_mean(seed, floor: float) -> float:
     """Smallest exposure-amount ratio ``r <= 1`` at which the render of ``seed`` is
-    predicted to keep a mean intensity of at least ``floor`` (1 when the seed's mean is
-    below it already).
+    predicted to keep a mean intensity of at least ``floor``: 1 when the predicted mean at
+    ratio 1 is at or below it already, 0 when even ratio 0 keeps it (a curve whose toe
+    lies above ``floor``). The prediction maps every code's linear value through the curve
+    (saturated codes at their own value: for a frame with much saturated the predicted
+    mean is a little high, the ratio a little dark).
 
     Parameters
     ----------
     seed : Seed
         As :func:`max_darkening` (``curve`` too).
     floor : float
-        Mean intensity in (0, 1].
+        Mean intensity in (0, 1).
     """
     counts = np.diff(seed.cumulative, prepend=0).astype(np.float64)
     used = counts > 0
@@ -212,8 +215,9 @@ class ClipCap:
         decision, never past ``saturation_cap``'s ratio), whatever the decision; not
         without a saturation cap, nor when no ratio lifts them (module docstring).
     dark_floor : float or None
-        Predicted mean intensity, in (0, 1], below which a decision may not darken the
-        frame (:func:`min_darkening_for_mean`); None: no floor.
+        Predicted mean intensity, in (0, 1), below which a decision may not darken the
+        frame (:func:`min_darkening_for_mean`); None: no floor. With ``black_cap`` too,
+        the stricter of the two limits a darkening decision.
 
     Raises
     ------
@@ -256,7 +260,9 @@ class ClipCap:
             return lifted
         if self.dark_floor is not None and amount < here:
             floor = min_darkening_for_mean(seed, self.dark_floor)
-            if amount < here * floor * (1 - 1e-9):
+            black = (max_darkening(seed, self.black_cap) if self.black_cap is not None
+                     else 0.0)
+            if amount < here * max(floor, black) * (1 - 1e-9) and floor >= black:
                 return here * floor, (f"dark floor: amount x{amount / here:.2f} -> "
                                       f"x{floor:.2f} (predicted mean >= {self.dark_floor:g})")
         if self.saturation_cap is not None and amount > here:

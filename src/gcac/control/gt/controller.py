@@ -407,7 +407,8 @@ class GTController(ControllerBase):
             cap = self.saturation_cap if self.saturation_cap is not None else self.white_guard
             jump = self.far_move.probe_at_once(
                 image, bits, self.synth_max_side,
-                step.command.exposure_us / max(float(frame.exposure_us), 1e-9),
+                exposure_amount_us(step.command.exposure_us, step.command.gain_db)
+                / max(exposure_amount_us(float(frame.exposure_us), float(frame.gain_db)), 1e-9),
                 cap if self.cap_probe else None)
             return self.rate.limit(frame, step.command, jump=jump)
         self.curve = step.curve

@@ -96,10 +96,11 @@ class FarMove:
                        full_fraction: float = 1.0) -> tuple[float, str] | None:
         """At start-up, ``(exposure-amount factor, note)`` for a badly exposed frame:
         ``factor`` when it is more black than saturated, ``1 / factor`` otherwise, and
-        only ``sqrt(factor)`` of it while no more than ``full_fraction`` is clipped (a
-        frame half clipped is a stop or two off: two stops overshot the corridor from 53 %
-        saturated to a mean of 0.26, and the probe came back a stop); None after start-up,
-        without ``bad_fraction``, or for a frame exposed well enough.
+        only ``sqrt(factor)`` of it while black plus saturated is no more than
+        ``full_fraction`` (a frame half clipped is a stop or two off: two stops overshot
+        the corridor to a mean of 0.26, and the probe came back a stop;
+        docs/decisions/051-far-move.md); None after start-up, without ``bad_fraction``,
+        or for a frame exposed well enough.
 
         Parameters
         ----------
@@ -108,8 +109,8 @@ class FarMove:
         factor : float
             The step (> 1; GT passes its clip guard's ``clipped_factor``).
         full_fraction : float
-            Clipped fraction in (0, 1] beyond which the frame carries nothing to read
-            (GT passes its clip guard's ``clipped_fraction``).
+            Black plus saturated fraction in (0, 1] beyond which the whole step is taken
+            (GT passes its clip guard's ``clipped_fraction``; 1: never).
         """
         if not self.starting or self.bad_fraction is None:
             return None
@@ -125,9 +126,10 @@ class FarMove:
     def probe_at_once(self, image, bits, max_side: int | None, ratio: float,
                       cap: float | None) -> bool:
         """True at start-up when the calibration probe, ``ratio`` times the frame's
-        exposure, applies at once: a darkening one always; a brightening one unless more
-        than ``cap`` of the frame would saturate on a linear response (codes at or above
-        full scale / ``ratio``: an upper bound for the concave response of most cameras).
+        exposure amount, applies at once: a darkening one always; a brightening one unless
+        more than ``cap`` of the frame would saturate on a linear response (codes at or
+        above the saturated code / ``ratio``: an upper bound for the concave response of
+        most cameras).
         Such a probe is approached at the rate and stopped short at the cap instead
         (GT's ``cap_probe``): at once, the white guard would jump back from it.
 
@@ -136,7 +138,7 @@ class FarMove:
         image, bits, max_side
             As :func:`~gcac.control.gt.guards.frame_fractions`.
         ratio : float
-            Probe exposure over the frame's (> 0).
+            Probe exposure amount over the frame's (> 0).
         cap : float or None
             Saturated fraction in [0, 1] the probe may reach at once; None: no limit.
         """
