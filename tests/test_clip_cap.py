@@ -259,9 +259,9 @@ def test_gt_black_lift_option():
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "premise false with the start-up probe at once: GT no longer dives on the night map "
-    "(10.7 % black in frames 50-70 without the lift, about the cap), so the lift has nothing "
-    "to lift here; the lift's rule is tested on synthetic seeds above"))
+    "premise false: GT does not dive on the night map (10.7 % black in frames 50-70 "
+    "without the lift, about the cap, calibrated from a probe taken at once), so the lift "
+    "has nothing to lift here; the lift's rule is tested on synthetic seeds above"))
 def test_gt_black_lift_brightens_the_night_that_newg_would_keep_dark():
     """The real night map: NEWG asks for ~3 stops darker than the calibration's frame and
     the black cap only stops the dive (the frame keeps ~18 % of its pixels black); the lift
