@@ -84,7 +84,9 @@ SECTIONS = (
                  "--repeats 2 --size 640 480 --workers 2` (every controller row and a grid of "
                  "fixed settings; ORB-SLAM3 mono and stereo); per controller and mode, paired "
                  "against AE: "
-                 "[bench/results/slam_hall.md](bench/results/slam_hall.md); at constant light "
+                 "[bench/results/slam_hall.md](bench/results/slam_hall.md); into a cellar on "
+                 "foot: [bench/results/slam_cellar_walk.md](bench/results/slam_cellar_walk.md); "
+                 "at constant light "
                  "(walks): [bench/results/slam.md](bench/results/slam.md), "
                  "[bench/results/slam_cellar.md](bench/results/slam_cellar.md)."),
     Section("Driving into a tunnel, does ORB-SLAM3 tell exposures apart, and which controller "
