@@ -420,12 +420,7 @@ class SimulatedCamera(CameraBase):
         noise = self._noise
         if self.noise_backend == "numba":
             key = np.uint64(self._rng.integers(2 ** 63))
-            fast = kernels("gcac.cameras._simulated_numba")
-            if fast is None:
-                normal(key, self._noise_full)   # the NumPy twin: the same draws
-            else:
-                (fast.normal_parallel if numba_parallel() else fast.normal)(key,
-                                                                            self._noise_full)
+            (_kernel("normal") or normal)(key, self._noise_full)  # twin: the same draws
         elif self.noise_backend == "opencv":
             cv2.setRNGSeed(int(self._rng.integers(2 ** 31 - 1)))
             cv2.randn(noise, 0.0, 1.0)
@@ -464,10 +459,9 @@ class SimulatedCamera(CameraBase):
         docstring, steps 3-7)."""
         sensor = self.sensor
         e_per_unit = self.scene.lux * PHOTONS_PER_LUX_S * sensor.quantum_efficiency * exp_s
-        fast = kernels("gcac.cameras._simulated_numba") if self.shot_noise == "gaussian" \
-            else None
-        if fast is not None:
-            return self._expose_numba(fast, rad, e_per_unit, exp_s, gain_db)
+        kernel = _kernel("expose") if self.shot_noise == "gaussian" else None
+        if kernel is not None:
+            return self._expose_numba(kernel, rad, e_per_unit, exp_s, gain_db)
         mu = rad  # reuse the buffer: electrons from here on
         mu *= np.float32(e_per_unit)
         if sensor.dark_current_e_s > 0:
@@ -479,11 +473,11 @@ class SimulatedCamera(CameraBase):
         codes = np.rint(e, out=e).astype(np.uint16)
         return self._lut[codes]
 
-    def _expose_numba(self, fast, rad, e_per_unit, exp_s, gain_db):
-        """:meth:`_expose` in one pass (``gcac.cameras._simulated_numba.expose``)."""
+    def _expose_numba(self, kernel, rad, e_per_unit, exp_s, gain_db):
+        """:meth:`_expose` in one pass (``kernel``: ``gcac.cameras._simulated_numba.expose``
+        or its parallel variant)."""
         sensor = self.sensor
         noise = self._draw_normal() if self.noise else self._noise
-        kernel = fast.expose_parallel if numba_parallel() else fast.expose
         out = np.empty(rad.shape, self._lut.dtype)
         f32 = np.float32
         kernel(np.ascontiguousarray(rad, dtype=np.float32), noise, f32(e_per_unit),
@@ -491,6 +485,15 @@ class SimulatedCamera(CameraBase):
                self.noise, f32(sensor.full_well_e), f32(sensor.system_gain(gain_db)),
                f32(sensor.white_dn), self._lut, out)
         return out
+
+
+def _kernel(name: str):
+    """The numba kernel ``name`` of :mod:`gcac.cameras._simulated_numba` (its parallel
+    variant when ``gcac._accel.numba_parallel()``), or None without numba."""
+    fast = kernels("gcac.cameras._simulated_numba")
+    if fast is None:
+        return None
+    return getattr(fast, f"{name}_parallel" if numba_parallel() else name)
 
 
 @lru_cache(maxsize=4)
@@ -508,9 +511,9 @@ def _flow_at(coarse: np.ndarray, x: int, y: int) -> tuple[float, float]:
     i1, j1 = min(i0 + 1, gh - 1), min(j0 + 1, gw - 1)
     fy, fx = (y - i0 * FLOW_STEP) / FLOW_STEP, (x - j0 * FLOW_STEP) / FLOW_STEP
     fy, fx = min(fy, 1.0) if i1 > i0 else 0.0, min(fx, 1.0) if j1 > j0 else 0.0
-    c = coarse.astype(np.float64)
-    top = c[:, i0, j0] + fx * (c[:, i0, j1] - c[:, i0, j0])
-    bottom = c[:, i1, j0] + fx * (c[:, i1, j1] - c[:, i1, j0])
+    c = coarse[:, (i0, i0, i1, i1), (j0, j1, j0, j1)].astype(np.float64)   # 4 corners
+    top = c[:, 0] + fx * (c[:, 1] - c[:, 0])
+    bottom = c[:, 2] + fx * (c[:, 3] - c[:, 2])
     out = top + fy * (bottom - top)
     return float(out[0]), float(out[1])
 
@@ -525,10 +528,10 @@ def _blur_along(rad: np.ndarray, coarse: np.ndarray) -> np.ndarray:
     if not length >= 1.0:
         return rad
     n = 1 << math.ceil(math.log2(min(length, 4.0 * max(h, w))))
-    fast = kernels("gcac.cameras._simulated_numba")
-    if fast is not None:
+    kernel = _kernel("upsample_flow")
+    if kernel is not None:
         flow = np.empty((2, h, w), np.float32)
-        (fast.upsample_flow_parallel if numba_parallel() else fast.upsample_flow)(coarse, flow)
+        kernel(coarse, flow)
     else:
         flow = upsample_flow(coarse, w, h)
     gx, gy = _pixel_grid(h, w)

@@ -258,27 +258,29 @@ class ClipCap:
         lifted = self._lift(seed, here, amount)
         if lifted is not None:
             return lifted
-        if self.dark_floor is not None and amount < here:
-            floor = min_darkening_for_mean(seed, self.dark_floor)
-            black = (max_darkening(seed, self.black_cap) if self.black_cap is not None
-                     else 0.0)
-            if amount < here * max(floor, black) * (1 - 1e-9) and floor >= black:
-                return here * floor, (f"dark floor: amount x{amount / here:.2f} -> "
-                                      f"x{floor:.2f} (predicted mean >= {self.dark_floor:g})")
-        if self.saturation_cap is not None and amount > here:
-            ratio, cap, what = max_brightening(seed, self.saturation_cap), \
-                self.saturation_cap, "saturated"
-            if not amount > here * ratio * (1 + 1e-9):
-                return None, ""
-        elif self.black_cap is not None and amount < here:
-            ratio, cap, what = max_darkening(seed, self.black_cap), self.black_cap, "black"
-            if not amount < here * ratio * (1 - 1e-9):
-                return None, ""
-        else:
+        if amount < here:
+            return self._darkening(seed, here, amount)
+        if self.saturation_cap is None or amount <= here:
             return None, ""
-        note = (f"clip cap: amount x{amount / here:.2f} -> x{ratio:.2f} "
-                f"(predicted {what} <= {100 * cap:.0f} %)")
-        return here * ratio, note
+        ratio = max_brightening(seed, self.saturation_cap)
+        if not amount > here * ratio * (1 + 1e-9):
+            return None, ""
+        return here * ratio, (f"clip cap: amount x{amount / here:.2f} -> x{ratio:.2f} "
+                              f"(predicted saturated <= {100 * self.saturation_cap:.0f} %)")
+
+    def _darkening(self, seed, here: float, amount: float) -> tuple[float | None, str]:
+        """:meth:`limit` for a darkening decision: the stricter of the dark floor and the
+        black cap (the floor's note when it is the stricter or the only one)."""
+        floor = (min_darkening_for_mean(seed, self.dark_floor)
+                 if self.dark_floor is not None else 0.0)
+        black = max_darkening(seed, self.black_cap) if self.black_cap is not None else 0.0
+        if floor >= black and amount < here * floor * (1 - 1e-9):
+            return here * floor, (f"dark floor: amount x{amount / here:.2f} -> "
+                                  f"x{floor:.2f} (predicted mean >= {self.dark_floor:g})")
+        if self.black_cap is None or not amount < here * black * (1 - 1e-9):
+            return None, ""
+        return here * black, (f"clip cap: amount x{amount / here:.2f} -> x{black:.2f} "
+                              f"(predicted black <= {100 * self.black_cap:.0f} %)")
 
     def _lift(self, seed, here: float, amount: float) -> tuple[float, str] | None:
         """The black lift's ``(amount, note)``, or None when it does not apply."""
