@@ -87,6 +87,17 @@ def test_latency_loop_and_end(boreal):
     assert all(b > a for a, b in zip(stamps, stamps[1:]))
 
 
+def test_a_still_stack_replays_one_longest_exposure_a_frame():
+    """A stack of one time step has no frame period: its frames are stamped one longest
+    exposure apart (a camera starts no frame before the last one's exposure ended), so
+    an image-motion rate read off them (GT's blur) is a shift over seconds, not over 1 ns."""
+    stack = [[Bracket(1000.0, np.full((8, 8), 100, np.uint16), bits=12),
+              Bracket(250_000.0, np.full((8, 8), 4000, np.uint16), bits=12)]]
+    cam = BracketedCamera(stack, response=ResponseCurve.linear(), bits=12)
+    stamps = [cam.grab().stamp_ns for _ in range(3)]
+    assert np.diff(stamps).tolist() == [250_000_000, 250_000_000]
+
+
 def test_digital_gain_doubles(boreal):
     # +6.02 dB at 2 ms is rendered like 4 ms: from the real 4-ms bracket ...
     b, _, src = boreal.render(0, 2000.0, 20 * np.log10(2))

@@ -105,22 +105,24 @@ def test_frames_to_settle_is_the_first_frame_that_stays_close():
 def test_t_does_not_limit_cycle_in_the_dark_corridor():
     """T in the corridor after the lights go off (frame 180), 320x240, noise seed 0: no
     exposure-amount reversal of more than a stop within 10 frames. Without the dark floor
-    (T as it was) the same run swings 20 ms <-> 1.5-4 ms."""
+    and the hold margin (T as published) the same run swings 20 ms <-> 1.5-4 ms."""
     from gcac.evaluate.bench import run_controller
     run = run_controller("corridor", "T", frames=260, width=320, height=240, seed=0,
                          score=False)
     assert reversals(run) == []
     before = run_controller("corridor", "T", frames=260, width=320, height=240, seed=0,
-                            options={"dark_floor": None}, score=False)
+                            options={"dark_floor": None, "hysteresis": 0.0}, score=False)
     assert len(reversals(before)) >= 1
 
 
 @pytest.mark.parametrize("scene, frames, off", [
-    ("lights", 40, {"saturation_cap": None}),      # decision and white guard undo each other
-    ("dusk", 245, {"dark_floor": None})])           # a dive to 1 ms and back, from 0.18 mean
+    ("lights", 40, {"saturation_cap": None, "hysteresis": 0.0}),  # decision and white guard
+    ("dusk", 245, {"dark_floor": None, "hysteresis": 0.0})])      # a dive to 1 ms and back
 def test_t_does_not_cycle_on_lights_or_dusk(scene, frames, off):
     """T, 320x240, noise seed 2: no reversal of more than a stop within 10 frames; without
-    the saturation cap (lights) or the dark floor (dusk) the same run has one."""
+    the saturation cap (lights: decision and white guard undo each other) or the dark floor
+    (dusk: a dive to 1 ms and back from a mean of 0.18), and without the hold margin, the
+    same run has one."""
     from conftest import data_path
     from gcac.evaluate.bench import run_controller
     if scene == "lights":
@@ -128,3 +130,28 @@ def test_t_does_not_cycle_on_lights_or_dusk(scene, frames, off):
     kw = dict(frames=frames, width=320, height=240, seed=2, score=False)
     assert reversals(run_controller(scene, "T", **kw)) == []
     assert len(reversals(run_controller(scene, "T", options=off, **kw))) >= 1
+
+
+def test_t_does_not_cycle_at_the_tunnel_exit(monkeypatch):
+    """T on the tunnel drive, 320x240, noise seed 2, through the exit (frames 260-290): no
+    reversal of more than a stop within 10 frames. Blind to the light's drift (the
+    prediction check counting every failure) it recalibrates on the entry ramp, fits a
+    gamma of ~2.8 to a linear sensor and cycles at the exit."""
+    from conftest import data_path
+    from gcac.control.gt import controller
+    from gcac.evaluate.bench import run_controller
+    data_path("hdri", "noon_grass_1k.hdr")
+    kw = dict(frames=300, width=320, height=240, seed=2, score=False)
+    assert reversals(run_controller("tunnel-drive", "T", **kw)) == []
+    monkeypatch.setattr(controller, "_held_drift", lambda *a: None)
+    assert len(reversals(run_controller("tunnel-drive", "T", **kw))) >= 1
+
+
+def test_t_holds_in_the_dark_tunnel_where_its_metric_is_flat():
+    """T in the dark tunnel (light 0.03), 320x240, noise seed 3: EWG is about 1e-4 over
+    every exposure there; with the hold margin no reversal, without it (hysteresis 0)
+    T jumps 20 ms -> 5 ms -> 20 ms on noise."""
+    from gcac.evaluate.bench import run_controller
+    kw = dict(frames=380, width=320, height=240, seed=3, score=False)
+    assert reversals(run_controller("tunnel", "T", **kw)) == []
+    assert len(reversals(run_controller("tunnel", "T", options={"hysteresis": 0.0}, **kw))) >= 1

@@ -136,6 +136,38 @@ def test_monitor_a_good_prediction_resets_the_count_and_small_changes_are_not_ch
     assert mon.failures == 0
 
 
+def test_monitor_does_not_count_a_failure_the_drifting_light_explains():
+    """A ramp of light fails every check in a row; read off two frames at one setting,
+    the drift (16 % a frame over the 2 frames since the seed, a 1-stop step: residual
+    0.5 >= 0.05) explains it and the count stays; a steady light (drift 0.001) or no
+    such pair (None) leaves the failures counted."""
+    mon = PredictionMonitor(refit_tol=0.05, refit_after=2)
+    rec = StepRecord(0, Command(0, 0))
+    drifting = -np.log(0.84)
+    for i, e in enumerate((2000.0, 4000.0, 8000.0)):
+        mon.remember(FixedRender(ramp()), e / 2, 0.0, index=2 * i)
+        assert not mon.failed(moved_to(e), ramp(0.1), rec, index=2 * i + 2,
+                              light_drift=lambda: drifting)
+        assert rec.extra["light_residual"] >= 0.05 and mon.failures == 0
+    mon.remember(FixedRender(ramp()), 1000.0, 0.0, index=10)
+    assert not mon.failed(moved_to(2000.0), ramp(0.1), rec, index=12,
+                          light_drift=lambda: 0.001)
+    assert mon.failures == 1
+    mon.remember(FixedRender(ramp()), 1000.0, 0.0, index=12)
+    assert mon.failed(moved_to(2000.0), ramp(0.1), rec, index=14, light_drift=lambda: None)
+
+
+def test_monitor_asks_for_the_drift_only_when_a_check_fails():
+    mon = PredictionMonitor(refit_tol=0.05, refit_after=2)
+    mon.remember(FixedRender(ramp()), 1000.0, 0.0, index=0)
+
+    def never():
+        raise AssertionError("drift read for a passing check")
+
+    assert not mon.failed(moved_to(2000.0), ramp(), SimpleNamespace(extra={}), index=2,
+                          light_drift=never)
+
+
 # -- OnlineCalibration ------------------------------------------------------------------
 
 def test_calibration_targets_probe_stops_toward_mid_grey():

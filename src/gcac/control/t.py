@@ -38,10 +38,15 @@ class TController(GTController):
         As GT's, default 0.15: no decision darkens a frame below that predicted mean
         (without it T limit-cycles between 20 ms and 1.5-4 ms in the dark corridor at
         0 dB, and between 20 ms and 1 ms at dusk; docs/decisions/050-dark-floor.md).
+    hysteresis : float
+        As GT's, default 0.2: a decision that does not beat the current settings by a
+        fifth of the decision's value spread keeps them (in the dark tunnel EWG is flat,
+        about 1e-4 over every exposure, and without the margin T jumped between 20 ms and
+        5 ms on noise; docs/decisions/053-steady-light-check.md).
     reoptimize : {"event", "always"}
         As GT's, default ``"always"`` (the published loop). T shares GT's other defaults,
-        among them ``hysteresis=0`` (the ICRA 2018 controller has no hold margin) and the
-        1-stop adaptive calibration probe (applied at once: T has no rate limit).
+        among them the 1-stop adaptive calibration probe (applied at once: T has no rate
+        limit).
     motion_blur : bool
         As GT's, default False.
     **kwargs
@@ -55,12 +60,12 @@ class TController(GTController):
                  saturation_cap: float | None = 0.3, black_cap: float | None = None,
                  reoptimize: str = "always", max_stops_per_step: float | None = None,
                  motion_blur: bool = False, dark_floor: float | None = 0.15,
-                 bad_fraction: float | None = None, **kwargs):
+                 bad_fraction: float | None = None, hysteresis: float = 0.2, **kwargs):
         self.gain_db = gain_db
         super().__init__(metric=metric, saturation_cap=saturation_cap, black_cap=black_cap,
                          reoptimize=reoptimize, max_stops_per_step=max_stops_per_step,
                          motion_blur=motion_blur, dark_floor=dark_floor,
-                         bad_fraction=bad_fraction, **kwargs)
+                         bad_fraction=bad_fraction, hysteresis=hysteresis, **kwargs)
 
     def _make_space(self) -> GainLine:
         return GainLine(self.bounds, gain_db=self.gain_db, log_exposure=self.log_exposure)

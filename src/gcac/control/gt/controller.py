@@ -312,6 +312,7 @@ class GTController(ControllerBase):
         self.curve = self.initial_curve
         self._prev_x = None             # previous decision, unit square (warm start)
         self._jump = False              # the next decision may jump (after clipped frames)
+        self._previous = (None, None)   # (index, frame) of the two frames before this one
         self.last_result = None
         for piece in (self.calibrator, self.guard, self.monitor, self.hold, self.cap,
                       self.trigger, self.rate, self.far_move, self.blur, self.objective):
@@ -321,6 +322,8 @@ class GTController(ControllerBase):
     def _decide(self, frame: Frame, image, record: StepRecord) -> Command | None:
         from ...synthesis import prepare_seed
         bits = frame.bits if image.dtype.itemsize == 2 else None
+        before = self._previous
+        self._previous = (self._previous[-1], (self._index, frame))
         if self.curve is None:
             start = (None if self.calibrator.collecting else self.far_move.startup_factor(
                 image, bits, self.synth_max_side, self.guard.clipped_factor,
@@ -333,6 +336,18 @@ class GTController(ControllerBase):
         seed = prepare_seed(image, self.curve, bits=bits, max_side=self.synth_max_side)
         prep_s = time.perf_counter() - t_start
         self.blur.update(frame, seed, full_width=image.shape[1])
+        # the check first: a frame the white guard catches right after a decision the clip
+        # cap let through is a failed prediction too (a curve fitted with the wrong
+        # exponent puts every brightening decision past the cap)
+        if self.initial_curve is None and self.monitor.failed(
+                frame, seed.image, record, index=self._index,
+                light_drift=lambda: _held_drift(before, (self._index, frame), bits)):
+            self.curve = None
+            self.calibrator.reset()
+            self._forget()
+            command = self._calibrate(frame, image, bits, record)
+            record.note = f"response stopped predicting frames: recalibrating; {record.note}"
+            return command
         clipped = self.guard.step(seed)
         if clipped is not None:
             factor, record.note = clipped
@@ -345,13 +360,6 @@ class GTController(ControllerBase):
             self.monitor.forget()
             self.trigger.reset()
             return self.rate.limit(frame, self.space.scale_amount(frame, factor))
-        if self.initial_curve is None and self.monitor.failed(frame, seed.image, record):
-            self.curve = None
-            self.calibrator.reset()
-            self._forget()
-            command = self._calibrate(frame, image, bits, record)
-            record.note = f"response stopped predicting frames: recalibrating; {record.note}"
-            return command
         event = self.trigger.due(frame, seed, lambda: self._frame_metric(frame, seed, record))
         if event is None:
             return self._keep(frame, record)
@@ -360,6 +368,7 @@ class GTController(ControllerBase):
 
     def _between_decisions(self, frame: Frame) -> Command | None:
         """Settling frames step on towards the goal (the rate limit's), if any."""
+        self._previous = (self._previous[-1], (self._index, frame))  # read by _held_drift
         return self.rate.step(frame) if self.rate.pending else None
 
     def _damped(self, wanted: Command, sent: Command) -> None:
@@ -457,7 +466,7 @@ class GTController(ControllerBase):
             x = here
             record.extra["held"] = True
         self._prev_x = (float(x[0]), float(x[1]))
-        self.monitor.remember(seed, t0, g0)
+        self.monitor.remember(seed, t0, g0, self._index)
         total = time.perf_counter() - t_start
         record.evaluations = int(result.n_evaluations) + 1
         record.synthesis_ms = timers["synthesis"] * 1e3
@@ -506,6 +515,28 @@ class GTController(ControllerBase):
         if math.isfinite(current_value):
             seeds[0] = (points[0], current_value)
         return seeds
+
+
+def _held_drift(before: tuple, current: tuple, bits):
+    """The light's drift per frame, ``|ln|`` of a brightness ratio (median over quantile
+    levels), read off the latest two consecutive frames at the same settings among the two
+    frames ``before`` and the ``current`` one, each ``(index, frame)`` or None (whatever the
+    response, the same settings give the same image in steady light); None without such a
+    pair. Both at 64 px (the check reads distributions, not pixels)."""
+    from ..._image import check_image, downsample, to_float, to_gray
+    for older, newer in ((before[1], current), before):
+        if older is None or newer is None or older[0] != newer[0] - 1:
+            continue
+        a, b = older[1], newer[1]
+        if (float(a.exposure_us), float(a.gain_db)) != (float(b.exposure_us), float(b.gain_db)):
+            continue
+        try:
+            small = [to_float(downsample(to_gray(check_image(f.image, bits=bits)), 64), bits)
+                     for f in (a, b)]
+        except (ValueError, TypeError):
+            return None
+        return quantile_residual(small[0], small[1], log_k=1.0)
+    return None
 
 
 def _check_anchors(anchors) -> tuple:

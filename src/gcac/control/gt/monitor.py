@@ -14,6 +14,15 @@ not several: a residual above ``refit_tol`` on ``refit_after`` consecutive check
 a new calibration. A held setting
 predicts itself, so the check only runs when the settings changed by at least
 ``min_change_stops`` (exposure stops plus gain in stops of 6.02 dB).
+
+A light that keeps changing (a tunnel's entry ramp) fails every check in a row, and a
+curve fitted again during the ramp is wrong (the two calibration frames saw different
+light: T fitted gamma 2.8 for a linear sensor and cycled at the tunnel's exit). So a
+failed check does not count when the light alone explains it: the frame before the checked
+one, at the same settings, shows the light's drift per frame without any curve (the
+same settings give the same image in steady light, whatever the response), and that
+drift over the frames since the seed, as an exponent error (:func:`light_residual`),
+reaches ``refit_tol``. Why: docs/decisions/052-steady-light-check.md.
 """
 from __future__ import annotations
 
@@ -23,7 +32,7 @@ import numpy as np
 
 from .._options import check_int, check_number
 
-__all__ = ["PredictionMonitor", "quantile_residual"]
+__all__ = ["PredictionMonitor", "quantile_residual", "light_residual"]
 
 
 class PredictionMonitor:
@@ -54,27 +63,35 @@ class PredictionMonitor:
 
     def reset(self) -> None:
         """Forget the last seed and the failure count."""
-        self._prev = None        # (seed, exposure_us, gain_db) of the last decision
+        self._prev = None        # (seed, exposure_us, gain_db, index) of the last decision
         self._checked = None     # settings of the last check
         self.failures = 0
 
-    def remember(self, seed, exposure_us: float, gain_db: float) -> None:
-        """The seed of a decision and the settings it was captured at (what the next
-        frame is predicted from)."""
-        self._prev = (seed, exposure_us, gain_db)
+    def remember(self, seed, exposure_us: float, gain_db: float,
+                 index: int | None = None) -> None:
+        """The seed of a decision, the settings it was captured at (what the next frame is
+        predicted from) and its frame index (None: unknown, no light drift is read)."""
+        self._prev = (seed, exposure_us, gain_db, index)
         self._checked = None
 
     def forget(self) -> None:
         """No prediction for the next frame (e.g. after a clipped-frame fallback)."""
         self._prev = None
 
-    def failed(self, frame, small: np.ndarray, record) -> bool:
+    def failed(self, frame, small: np.ndarray, record, *, index: int | None = None,
+               light_drift=None) -> bool:
         """Check ``frame`` (its prepared image ``small``, (h, w) in [0, 1]) against its
         prediction; True when ``refit_after`` checks in a row failed (the count then
-        restarts). The residual goes to ``record.extra["prediction_residual"]``."""
+        restarts). The residual goes to ``record.extra["prediction_residual"]``.
+
+        ``index`` is the frame's index and ``light_drift`` a callable returning the
+        light's drift per frame (:func:`quantile_residual` of the frame before at the same
+        settings against this one, ``log_k=1``) or None; asked only when the check fails.
+        A failure the drift explains (:func:`light_residual` >= ``refit_tol``) is not
+        counted (``record.extra["light_residual"]`` says so)."""
         if self._prev is None:
             return False
-        seed, t_prev, g_prev = self._prev
+        seed, t_prev, g_prev, seed_index = self._prev
         change = abs(math.log2(frame.exposure_us / t_prev)) + abs(frame.gain_db - g_prev) / 6.02
         if change < self.min_change_stops:
             return False
@@ -91,11 +108,54 @@ class PredictionMonitor:
         record.extra["prediction_residual"] = residual
         if residual is None:
             return False
+        if residual > self.refit_tol and self._light_explains(
+                light_drift, index, seed_index, log_k, record):
+            return False
         self.failures = self.failures + 1 if residual > self.refit_tol else 0
         if self.failures < self.refit_after:
             return False
         self.failures = 0
         return True
+
+    def _light_explains(self, light_drift, index, seed_index, log_k: float, record) -> bool:
+        """The light's own drift since the seed reaches the failing tolerance."""
+        if light_drift is None or index is None or seed_index is None:
+            return False
+        drift = light_drift()
+        if drift is None:
+            return False
+        explained = light_residual(drift, index - seed_index, log_k)
+        record.extra["light_residual"] = explained
+        return explained >= self.refit_tol
+
+
+def light_residual(drift_per_frame: float, frames: int, log_k: float) -> float:
+    """The exponent error a drifting light alone gives a prediction check.
+
+    Parameters
+    ----------
+    drift_per_frame : float
+        ``|ln|`` of the brightness ratio of two consecutive frames at the same settings
+        (>= 0; the median over quantile levels).
+    frames : int
+        Frames between the seed and the checked frame.
+    log_k : float
+        ``ln`` of the checked step's exposure-amount ratio.
+
+    Returns
+    -------
+    float
+        ``drift_per_frame x frames / |ln k|``: on the scale of :func:`quantile_residual`
+        (a steady drift adds up over the frames; the check divides by the step).
+
+    Examples
+    --------
+    Brightness falling 16 % a frame, checked two frames on after a half-stop step:
+
+    >>> round(light_residual(-np.log(0.84), 2, np.log(2 ** 0.5)), 2)
+    1.01
+    """
+    return abs(drift_per_frame) * max(int(frames), 1) / max(abs(log_k), 1e-3)
 
 
 def quantile_residual(pred: np.ndarray, real: np.ndarray, *, log_k: float, top: float = 1.0,
