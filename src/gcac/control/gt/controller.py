@@ -7,10 +7,11 @@ One decision, :meth:`GTController._decide`, reads top-down as its named pieces:
 1. **calibrating** (:class:`~gcac.control.gt.calibration.OnlineCalibration`): without a
    response curve, two real frames are taken and the curve fitted online;
 2. ``seed = prepare_seed(frame)`` (downsampled to ``synth_max_side``, inverse response once);
-3. **guard** (:class:`~gcac.control.gt.guards.ClipGuard`): a frame too clipped to optimise
+3. **monitor** (:class:`~gcac.control.gt.monitor.PredictionMonitor`): an online curve that
+   stopped predicting the real frames is calibrated again (a failure the light's own drift
+   explains does not count; the frames the guard then catches are checked too);
+4. **guard** (:class:`~gcac.control.gt.guards.ClipGuard`): a frame too clipped to optimise
    over steps its exposure amount instead;
-4. **monitor** (:class:`~gcac.control.gt.monitor.PredictionMonitor`): an online curve that
-   stopped predicting the real frames is calibrated again;
 5. **optimise**: :func:`gcac.optimize.maximize` (fixed hyper-parameters, an acquisition of
    :mod:`gcac.acquisition`) over the candidates of the **search space**
    (:class:`~gcac.control.gt.space.ExposureGainBox`; T's is a

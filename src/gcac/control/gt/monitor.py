@@ -22,7 +22,7 @@ failed check does not count when the light alone explains it: the frame before t
 one, at the same settings, shows the light's drift per frame without any curve (the
 same settings give the same image in steady light, whatever the response), and that
 drift over the frames since the seed, as an exponent error (:func:`light_residual`),
-reaches ``refit_tol``. Why: docs/decisions/052-steady-light-check.md.
+reaches ``refit_tol``. Why: docs/decisions/053-steady-light-check.md.
 """
 from __future__ import annotations
 

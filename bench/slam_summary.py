@@ -1,0 +1,136 @@
+"""Over every ORB-SLAM3 scenario: does ORB-SLAM3 track better with GT than with AE?
+
+Reads the per-scenario results of ``bench/slam.py`` (bench/results/slam_<name>.json, one
+scenario each, the same rows, seeds and repeats) and puts them side by side: per scenario and
+mode, the fixed grid's worst and best tracked fraction (does the judge tell settings
+apart there), each controller's tracked fraction, and GT's and the camera AE's paired
+differences against AE in tracked fraction, ATE and initialisation frame
+(:mod:`gcac.evaluate.slam_report`: a difference counts when its Student-t interval over
+seeds excludes 0 and it is larger than the repeat spread of both rows). Then the count of
+scenario-modes where GT is better, worse or even.
+
+    python bench/slam_summary.py        # writes bench/results/slam_summary.md
+"""
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "bench" / "results"
+sys.path.insert(0, str(ROOT / "src"))
+
+from gcac.evaluate.slam_report import (discrimination, oracle_groups, paired_rows,  # noqa: E402
+                                       slam_groups)
+
+#: scenario -> (results stem, the commit its controllers ran at, what happens in it).
+SCENARIOS = {
+    "hall-lights": ("slam_hall", "02a2482", "a hall walk at night, the lights off (-4.6 stops)"),
+    "cellar-walk": ("slam_cellar_walk", "983c07a", "a walk from sunlight into a cellar (-6 stops)"),
+    "night-walk": ("slam_night", "4e2e476", "a brisk walk right after sunset, fading a stop"),
+    "tunnel-drive": ("slam_tunnel", "b422eb3", "a drive into a tunnel (-6.5 stops in 0.4 s)"),
+    "dusk-drive": ("slam_dusk_drive", "badb4b4", "a drive at dusk (dark, fast: blur against noise)"),
+    "sun-walk": ("slam_sun_walk", "badb4b4", "a walk out of shade into sunlight"),
+}
+#: Controller columns, in order.
+COLUMNS = (("GT", ""), ("GT", "preset=paper"), ("AE", ""), ("camera-AE", ""),
+           ("shim2014", ""), ("zhang2017", ""))
+
+
+def _pct(stat) -> str:
+    m = stat["mean"] * 100.0
+    return "-" if not math.isfinite(m) else f"{m:.0f}"
+
+
+def _diff(p, metric, scale, nd) -> str:
+    d, h = p[metric]["diff"] * scale, p[metric]["half_width"] * scale
+    if not math.isfinite(d):
+        return "-"
+    text = f"{d:+.{nd}f} ± {h:.{nd}f}" if math.isfinite(h) else f"{d:+.{nd}f}"
+    return f"**{text}**" if p[metric]["differs"] else text
+
+
+def _verdict(p) -> int:
+    """+1: GT tracks more than AE (or as much with a smaller ATE), -1 the other way, 0 even."""
+    t, a = p["tracked_fraction"], p["ate_m"]
+    if t["differs"]:
+        return 1 if t["diff"] > 0 else -1
+    if a["differs"]:
+        return 1 if a["diff"] < 0 else -1
+    return 0
+
+
+def main() -> int:
+    rows, verdicts, missing = [], {"GT": [], "camera-AE": []}, []
+    for scene, (stem, commit, what) in SCENARIOS.items():
+        path = RESULTS / f"{stem}.json"
+        if not path.is_file():
+            missing.append(scene)
+            continue
+        runs = json.loads(path.read_text())["runs"]
+        groups = slam_groups(runs)
+        disc = {d["mode"]: d for d in discrimination(groups)}
+        paired = {(p["mode"], p["controller"], p["variant"]): p for p in paired_rows(groups)}
+        oracle = {g["mode"]: g for g in oracle_groups(groups)}
+        by = {(g["mode"], g["controller"], g["variant"]): g for g in groups}
+        for mode in ("mono", "stereo"):
+            d = disc.get(mode)
+            if d is None:
+                continue
+            fixed = [g for g in groups if g["mode"] == mode and g["controller"] == "fixed"]
+            worst = min(g["tracked_fraction"]["mean"] for g in fixed) * 100
+            best = max(g["tracked_fraction"]["mean"] for g in fixed) * 100
+            cells = [_pct(by[(mode, c, v)]["tracked_fraction"]) if (mode, c, v) in by else "-"
+                     for c, v in COLUMNS]
+            gt, cam = paired.get((mode, "GT", "")), paired.get((mode, "camera-AE", ""))
+            for name, p in (("GT", gt), ("camera-AE", cam)):
+                if p is not None:
+                    verdicts[name].append((scene, mode, _verdict(p)))
+            rows.append(
+                f"| {scene} | {mode} | {worst:.0f} -> {best:.0f} "
+                f"({d['tracked_spread'] * 100:.0f}) | " + " | ".join(cells)
+                + f" | {_pct(oracle[mode]['tracked_fraction'])} | "
+                + (" | ".join((_diff(gt, "tracked_fraction", 100, 1),
+                               _diff(gt, "ate_m", 100, 1),
+                               _diff(gt, "init_frame", 1, 1))) if gt else "- | - | -")
+                + f" | {commit} |")
+    lines = ["# ORB-SLAM3 over every scenario: GT against AE", "",
+             "Question: over the moving-world scenarios, does ORB-SLAM3 track better with GT "
+             "than with AE (and with the camera's own AE)?", "",
+             "Command: `python bench/slam_summary.py` (reads each scenario's "
+             "bench/results/slam_<name>.json, written by `nice -n 10 python bench/slam.py "
+             "--scenes SCENE --frames 200 --seeds 5 --repeats 2 --size 640 480 --workers 2`).",
+             "", "Scenarios: " + "; ".join(f"**{s}** {w}" for s, (_, _, w) in SCENARIOS.items()
+                                           if s not in missing) + ".",
+             "" if not missing else f"\nNot run yet: {', '.join(missing)}.\n",
+             "## Per scenario and mode", "",
+             "Tracked % of frames (mean over 5 noise seeds x 2 identical repeats, 640x480, 200 "
+             "frames); *fixed*: the grid's worst -> best setting (the largest repeat spread of "
+             "the two); GT - AE paired by seed, mean ± Student-t 95 % half-width, **bold** "
+             "when the interval excludes 0 and the difference exceeds the repeat spread of "
+             "both rows; *code*: the commit the controllers ran at.", "",
+             "| scenario | mode | fixed: worst -> best (spread) | GT | paper GT | AE | "
+             "camera-AE | shim2014 | zhang2017 | oracle | GT - AE tracked pts | "
+             "GT - AE ATE cm | GT - AE init frame | code |",
+             "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|", *rows, ""]
+
+    def count(name):
+        v = [x for _, _, x in verdicts[name]]
+        better = [f"{s} {m}" for s, m, x in verdicts[name] if x > 0]
+        worse = [f"{s} {m}" for s, m, x in verdicts[name] if x < 0]
+        return (f"{name} against AE over {len(v)} scenario-modes: better on {len(better)}"
+                + (f" ({', '.join(better)})" if better else "") + f", worse on {len(worse)}"
+                + (f" ({', '.join(worse)})" if worse else "")
+                + f", even on {v.count(0)} (tracked fraction first, then ATE).")
+
+    lines += ["## Verdict", "", "- " + count("GT"), "- " + count("camera-AE"), ""]
+    out = RESULTS / "slam_summary.md"
+    out.write_text("\n".join(lines))
+    print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
