@@ -245,6 +245,48 @@ def test_motion_blur_smooths_along_motion():
     assert b[10:-10, 10:-10].mean() == pytest.approx(a[10:-10, 10:-10].mean(), rel=0.05)
 
 
+def _doubling_blur(rad, flow, n):
+    """The whole frame's doubling box blur with ``n`` taps (module docstring of
+    gcac.cameras.simulated, step 2), written out with cv2.remap."""
+    import cv2
+    h, w = rad.shape
+    gx, gy = np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
+    flags = {"interpolation": cv2.INTER_LINEAR, "borderMode": cv2.BORDER_REPLICATE}
+
+    def shifted(img, c):
+        return cv2.remap(img, gx + np.float32(c) * flow[0], gy + np.float32(c) * flow[1],
+                         **flags)
+    out, c = shifted(rad, -(n - 1) / (2.0 * n)), 1.0 / n
+    while n > 1:
+        out = cv2.addWeighted(out, 0.5, shifted(out, c), 0.5, 0.0)
+        c, n = 2 * c, n // 2
+    return out
+
+
+def test_world_blur_bands_keep_the_whole_frame_blur_of_their_count():
+    from gcac.cameras.simulated import BLUR_BAND_PX, _blur_along
+    from gcac.scenes.world_render import FLOW_STEP, upsample_flow
+    rng = np.random.default_rng(3)
+    h, w = 96, 80
+    rad = rng.random((h, w), dtype=np.float32)
+    gh, gw = -(-h // FLOW_STEP), -(-w // FLOW_STEP)
+    # per grid row: < 1 px over the first band (and the grid row after it, which its last
+    # rows interpolate towards), 3-3.8 px over the second, 7-9 px below; varying along rows
+    per = BLUR_BAND_PX // FLOW_STEP
+    gi = np.arange(gh)[:, None]
+    speed = np.where(gi <= per, 0.6, np.where(gi <= 2 * per, 3.0, 7.0))
+    along = np.cos(0.02 * np.arange(gw))[None]
+    coarse = np.stack([speed * along, 0.8 * speed * np.ones_like(along)]).astype(np.float32)
+    out = _blur_along(rad.copy(), coarse)
+    flow = upsample_flow(coarse, w, h)
+    band = BLUR_BAND_PX
+    assert np.array_equal(out[:band], rad[:band])          # < 1 px: as rendered
+    for n, rows_ in ((4, slice(band, 2 * band)), (16, slice(2 * band, h))):
+        ref = _doubling_blur(rad, flow, n)
+        assert np.abs(ref[rows_] - rad[rows_]).max() > 0.1   # blurred
+        np.testing.assert_allclose(out[rows_], ref[rows_], rtol=0, atol=1e-4)
+
+
 def test_homography_is_ground_truth_motion():
     cam = SimulatedCamera("office", width=160, height=120, motion_blur=False)
     f0, f1 = cam.grab(), cam.grab()

@@ -16,9 +16,11 @@ Per frame (``grab``), for the settings in force (exposure ``t``, gain ``g``):
    the image velocity of the view centre at mid-exposure; zoom changes are not blurred;
    on a panorama ``v`` comes from the rotation, about ``f`` times the angular rate). In a
    world every pixel has its own motion ``F`` (the image displacement of its surface point
-   from the exposure's start pose to its end pose, rotation and translation): the frame is
-   the mean of ``n = 2**ceil(log2 max|F|)`` copies of the mid-exposure render shifted by
-   ``(j - (n - 1) / 2) F / n``, built by doubling with per-pixel ``cv2.remap`` shifts.
+   from the exposure's start pose to its end pose, rotation and translation): each band of
+   32 rows is the mean of ``n = 2**ceil(log2 max|F|)`` copies of the mid-exposure render
+   shifted by ``(j - (n - 1) / 2) F / n``, the maximum over the band (a band moving less
+   than a pixel is left as rendered), built by doubling with per-pixel ``cv2.remap``
+   shifts.
    The pose, ``t_s`` and depth in ``meta`` are those of mid-exposure.
 3. **Electrons.** ``mu_e = radiance * lux * PHOTONS_PER_LUX_S * QE * t + dark * t``.
 4. **Noise.** Shot and read noise in one Gaussian draw:
@@ -518,37 +520,84 @@ def _flow_at(coarse: np.ndarray, x: int, y: int) -> tuple[float, float]:
     return float(out[0]), float(out[1])
 
 
+#: Rows of a blur band (a multiple of FLOW_STEP): each band's box has the doubling count of
+#: its own longest motion (docs/decisions/065-world-speed.md: most of a frame moves less than
+#: its edges).
+BLUR_BAND_PX = 32
+
+
+def _taps(length: float, h: int, w: int) -> int:
+    """The box's tap count ``2**ceil(log2 length)`` for a motion of ``length`` pixels (capped
+    at ``4 max(h, w)``), 1 below a pixel (or NaN): no blur."""
+    if not length >= 1.0:
+        return 1
+    return 1 << math.ceil(math.log2(min(length, 4.0 * max(h, w))))
+
+
+def _blur_runs(coarse: np.ndarray, h: int, w: int) -> tuple[list[tuple[int, int, int]], float]:
+    """``(row0, row1, taps)`` of the runs of ``BLUR_BAND_PX``-row bands with the same tap
+    count (:func:`_taps` of the longest motion on the grid rows the band interpolates), and
+    the longest motion in the frame, pixels."""
+    row_max = np.sqrt(np.max(coarse[0] ** 2 + coarse[1] ** 2, axis=1))
+    gh, per = row_max.shape[0], BLUR_BAND_PX // FLOW_STEP
+    # a band's grid rows: its own and the next band's first (bilinear towards it)
+    band_max = np.maximum.reduceat(row_max, np.arange(0, gh, per))
+    band_max[:-1] = np.maximum(band_max[:-1], row_max[per::per][:band_max.size - 1])
+    runs: list[tuple[int, int, int]] = []
+    for b, length in enumerate(band_max.tolist()):
+        r0, r1, n = b * BLUR_BAND_PX, min(h, (b + 1) * BLUR_BAND_PX), _taps(length, h, w)
+        if runs and runs[-1][2] == n:
+            runs[-1] = (runs[-1][0], r1, n)
+        else:
+            runs.append((r0, r1, n))
+    return runs, float(np.max(row_max))
+
+
 def _blur_along(rad: np.ndarray, coarse: np.ndarray) -> np.ndarray:
     """The mean of ``rad`` over each pixel's motion, centred on it (module docstring, step
-    2), the motion on the renderer's ``FLOW_STEP`` grid ``coarse`` (2, h', w'); ``rad``
-    unchanged below a pixel of motion (the motion upsampled by
-    ``gcac.cameras._simulated_numba.upsample_flow`` when numba is there)."""
+    2), the motion on the renderer's ``FLOW_STEP`` grid ``coarse`` (2, h', w'). Per band of
+    ``BLUR_BAND_PX`` rows the tap count is that of the band's longest motion, so a band
+    moving less than a pixel stays as rendered (a run of bands is computed on its rows and
+    a margin that holds every row its taps read: inside the run, the same values as the
+    whole frame blurred with that count). The motion is upsampled by
+    ``gcac.cameras._simulated_numba.upsample_flow`` when numba is there."""
     h, w = rad.shape
-    length = float(np.sqrt(np.max(coarse[0] ** 2 + coarse[1] ** 2)))
-    if not length >= 1.0:
+    runs, reach = _blur_runs(coarse, h, w)   # reach: the rows a tap can read
+    if all(n == 1 for _, _, n in runs):
         return rad
-    n = 1 << math.ceil(math.log2(min(length, 4.0 * max(h, w))))
     kernel = _kernel("upsample_flow")
-    if kernel is not None:
-        flow = np.empty((2, h, w), np.float32)
-        kernel(coarse, flow)
-    else:
-        flow = upsample_flow(coarse, w, h)
     gx, gy = _pixel_grid(h, w)
-    map_x, map_y, moved = (np.empty((h, w), np.float32) for _ in range(3))
-
-    def maps(c):
-        cv2.scaleAdd(flow[0], c, gx, dst=map_x)
-        cv2.scaleAdd(flow[1], c, gy, dst=map_y)
-    flags = dict(interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    # the maps pixel + c flow, c = -(n - 1) / (2 n) for the centring shift, then 1 / n, 2 / n, ...
-    maps(-(n - 1) / (2.0 * n))
-    rad = cv2.remap(rad, map_x, map_y, **flags)
-    scale = 1.0 / n
-    while n > 1:
-        maps(scale)
-        cv2.remap(rad, map_x, map_y, dst=moved, **flags)
-        cv2.addWeighted(rad, 0.5, moved, 0.5, 0.0, dst=rad)
-        scale *= 2.0
-        n //= 2
-    return rad
+    out = np.empty_like(rad)
+    first, moved = np.empty_like(rad), np.empty_like(rad)
+    flags = {"interpolation": cv2.INTER_LINEAR, "borderMode": cv2.BORDER_REPLICATE}
+    for r0, r1, n in runs:
+        if n == 1:
+            out[r0:r1] = rad[r0:r1]
+            continue
+        margin = math.ceil(min(reach, 4.0 * max(h, w))) + int(math.log2(n)) + 2
+        e0 = max(0, (r0 - margin) // FLOW_STEP * FLOW_STEP)
+        e1 = min(h, -(-(r1 + margin) // FLOW_STEP) * FLOW_STEP)
+        grid = np.ascontiguousarray(coarse[:, e0 // FLOW_STEP:e1 // FLOW_STEP + 1])
+        if kernel is not None:
+            flow = np.empty((2, e1 - e0, w), np.float32)
+            kernel(grid, flow)
+        else:
+            flow = upsample_flow(grid, w, e1 - e0)
+        map_x, map_y = np.empty((e1 - e0, w), np.float32), np.empty((e1 - e0, w), np.float32)
+        gxs, gys, a, b = gx[e0:e1], gy[e0:e1], first[e0:e1], moved[e0:e1]
+        # maps pixel + c flow, c = -(n - 1) / (2 n) for the centring shift, then 1 / n, 2 / n, ..
+        cv2.scaleAdd(flow[0], -(n - 1) / (2.0 * n), gxs, dst=map_x)
+        cv2.scaleAdd(flow[1], -(n - 1) / (2.0 * n), gys, dst=map_y)
+        cv2.remap(rad, map_x, map_y, dst=a, **flags)
+        scale = 1.0 / n
+        while n > 1:
+            cv2.scaleAdd(flow[0], scale, gxs, dst=map_x)
+            cv2.scaleAdd(flow[1], scale, gys, dst=map_y)
+            cv2.remap(first, map_x, map_y, dst=b, **flags)
+            if n > 2:
+                cv2.addWeighted(a, 0.5, b, 0.5, 0.0, dst=a)
+            else:   # the last pass: only the run's own rows
+                cv2.addWeighted(first[r0:r1], 0.5, moved[r0:r1], 0.5, 0.0, dst=out[r0:r1])
+            scale *= 2.0
+            n //= 2
+    return out
