@@ -1,10 +1,10 @@
 """numba kernels of :class:`gcac.scenes.world_render.Renderer`.
 
-``coordinates`` computes, per pixel and without branches (so LLVM vectorises it), the ray /
-proxy hit, the cube-map texel of the hit's direction, its texture texel, and on request its
-z-depth and image motion between two poses; ``cv2.remap`` then samples the atlases and
-``combine`` forms the radiance (``*_parallel``: the same over numba's threads, in bands of
-rows). Same formulas as the NumPy reference in
+``coordinates`` computes, per pixel and without branches (so LLVM vectorises it; one loop
+per proxy kind), the ray / proxy hit, the cube-map texel of the hit's direction, its texture
+texel, and on request its z-depth and image motion between two poses; ``cv2.remap`` then
+samples the atlases and ``combine`` forms the radiance (``*_parallel``: the same over
+numba's threads, in bands of rows). Same formulas as the NumPy reference in
 :mod:`gcac.scenes.world_render` (``tests/test_world.py`` compares them). Loaded lazily by
 :func:`gcac._accel.kernels`.
 """
@@ -36,99 +36,113 @@ def _project(m, f, cx, cy, px, py, pz):
     return f * x / z + cx, f * y / z + cy
 
 
-@numba.njit(fastmath=_FAST, **_JIT)
-def _row(v, pose, xs, f, cy, mode, lo, hi, ground_y, dome_r, n, rows, levels, tile_px, inv_tile,
-         mx, my, tx0, ty0, tx1, ty1, blend, depth):
-    """One image row: texel coordinates, and the z-depth into ``depth`` (float64 (W,));
-    ``xs`` the columns' ``(u - cx) / f``. (Divisions bound this vectorised loop: powers of
-    two are multiplied by their exact inverses.)"""
-    w = mx.shape[1]
-    c0, c1, c2 = pose[0, 3], pose[1, 3], pose[2, 3]
-    cc = c0 * c0 + c1 * c1 + c2 * c2 - dome_r * dome_r
-    r00, r01, r02 = pose[0, 0], pose[0, 1], pose[0, 2]
-    r10, r11, r12 = pose[1, 0], pose[1, 1], pose[1, 2]
-    r20, r21, r22 = pose[2, 0], pose[2, 1], pose[2, 2]
-    lo0, lo1, lo2, hi0, hi1, hi2 = lo[0] - c0, lo[1] - c1, lo[2] - c2, hi[0] - c0, hi[1] - c1, \
-        hi[2] - c2
-    g1 = ground_y - c1
-    q0, q1, q2, q3, q4, q5, q6 = (float(rows[0]), float(rows[1]), float(rows[2]),
-                                  float(rows[3]), float(rows[4]), float(rows[5]),
-                                  float(rows[6]))
-    y = (v - cy) / f
-    half = 0.5 * n
-    stride = float(n + 2)
-    inf = np.inf
-    inv_texel = inv_tile * tile_px / f   # 1 / (f texel_m)
-    for u in range(w):
-        x = xs[u]
-        d0 = r00 * x + r01 * y + r02
-        d1 = r10 * x + r11 * y + r12
-        d2 = r20 * x + r21 * y + r22
-        if mode == 0:
-            t0 = (hi0 if d0 > 0 else lo0) / d0
-            t1 = (hi1 if d1 > 0 else lo1) / d1
-            t2 = (hi2 if d2 > 0 else lo2) / d2
-            t0 = t0 if t0 > 0 else inf
-            t1 = t1 if t1 > 0 else inf
-            t2 = t2 if t2 > 0 else inf
-            on0 = (t0 <= t1) & (t0 <= t2)
-            on1 = (not on0) & (t1 <= t2)
-            t = min(t0, min(t1, t2))
-            row0 = ((q1 if d0 > 0 else q0) if on0 else
-                    ((q3 if d1 > 0 else q2) if on1 else (q5 if d2 > 0 else q4)))
-            dn = abs(d0) if on0 else (abs(d1) if on1 else abs(d2))
-        else:
-            tg = g1 / d1
-            tg = tg if tg > 0 else inf
-            a = d0 * d0 + d1 * d1 + d2 * d2
-            b = c0 * d0 + c1 * d1 + c2 * d2
-            ts = (-b + math.sqrt(b * b - a * cc)) / a
-            on0 = False
-            on1 = tg < ts
-            t = min(tg, ts)
-            row0 = q3 if on1 else q6
-            dn = abs(d1) if on1 else inf
-        p0 = c0 + t * d0
-        p1 = c1 + t * d1
-        p2 = c2 + t * d2
-        # cube-map texel of the direction P (gcac.scenes.cubemap)
-        a0, a1, a2 = abs(p0), abs(p1), abs(p2)
-        kx = (a0 >= a1) & (a0 >= a2)
-        ky = (not kx) & (a1 >= a2)
-        major = a0 if kx else (a1 if ky else a2)
-        ca = p1 if kx else p0
-        cb = p2 if (kx | ky) else p1
-        cf = ((1.0 if p0 > 0 else 0.0) if kx else
-              ((3.0 if p1 > 0 else 2.0) if ky else (5.0 if p2 > 0 else 4.0)))
-        inv = 1.0 / major
-        mx[v, u] = (ca * inv + 1.0) * half + 0.5
-        my[v, u] = cf * stride + (cb * inv + 1.0) * half + 0.5
-        # texture texel: walls (x normal) z / y, floors x / z, walls (z normal) x / y
-        qc = (p2 if on0 else p0) * inv_tile
-        qr = (p1 if on0 else (p2 if on1 else p1)) * inv_tile
-        # level of detail from the pixel's footprint in texels (trilinear mip-mapping:
-        # level floor(log2 r), blended linearly in r within the octave)
-        r = t * math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) / dn * inv_texel
-        # l0 = floor(log2 r) in [0, 6] by comparisons (a loop here stops vectorisation)
-        l0 = ((1.0 if r >= 2.0 else 0.0) + (1.0 if r >= 4.0 else 0.0)
-              + (1.0 if r >= 8.0 else 0.0) + (1.0 if r >= 16.0 else 0.0)
-              + (1.0 if r >= 32.0 else 0.0) + (1.0 if r >= 64.0 else 0.0))
-        ip0 = ((0.5 if r >= 2.0 else 1.0) * (0.5 if r >= 4.0 else 1.0)
-               * (0.5 if r >= 8.0 else 1.0) * (0.5 if r >= 16.0 else 1.0)
-               * (0.5 if r >= 32.0 else 1.0) * (0.5 if r >= 64.0 else 1.0))   # 2**-l0
-        full = l0 >= 6.0
-        wl = 0.0 if full else min(max(r * ip0 - 1.0, 0.0), 1.0)
-        s0 = tile_px * ip0
-        s1 = s0 if full else 0.5 * s0
-        fc = qc - np.floor(qc)
-        fr = qr - np.floor(qr)
-        tx0[v, u] = fc * s0 + 0.5
-        ty0[v, u] = row0 + (2.0 * tile_px - 2.0 * s0 + 2.0 * l0) + fr * s0 + 0.5
-        l1 = l0 if full else l0 + 1.0
-        tx1[v, u] = fc * s1 + 0.5
-        ty1[v, u] = row0 + (2.0 * tile_px - 2.0 * s1 + 2.0 * l1) + fr * s1 + 0.5
-        blend[v, u] = wl
-        depth[u] = t
+def _row_for(room: bool):
+    """The row kernel of one proxy (``room``: a box, else a ground under a dome), compiled
+    with the other's hit pruned (a loop holding both computes both: 17-28 % of the time,
+    docs/decisions/065-world-speed.md)."""
+    @numba.njit(fastmath=_FAST, **_JIT)
+    def _row(v, pose, xs, f, cy, lo, hi, ground_y, dome_r, n, rows, levels, tile_px, inv_tile,
+             mx, my, tx0, ty0, tx1, ty1, blend, depth):
+        """One image row: texel coordinates, and the z-depth into ``depth`` (float64 (W,));
+        ``xs`` the columns' ``(u - cx) / f``. (Divisions bound this vectorised loop: powers of
+        two are multiplied by their exact inverses, one reciprocal per ray axis.)"""
+        w = mx.shape[1]
+        c0, c1, c2 = pose[0, 3], pose[1, 3], pose[2, 3]
+        cc = c0 * c0 + c1 * c1 + c2 * c2 - dome_r * dome_r
+        r00, r01, r02 = pose[0, 0], pose[0, 1], pose[0, 2]
+        r10, r11, r12 = pose[1, 0], pose[1, 1], pose[1, 2]
+        r20, r21, r22 = pose[2, 0], pose[2, 1], pose[2, 2]
+        lo0, lo1, lo2 = lo[0] - c0, lo[1] - c1, lo[2] - c2
+        hi0, hi1, hi2 = hi[0] - c0, hi[1] - c1, hi[2] - c2
+        g1 = ground_y - c1
+        q0, q1, q2, q3, q4, q5, q6 = (float(rows[0]), float(rows[1]), float(rows[2]),
+                                      float(rows[3]), float(rows[4]), float(rows[5]),
+                                      float(rows[6]))
+        y = (v - cy) / f
+        half = 0.5 * n
+        stride = float(n + 2)
+        inf = np.inf
+        inv_texel = inv_tile * tile_px / f   # 1 / (f texel_m)
+        for u in range(w):
+            x = xs[u]
+            d0 = r00 * x + r01 * y + r02
+            d1 = r10 * x + r11 * y + r12
+            d2 = r20 * x + r21 * y + r22
+            if room:
+                i0 = 1.0 / d0
+                i1 = 1.0 / d1
+                i2 = 1.0 / d2
+                t0 = (hi0 if d0 > 0 else lo0) * i0
+                t1 = (hi1 if d1 > 0 else lo1) * i1
+                t2 = (hi2 if d2 > 0 else lo2) * i2
+                t0 = t0 if t0 > 0 else inf
+                t1 = t1 if t1 > 0 else inf
+                t2 = t2 if t2 > 0 else inf
+                on0 = (t0 <= t1) & (t0 <= t2)
+                on1 = (not on0) & (t1 <= t2)
+                t = min(t0, min(t1, t2))
+                row0 = ((q1 if d0 > 0 else q0) if on0 else
+                        ((q3 if d1 > 0 else q2) if on1 else (q5 if d2 > 0 else q4)))
+                rn = abs(i0) if on0 else (abs(i1) if on1 else abs(i2))   # 1 / |d_n|
+                sd = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+            else:
+                i1 = 1.0 / d1
+                tg = g1 * i1
+                tg = tg if tg > 0 else inf
+                a = d0 * d0 + d1 * d1 + d2 * d2
+                sd = math.sqrt(a)
+                b = c0 * d0 + c1 * d1 + c2 * d2
+                ts = (-b + math.sqrt(b * b - a * cc)) / a
+                on0 = False
+                on1 = tg < ts
+                t = min(tg, ts)
+                row0 = q3 if on1 else q6
+                rn = abs(i1) if on1 else 0.0
+            p0 = c0 + t * d0
+            p1 = c1 + t * d1
+            p2 = c2 + t * d2
+            # cube-map texel of the direction P (gcac.scenes.cubemap)
+            a0, a1, a2 = abs(p0), abs(p1), abs(p2)
+            kx = (a0 >= a1) & (a0 >= a2)
+            ky = (not kx) & (a1 >= a2)
+            major = a0 if kx else (a1 if ky else a2)
+            ca = p1 if kx else p0
+            cb = p2 if (kx | ky) else p1
+            cf = ((1.0 if p0 > 0 else 0.0) if kx else
+                  ((3.0 if p1 > 0 else 2.0) if ky else (5.0 if p2 > 0 else 4.0)))
+            inv = 1.0 / major
+            mx[v, u] = (ca * inv + 1.0) * half + 0.5
+            my[v, u] = cf * stride + (cb * inv + 1.0) * half + 0.5
+            # texture texel: walls (x normal) z / y, floors x / z, walls (z normal) x / y
+            qc = (p2 if on0 else p0) * inv_tile
+            qr = (p1 if on0 else (p2 if on1 else p1)) * inv_tile
+            # level of detail from the pixel's footprint in texels (trilinear mip-mapping:
+            # level floor(log2 r), blended linearly in r within the octave)
+            r = t * sd * rn * inv_texel
+            # l0 = floor(log2 r) in [0, 6] by comparisons (a loop here stops vectorisation)
+            l0 = ((1.0 if r >= 2.0 else 0.0) + (1.0 if r >= 4.0 else 0.0)
+                  + (1.0 if r >= 8.0 else 0.0) + (1.0 if r >= 16.0 else 0.0)
+                  + (1.0 if r >= 32.0 else 0.0) + (1.0 if r >= 64.0 else 0.0))
+            ip0 = ((0.5 if r >= 2.0 else 1.0) * (0.5 if r >= 4.0 else 1.0)
+                   * (0.5 if r >= 8.0 else 1.0) * (0.5 if r >= 16.0 else 1.0)
+                   * (0.5 if r >= 32.0 else 1.0) * (0.5 if r >= 64.0 else 1.0))   # 2**-l0
+            full = l0 >= 6.0
+            wl = 0.0 if full else min(max(r * ip0 - 1.0, 0.0), 1.0)
+            s0 = tile_px * ip0
+            s1 = s0 if full else 0.5 * s0
+            fc = qc - np.floor(qc)
+            fr = qr - np.floor(qr)
+            tx0[v, u] = fc * s0 + 0.5
+            ty0[v, u] = row0 + (2.0 * tile_px - 2.0 * s0 + 2.0 * l0) + fr * s0 + 0.5
+            l1 = l0 if full else l0 + 1.0
+            tx1[v, u] = fc * s1 + 0.5
+            ty1[v, u] = row0 + (2.0 * tile_px - 2.0 * s1 + 2.0 * l1) + fr * s1 + 0.5
+            blend[v, u] = wl
+            depth[u] = t
+    return _row
+
+
+_row_room, _row_ground = _row_for(True), _row_for(False)
 
 
 @numba.njit(**_JIT)
@@ -164,8 +178,12 @@ def _coordinate_rows(v0, v1, pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n,
     for u in range(w):
         xs[u] = (u - cx) / f
     for v in range(v0, v1):
-        _row(v, pose, xs, f, cy, mode, lo, hi, ground_y, dome_r, n, tile_rows, 6,
-             float(tile_px), inv_tile, mx, my, tx0, ty0, tx1, ty1, blend, depth)
+        if mode == 0:
+            _row_room(v, pose, xs, f, cy, lo, hi, ground_y, dome_r, n, tile_rows, 6,
+                      float(tile_px), inv_tile, mx, my, tx0, ty0, tx1, ty1, blend, depth)
+        else:
+            _row_ground(v, pose, xs, f, cy, lo, hi, ground_y, dome_r, n, tile_rows, 6,
+                        float(tile_px), inv_tile, mx, my, tx0, ty0, tx1, ty1, blend, depth)
         if want_flow or want_depth:
             _extras(v, pose, f, cx, cy, depth, pose_a, pose_b, want_flow, want_depth, dep, flow)
 
