@@ -534,10 +534,11 @@ def _taps(length: float, h: int, w: int) -> int:
     return 1 << math.ceil(math.log2(min(length, 4.0 * max(h, w))))
 
 
-def _blur_runs(coarse: np.ndarray, h: int, w: int) -> tuple[list[tuple[int, int, int]], float]:
+def _blur_runs(coarse: np.ndarray, h: int, w: int) -> tuple[list[tuple[int, int, int]],
+                                                            np.ndarray]:
     """``(row0, row1, taps)`` of the runs of ``BLUR_BAND_PX``-row bands with the same tap
     count (:func:`_taps` of the longest motion on the grid rows the band interpolates), and
-    the longest motion in the frame, pixels."""
+    each grid row's longest motion, pixels."""
     row_max = np.sqrt(np.max(coarse[0] ** 2 + coarse[1] ** 2, axis=1))
     gh, per = row_max.shape[0], BLUR_BAND_PX // FLOW_STEP
     # a band's grid rows: its own and the next band's first (bilinear towards it)
@@ -550,7 +551,13 @@ def _blur_runs(coarse: np.ndarray, h: int, w: int) -> tuple[list[tuple[int, int,
             runs[-1] = (runs[-1][0], r1, n)
         else:
             runs.append((r0, r1, n))
-    return runs, float(np.max(row_max))
+    return runs, row_max
+
+
+def _margin(length: float, n: int, h: int, w: int) -> int:
+    """Rows beyond a blur run that its ``n``-tap passes read, for motions up to ``length``
+    pixels."""
+    return math.ceil(min(length, 4.0 * max(h, w))) + int(math.log2(n)) + 2
 
 
 def _blur_along(rad: np.ndarray, coarse: np.ndarray) -> np.ndarray:
@@ -562,7 +569,8 @@ def _blur_along(rad: np.ndarray, coarse: np.ndarray) -> np.ndarray:
     whole frame blurred with that count). The motion is upsampled by
     ``gcac.cameras._simulated_numba.upsample_flow`` when numba is there."""
     h, w = rad.shape
-    runs, reach = _blur_runs(coarse, h, w)   # reach: the rows a tap can read
+    runs, row_max = _blur_runs(coarse, h, w)
+    gh = row_max.shape[0]
     if all(n == 1 for _, _, n in runs):
         return rad
     kernel = _kernel("upsample_flow")
@@ -574,7 +582,11 @@ def _blur_along(rad: np.ndarray, coarse: np.ndarray) -> np.ndarray:
         if n == 1:
             out[r0:r1] = rad[r0:r1]
             continue
-        margin = math.ceil(min(reach, 4.0 * max(h, w))) + int(math.log2(n)) + 2
+        # the rows the run's taps read, through every pass: its passes shift by less than
+        # the longest motion of the rows around it, plus a row per bilinear pass
+        margin = _margin(float(np.max(row_max)), n, h, w)
+        i0, i1 = max(0, (r0 - margin) // FLOW_STEP), min(gh - 1, (r1 + margin) // FLOW_STEP + 1)
+        margin = _margin(float(np.max(row_max[i0:i1 + 1])), n, h, w)
         e0 = max(0, (r0 - margin) // FLOW_STEP * FLOW_STEP)
         e1 = min(h, -(-(r1 + margin) // FLOW_STEP) * FLOW_STEP)
         grid = np.ascontiguousarray(coarse[:, e0 // FLOW_STEP:e1 // FLOW_STEP + 1])
