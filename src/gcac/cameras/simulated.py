@@ -204,6 +204,7 @@ class SimulatedCamera(CameraBase):
         self._noise_full = np.empty((self.height, self.width + (
             self.width % 2 if noise_backend == "numba" else 0)), np.float32)
         self._noise = self._noise_full[:, :self.width]
+        self._blur_work: dict = {}   # the blur's work arrays (_blur_along)
         self._current = bounds.clip(initial or Command(5_000.0, 0.0))
         self._pending: deque[tuple[int, Command]] = deque()
         self._index = 0
@@ -371,7 +372,7 @@ class SimulatedCamera(CameraBase):
         blur = (0.0, 0.0)
         if flow is not None:
             blur = _flow_at(flow, (self.width - 1) // 2, (self.height - 1) // 2)
-            rad = _blur_along(rad, flow)
+            rad = _blur_along(rad, flow, self._blur_work)
         meta = {"pose_wc": poses[0], "K": self._world.K.copy(), "light": light, "emit": emit,
                 "lux": self.scene.lux * light, "blur_px": blur, "scene": self.scene.name}
         if depth is not None:
@@ -560,14 +561,15 @@ def _margin(length: float, n: int, h: int, w: int) -> int:
     return math.ceil(min(length, 4.0 * max(h, w))) + int(math.log2(n)) + 2
 
 
-def _blur_along(rad: np.ndarray, coarse: np.ndarray) -> np.ndarray:
+def _blur_along(rad: np.ndarray, coarse: np.ndarray, work: dict | None = None) -> np.ndarray:
     """The mean of ``rad`` over each pixel's motion, centred on it (module docstring, step
-    2), the motion on the renderer's ``FLOW_STEP`` grid ``coarse`` (2, h', w'). Per band of
-    ``BLUR_BAND_PX`` rows the tap count is that of the band's longest motion, so a band
-    moving less than a pixel stays as rendered (a run of bands is computed on its rows and
-    a margin that holds every row its taps read: inside the run, the same values as the
-    whole frame blurred with that count). The motion is upsampled by
-    ``gcac.cameras._simulated_numba.upsample_flow`` when numba is there."""
+    2), the motion on the renderer's ``FLOW_STEP`` grid ``coarse`` (2, h', w'); ``rad``'s
+    buffer is reused. Per band of ``BLUR_BAND_PX`` rows the tap count is that of the band's
+    longest motion, so a band moving less than a pixel stays as rendered (a run of bands is
+    computed on its rows and a margin that holds every row its taps read: inside the run,
+    the same values as the whole frame blurred with that count). The motion is upsampled by
+    ``gcac.cameras._simulated_numba.upsample_flow`` when numba is there. ``work``: a dict
+    keeping the work arrays from call to call (fresh ones cost page faults)."""
     h, w = rad.shape
     runs, row_max = _blur_runs(coarse, h, w)
     gh = row_max.shape[0]
@@ -575,12 +577,15 @@ def _blur_along(rad: np.ndarray, coarse: np.ndarray) -> np.ndarray:
         return rad
     kernel = _kernel("upsample_flow")
     gx, gy = _pixel_grid(h, w)
-    out = np.empty_like(rad)
-    first, moved = np.empty_like(rad), np.empty_like(rad)
+    work = {} if work is None else work
+    if work.get("shape") != (h, w):
+        work.clear()
+        work.update(shape=(h, w), out=np.empty((h, w), np.float32),
+                    buffers=np.empty((4, h, w), np.float32), flow=np.empty(2 * h * w, np.float32))
+    out, (first, moved, map_x, map_y) = work["out"], work["buffers"]
     flags = {"interpolation": cv2.INTER_LINEAR, "borderMode": cv2.BORDER_REPLICATE}
     for r0, r1, n in runs:
         if n == 1:
-            out[r0:r1] = rad[r0:r1]
             continue
         # the rows the run's taps read, through every pass: its passes shift by less than
         # the longest motion of the rows around it, plus a row per bilinear pass
@@ -591,25 +596,28 @@ def _blur_along(rad: np.ndarray, coarse: np.ndarray) -> np.ndarray:
         e1 = min(h, -(-(r1 + margin) // FLOW_STEP) * FLOW_STEP)
         grid = np.ascontiguousarray(coarse[:, e0 // FLOW_STEP:e1 // FLOW_STEP + 1])
         if kernel is not None:
-            flow = np.empty((2, e1 - e0, w), np.float32)
+            flow = work["flow"][:2 * (e1 - e0) * w].reshape(2, e1 - e0, w)
             kernel(grid, flow)
         else:
             flow = upsample_flow(grid, w, e1 - e0)
-        map_x, map_y = np.empty((e1 - e0, w), np.float32), np.empty((e1 - e0, w), np.float32)
+        (fx, fy), mx, my = flow, map_x[e0:e1], map_y[e0:e1]
         gxs, gys, a, b = gx[e0:e1], gy[e0:e1], first[e0:e1], moved[e0:e1]
         # maps pixel + c flow, c = -(n - 1) / (2 n) for the centring shift, then 1 / n, 2 / n, ..
-        cv2.scaleAdd(flow[0], -(n - 1) / (2.0 * n), gxs, dst=map_x)
-        cv2.scaleAdd(flow[1], -(n - 1) / (2.0 * n), gys, dst=map_y)
-        cv2.remap(rad, map_x, map_y, dst=a, **flags)
+        cv2.scaleAdd(fx, -(n - 1) / (2.0 * n), gxs, dst=mx)
+        cv2.scaleAdd(fy, -(n - 1) / (2.0 * n), gys, dst=my)
+        cv2.remap(rad, mx, my, dst=a, **flags)
         scale = 1.0 / n
         while n > 1:
-            cv2.scaleAdd(flow[0], scale, gxs, dst=map_x)
-            cv2.scaleAdd(flow[1], scale, gys, dst=map_y)
-            cv2.remap(first, map_x, map_y, dst=b, **flags)
+            cv2.scaleAdd(fx, scale, gxs, dst=mx)
+            cv2.scaleAdd(fy, scale, gys, dst=my)
+            cv2.remap(first, mx, my, dst=b, **flags)
             if n > 2:
                 cv2.addWeighted(a, 0.5, b, 0.5, 0.0, dst=a)
             else:   # the last pass: only the run's own rows
                 cv2.addWeighted(first[r0:r1], 0.5, moved[r0:r1], 0.5, 0.0, dst=out[r0:r1])
             scale *= 2.0
             n //= 2
-    return out
+    for r0, r1, n in runs:   # into rad's buffer once every run has read it
+        if n > 1:
+            rad[r0:r1] = out[r0:r1]
+    return rad
