@@ -111,30 +111,33 @@ def stages(name: str, rounds: int = 30):
     ren, fast, t0, exp_s = cam._world, kernels("gcac.scenes._world_numba"), 1.0, 0.01
     poses = [np.ascontiguousarray(cam.scene.pose(t)) for t in (t0 + exp_s / 2, t0, t0 + exp_s)]
     rad, _, flow = ren.render(poses[0], (1.0, 0.5), flow_poses=poses[1:], coarse_flow=True)
-    (mx, my, tx0, ty0, tx1, ty1, blend, mod0, mod1, lum), coarse = ren._buffers()
+    (mx, my, tx0, ty0, tx1, ty1, blend, mod0, mod1, lum), coarse, textured = ren._buffers()
     from gcac._accel import numba_parallel
     coordinates = fast.coordinates_parallel if numba_parallel() else fast.coordinates
     combine = fast.combine_parallel if numba_parallel() else fast.combine
     k = ren.K
     flags = dict(interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    work: dict = {}   # the blur's work arrays, kept as a camera keeps them
 
     def coords():
         coordinates(poses[0], k[0, 0], k[0, 2], k[1, 2], ren.mode, ren.lo, ren.hi,
                          ren.ground_y, ren.dome_r, ren.cube_n, ren.tile_rows, ren.mip_rows,
                          ren.tile_px, float(ren.world.tile_m), poses[1], poses[2], True, False,
-                         mx, my, tx0, ty0, tx1, ty1, blend, ren._empty, coarse)
+                         mx, my, tx0, ty0, tx1, ty1, blend, ren._empty, coarse, textured)
     coords()
+
+    def radiance():
+        out = rad.copy()
+        for i in range(len(ren.cubes)):
+            combine(out, lum, mod0, mod1, blend, 1.0, float(ren.world.knee), i > 0)
     fns = {"hall panorama, whole grab": _reference(pano.grab),
            "coordinate kernel (numba, with image motion)": coords,
-           "two texture mip lookups (cv2.remap)": lambda: (
-               cv2.remap(ren.tiles, tx0, ty0, dst=mod0, **flags),
-               cv2.remap(ren.tiles, tx1, ty1, dst=mod1, **flags)),
-           "cube-map lookup (cv2.remap)": lambda: cv2.remap(ren.cubes[0], mx, my, dst=lum,
-                                                            **flags),
-           "radiance from the lookups (numba)": lambda: combine(
-               rad.copy(), lum, mod0, mod1, blend, 1.0, float(ren.world.knee), False),
+           "two texture mip lookups (cv2.remap, rows with a textured surface)": ren._textures,
+           "cube-map lookups (cv2.remap, one a map layer)": lambda: [
+               cv2.remap(cube, mx, my, dst=lum, **flags) for cube in ren.cubes],
+           "radiance from the lookups (numba, one pass a layer)": radiance,
            "motion blur (image motion upsampling included)":
-               lambda: _blur_along(rad.copy(), flow),
+               lambda: _blur_along(rad.copy(), flow, work),
            "sensor (N(0, 1) draw, electrons, noise, ADC, LUT)":
                lambda: cam._expose(rad.copy(), exp_s, 6.0),
            "whole grab": cam.grab}

@@ -213,10 +213,15 @@ def test_blur_length_is_image_speed_times_exposure(kind):
     assert length == pytest.approx(speed * exp_s, rel=0.10)
 
 
-def test_numba_kernel_matches_the_numpy_reference():
+@pytest.mark.parametrize("proxy", ["room", "ground"])
+def test_numba_kernel_matches_the_numpy_reference(proxy):
     path = trajectories.Shake(start=(0.5, -0.2, 1.0))
-    world = World("m", _marker_map(MARKERS, h=256), ROOM, path, surfaces={"floor": "concrete",
-                                                                           "walls": "brick"})
+    if proxy == "room":
+        world = World("m", _marker_map(MARKERS, h=256), ROOM, path,
+                      surfaces={"floor": "concrete", "walls": "brick"})
+    else:   # the sky's rows skip the texture lookups
+        world = World("g", _marker_map(MARKERS, h=256), Ground(1.7), path,
+                      surfaces={"ground": "asphalt"})
     pytest.importorskip("numba")
     data_path("textures")
     from gcac._accel import kernels

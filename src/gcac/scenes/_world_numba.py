@@ -171,8 +171,9 @@ def _extras(v, pose, f, cx, cy, depth, pose_a, pose_b, want_flow, want_depth, de
 @numba.njit(**_JIT)
 def _coordinate_rows(v0, v1, pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, tile_rows,
                      tile_px, inv_tile, pose_a, pose_b, want_flow, want_depth, mx, my, tx0, ty0,
-                     tx1, ty1, blend, dep, flow):
+                     tx1, ty1, blend, dep, flow, textured):
     w = mx.shape[1]
+    ones = np.float32(tile_rows[6])   # the untextured stack, last in the atlas
     depth = np.empty(w)
     xs = np.empty(w)
     for u in range(w):
@@ -184,6 +185,10 @@ def _coordinate_rows(v0, v1, pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n,
         else:
             _row_ground(v, pose, xs, f, cy, lo, hi, ground_y, dome_r, n, tile_rows, 6,
                         float(tile_px), inv_tile, mx, my, tx0, ty0, tx1, ty1, blend, depth)
+        hits = 0
+        for u in range(w):
+            hits += 1 if ty0[v, u] < ones else 0
+        textured[v] = hits > 0
         if want_flow or want_depth:
             _extras(v, pose, f, cx, cy, depth, pose_a, pose_b, want_flow, want_depth, dep, flow)
 
@@ -191,21 +196,22 @@ def _coordinate_rows(v0, v1, pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n,
 @numba.njit(**_JIT)
 def coordinates(pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, tile_rows, mip_rows,
                 tile_px, tile_m, pose_a, pose_b, want_flow, want_depth, mx, my, tx0, ty0, tx1,
-                ty1, blend, dep, flow):
+                ty1, blend, dep, flow, textured):
     """Fill the cube (``mx``, ``my``) and the two mip levels' texture (``tx*``, ``ty*``)
     texel coordinates and ``blend`` of every pixel, and ``dep`` / ``flow`` when asked
-    (module docstring)."""
+    (module docstring); ``textured[v]`` (bool (H,)): row ``v`` holds a textured surface
+    (else its texture lookups are all the untextured 1)."""
     if mip_rows.shape[0] - 1 != 6:   # level l starts 2 tile_px - 2 (tile_px >> l) + 2 l
         raise ValueError("the kernel is unrolled for MIP_LEVELS = 6")
     _coordinate_rows(0, mx.shape[0], pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n,
                      tile_rows, tile_px, 1.0 / tile_m, pose_a, pose_b, want_flow, want_depth,
-                     mx, my, tx0, ty0, tx1, ty1, blend, dep, flow)
+                     mx, my, tx0, ty0, tx1, ty1, blend, dep, flow, textured)
 
 
 @numba.njit(parallel=True, **_JIT)
 def coordinates_parallel(pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, tile_rows,
                          mip_rows, tile_px, tile_m, pose_a, pose_b, want_flow, want_depth, mx,
-                         my, tx0, ty0, tx1, ty1, blend, dep, flow):
+                         my, tx0, ty0, tx1, ty1, blend, dep, flow, textured):
     """:func:`coordinates` over numba's threads, in bands of rows."""
     if mip_rows.shape[0] - 1 != 6:
         raise ValueError("the kernel is unrolled for MIP_LEVELS = 6")
@@ -214,7 +220,8 @@ def coordinates_parallel(pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, til
     for b in numba.prange((h + band - 1) // band):
         _coordinate_rows(b * band, min(h, (b + 1) * band), pose, f, cx, cy, mode, lo, hi,
                          ground_y, dome_r, n, tile_rows, tile_px, 1.0 / tile_m, pose_a, pose_b,
-                         want_flow, want_depth, mx, my, tx0, ty0, tx1, ty1, blend, dep, flow)
+                         want_flow, want_depth, mx, my, tx0, ty0, tx1, ty1, blend, dep, flow,
+                         textured)
 
 
 @numba.njit(**_JIT)
@@ -255,6 +262,6 @@ def warmup() -> None:
     for mode in (0, 1):
         coords(pose, 4.0, 1.5, 1.5, mode, -np.ones(3), np.ones(3), 1.0, 100.0, 4, rows,
                np.zeros(7, np.int64), 64, 1.0, pose, pose, True, True, *a,
-               np.empty((2, 1, 1), np.float32))
+               np.empty((2, 1, 1), np.float32), np.zeros(4, np.bool_))
     for add in (False, True):
         (combine_parallel if parallel else combine)(a[0], a[1], a[2], a[3], a[4], 1.0, 1.0, add)

@@ -169,16 +169,17 @@ class Renderer:
     def _buffers(self):
         """Per-frame work arrays, allocated once per renderer (fresh ones each frame cost
         page faults): cube / texture texel coordinates, blend, the two texture levels' and
-        the cube map's samples, the coarse image motion."""
+        the cube map's samples, the coarse image motion, the rows holding a textured
+        surface."""
         if self._work is None:
             h, w = self._shape
             coarse = (2, -(-h // FLOW_STEP), -(-w // FLOW_STEP))
             self._work = ([np.empty(self._shape, np.float32) for _ in range(10)],
-                          np.empty(coarse, np.float32))
+                          np.empty(coarse, np.float32), np.zeros(h, np.bool_))
         return self._work
 
     def _render_numba(self, fast, pose_wc, weights, flow_poses, depth):
-        (mx, my, tx0, ty0, tx1, ty1, blend, mod0, mod1, lum), coarse = self._buffers()
+        (mx, my, tx0, ty0, tx1, ty1, blend, mod0, mod1, lum), coarse, textured = self._buffers()
         dep = np.empty(self._shape, np.float32) if depth else self._empty
         flow = coarse if flow_poses is not None else self._empty3
         pa, pb = flow_poses if flow_poses is not None else (pose_wc, pose_wc)
@@ -191,15 +192,29 @@ class Renderer:
                          self.cube_n, self.tile_rows, self.mip_rows, self.tile_px,
                          float(self.world.tile_m), np.ascontiguousarray(pa, dtype=np.float64),
                          np.ascontiguousarray(pb, dtype=np.float64), flow_poses is not None,
-                         depth, mx, my, tx0, ty0, tx1, ty1, blend, dep, flow)
+                         depth, mx, my, tx0, ty0, tx1, ty1, blend, dep, flow, textured)
+        self._textures()
         flags = dict(interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-        cv2.remap(self.tiles, tx0, ty0, dst=mod0, **flags)
-        cv2.remap(self.tiles, tx1, ty1, dst=mod1, **flags)
         rad = np.empty(self._shape, np.float32)   # returned: the caller keeps it
         for i, (cube, wgt) in enumerate(zip(self.cubes, weights)):
             cv2.remap(cube, mx, my, dst=lum, **flags)
             combine(rad, lum, mod0, mod1, blend, float(wgt), float(self.world.knee), i > 0)
         return rad, (dep if depth else None), (flow.copy() if flow_poses is not None else None)
+
+    def _textures(self) -> None:
+        """The two mip levels' texture samples into their buffers from the coordinate
+        kernel's texels; rows without a textured surface (a ground world's sky) hold the
+        untextured 1 without a lookup (what the lookup gives there, for 45-50 % of a ground
+        world's rows)."""
+        (_, _, tx0, ty0, tx1, ty1, _, mod0, mod1, _), _, textured = self._buffers()
+        rows = np.flatnonzero(textured)
+        r0, r1 = (int(rows[0]), int(rows[-1]) + 1) if rows.size else (0, 0)
+        flags = {"interpolation": cv2.INTER_LINEAR, "borderMode": cv2.BORDER_REPLICATE}
+        for mod, tx, ty in ((mod0, tx0, ty0), (mod1, tx1, ty1)):
+            if r1 > r0:
+                cv2.remap(self.tiles, tx[r0:r1], ty[r0:r1], dst=mod[r0:r1], **flags)
+            mod[:r0] = 1.0
+            mod[r1:] = 1.0
 
     def _hit(self, pose_wc):
         """``(t, surface, P, d)`` of every pixel's ray: z-depth (N,), surface id (N,), the
