@@ -98,7 +98,6 @@ def stages(name: str, rounds: int = 30):
     blur, sensor. A short stage often runs between two preemptions by the other jobs, a
     whole 10-20 ms grab rarely: the sum of the stages' best times estimates the undisturbed
     frame better than the best whole grab."""
-    import cv2
     import numpy as np
     from gcac._accel import kernels
     from gcac.cameras.simulated import SimulatedCamera, _blur_along
@@ -111,12 +110,10 @@ def stages(name: str, rounds: int = 30):
     ren, fast, t0, exp_s = cam._world, kernels("gcac.scenes._world_numba"), 1.0, 0.01
     poses = [np.ascontiguousarray(cam.scene.pose(t)) for t in (t0 + exp_s / 2, t0, t0 + exp_s)]
     rad, _, flow = ren.render(poses[0], (1.0, 0.5), flow_poses=poses[1:], coarse_flow=True)
-    (mx, my, tx0, ty0, tx1, ty1, blend, mod0, mod1, lum), coarse, textured = ren._buffers()
+    (mx, my, tx0, ty0, tx1, ty1, blend, *_), coarse, textured = ren._buffers()
     from gcac._accel import numba_parallel
     coordinates = fast.coordinates_parallel if numba_parallel() else fast.coordinates
-    combine = fast.combine_parallel if numba_parallel() else fast.combine
     k = ren.K
-    flags = dict(interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     work: dict = {}   # the blur's work arrays, kept as a camera keeps them
 
     def coords():
@@ -125,17 +122,12 @@ def stages(name: str, rounds: int = 30):
                          ren.tile_px, float(ren.world.tile_m), poses[1], poses[2], True, False,
                          mx, my, tx0, ty0, tx1, ty1, blend, ren._empty, coarse, textured)
     coords()
-
-    def radiance():
-        out = rad.copy()
-        for i in range(len(ren.cubes)):
-            combine(out, lum, mod0, mod1, blend, 1.0, float(ren.world.knee), i > 0)
     fns = {"hall panorama, whole grab": _reference(pano.grab),
            "coordinate kernel (numba, with image motion)": coords,
            "two texture mip lookups (cv2.remap, rows with a textured surface)": ren._textures,
-           "cube-map lookups (cv2.remap, one a map layer)": lambda: [
-               cv2.remap(cube, mx, my, dst=lum, **flags) for cube in ren.cubes],
-           "radiance from the lookups (numba, one pass a layer)": radiance,
+           "cube-map lookups (cv2.remap; two map layers in one)": ren._cube_lookups,
+           "radiance from the lookups (numba)": lambda: ren._combine(fast, rad.copy(),
+                                                                      (1.0, 0.5)),
            "motion blur (image motion upsampling included)":
                lambda: _blur_along(rad.copy(), flow, work),
            "sensor (N(0, 1) draw, electrons, noise, ADC, LUT)":

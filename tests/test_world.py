@@ -213,15 +213,19 @@ def test_blur_length_is_image_speed_times_exposure(kind):
     assert length == pytest.approx(speed * exp_s, rel=0.10)
 
 
-@pytest.mark.parametrize("proxy", ["room", "ground"])
+@pytest.mark.parametrize("proxy", ["room", "ground", "room with an emitter"])
 def test_numba_kernel_matches_the_numpy_reference(proxy):
     path = trajectories.Shake(start=(0.5, -0.2, 1.0))
-    if proxy == "room":
-        world = World("m", _marker_map(MARKERS, h=256), ROOM, path,
-                      surfaces={"floor": "concrete", "walls": "brick"})
-    else:   # the sky's rows skip the texture lookups
+    weights = (1.0,)
+    if proxy == "ground":   # the sky's rows skip the texture lookups
         world = World("g", _marker_map(MARKERS, h=256), Ground(1.7), path,
                       surfaces={"ground": "asphalt"})
+    else:   # with an emitter: two map layers in one 4-channel lookup
+        glow = _marker_map(MARKERS[:2], h=256, level=0.0, peak=3.0) if "emitter" in proxy \
+            else None
+        weights = (1.0, 0.7) if glow is not None else weights
+        world = World("m", _marker_map(MARKERS, h=256), ROOM, path, emission=glow,
+                      surfaces={"floor": "concrete", "walls": "brick"})
     pytest.importorskip("numba")
     data_path("textures")
     from gcac._accel import kernels
@@ -233,8 +237,8 @@ def test_numba_kernel_matches_the_numpy_reference(proxy):
     for t in (0.0, 1.3):
         pose = world.pose(t)
         flows = (world.pose(t - 0.01), world.pose(t + 0.01))
-        a = ren.render(pose, (1.0,), depth=True, flow_poses=flows, numba=False)
-        b = ren.render(pose, (1.0,), depth=True, flow_poses=flows, numba=True)
+        a = ren.render(pose, weights, depth=True, flow_poses=flows, numba=False)
+        b = ren.render(pose, weights, depth=True, flow_poses=flows, numba=True)
         for x, y in zip(a, b):
             np.testing.assert_allclose(x, y, rtol=1e-5, atol=1e-5)
 

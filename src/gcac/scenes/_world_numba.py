@@ -3,7 +3,7 @@
 ``coordinates`` computes, per pixel and without branches (so LLVM vectorises it; one loop
 per proxy kind), the ray / proxy hit, the cube-map texel of the hit's direction, its texture
 texel, and on request its z-depth and image motion between two poses; ``cv2.remap`` then
-samples the atlases and ``combine`` forms the radiance (``*_parallel``: the same over
+samples the atlases and ``combine`` (``combine_two``: two map layers) forms the radiance (``*_parallel``: the same over
 numba's threads, in bands of rows). Same formulas as the NumPy reference in
 :mod:`gcac.scenes.world_render` (``tests/test_world.py`` compares them). Loaded lazily by
 :func:`gcac._accel.kernels`.
@@ -15,8 +15,8 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["coordinates", "coordinates_parallel", "combine", "combine_parallel", "warmup",
-           "FLOW_STEP"]
+__all__ = ["FLOW_STEP", "combine", "combine_parallel", "combine_two", "combine_two_parallel",
+           "coordinates", "coordinates_parallel", "warmup"]
 
 _JIT = {"cache": True, "nogil": True, "boundscheck": False, "error_model": "numpy"}
 #: Fast-math flags of the coordinate loop: reassociation, reciprocals, contraction, no signed
@@ -250,6 +250,37 @@ def combine_parallel(out, lum, mod0, mod1, blend, weight, knee, add):
         _combine_row(v, out, lum, mod0, mod1, blend, np.float32(weight), np.float32(knee), add)
 
 
+@numba.njit(**_JIT)
+def _combine_two_row(v, out, lum, mod0, mod1, blend, w0, w1, k):
+    for u in range(out.shape[1]):
+        m0 = mod0[v, u]
+        mod = m0 + blend[v, u] * (mod1[v, u] - m0)
+        la = lum[v, u, 0]
+        lit = min(la, k)
+        val = w0 * (lit * mod + (la - lit))
+        lb = lum[v, u, 1]
+        lit = min(lb, k)
+        out[v, u] = val + w1 * (lit * mod + (lb - lit))
+
+
+@numba.njit(**_JIT)
+def combine_two(out, lum, mod0, mod1, blend, w0, w1, knee):
+    """:func:`combine` of two map layers in one pass, their samples ``lum[..., 0]`` and
+    ``lum[..., 1]`` (float32 (H, W, 4)): the same operations in the same order as two
+    passes of :func:`combine`."""
+    for v in range(out.shape[0]):
+        _combine_two_row(v, out, lum, mod0, mod1, blend, np.float32(w0), np.float32(w1),
+                         np.float32(knee))
+
+
+@numba.njit(parallel=True, **_JIT)
+def combine_two_parallel(out, lum, mod0, mod1, blend, w0, w1, knee):
+    """:func:`combine_two` over numba's threads."""
+    for v in numba.prange(out.shape[0]):
+        _combine_two_row(v, out, lum, mod0, mod1, blend, np.float32(w0), np.float32(w1),
+                         np.float32(knee))
+
+
 def warmup() -> None:
     """Compile (or load from the cache) the kernels on a tiny frame (the parallel variants
     when :func:`gcac._accel.numba_parallel` asks for them)."""
@@ -265,3 +296,5 @@ def warmup() -> None:
                np.empty((2, 1, 1), np.float32), np.zeros(4, np.bool_))
     for add in (False, True):
         (combine_parallel if parallel else combine)(a[0], a[1], a[2], a[3], a[4], 1.0, 1.0, add)
+    (combine_two_parallel if parallel else combine_two)(a[0], np.zeros((4, 4, 4), np.float32),
+                                                        a[2], a[3], a[4], 1.0, 1.0, 1.0)

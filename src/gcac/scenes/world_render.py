@@ -82,6 +82,26 @@ def _tiles(world: World):
     return atlas, rows, offsets, tile_px
 
 
+_LAYERED: dict = {}
+
+
+def _layered(cubes) -> np.ndarray:
+    """Two cube atlases as the first two channels of one float32 4-channel atlas, cached by
+    the atlases' identity: one ``cv2.remap`` samples both, the same values in 0.7 of the
+    time of two (OpenCV 5.1 vectorises 1, 3 and 4 channels; 16 bytes a texel, 45 MB for
+    684-texel faces: docs/decisions/065-world-speed.md)."""
+    key = (id(cubes[0]), id(cubes[1]))
+    hit = _LAYERED.get(key)
+    if hit is None or hit[0] is not cubes[0] or hit[1] is not cubes[1]:
+        if len(_LAYERED) > 4:
+            _LAYERED.clear()
+        four = np.zeros(cubes[0].shape + (4,), np.float32)
+        four[..., 0], four[..., 1] = cubes
+        four.setflags(write=False)
+        hit = _LAYERED[key] = (cubes[0], cubes[1], four)
+    return hit[2]
+
+
 def upsample_flow(coarse: np.ndarray, width: int, height: int) -> np.ndarray:
     """Image motion on the ``FLOW_STEP`` grid (2, h', w') -> every pixel, float32 (2,
     height, width), bilinear: grid point ``(i, j)`` is pixel ``(FLOW_STEP j, FLOW_STEP i)``
@@ -127,6 +147,7 @@ class Renderer:
         self._empty = np.zeros((1, 1), np.float32)
         self._empty3 = np.zeros((2, 1, 1), np.float32)
         self._work = None
+        self._lum4 = None   # two layers' cube samples (_layered)
 
     # -- one frame -----------------------------------------------------------------------
     def render(self, pose_wc, weights, *, flow_poses=None, depth: bool = False,
@@ -179,14 +200,13 @@ class Renderer:
         return self._work
 
     def _render_numba(self, fast, pose_wc, weights, flow_poses, depth):
-        (mx, my, tx0, ty0, tx1, ty1, blend, mod0, mod1, lum), coarse, textured = self._buffers()
+        (mx, my, tx0, ty0, tx1, ty1, blend, *_), coarse, textured = self._buffers()
         dep = np.empty(self._shape, np.float32) if depth else self._empty
         flow = coarse if flow_poses is not None else self._empty3
         pa, pb = flow_poses if flow_poses is not None else (pose_wc, pose_wc)
         k = self.K
         parallel = numba_parallel()
         coordinates = fast.coordinates_parallel if parallel else fast.coordinates
-        combine = fast.combine_parallel if parallel else fast.combine
         coordinates(np.ascontiguousarray(pose_wc, dtype=np.float64), k[0, 0], k[0, 2],
                          k[1, 2], self.mode, self.lo, self.hi, self.ground_y, self.dome_r,
                          self.cube_n, self.tile_rows, self.mip_rows, self.tile_px,
@@ -194,12 +214,35 @@ class Renderer:
                          np.ascontiguousarray(pb, dtype=np.float64), flow_poses is not None,
                          depth, mx, my, tx0, ty0, tx1, ty1, blend, dep, flow, textured)
         self._textures()
-        flags = dict(interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        self._cube_lookups()
         rad = np.empty(self._shape, np.float32)   # returned: the caller keeps it
-        for i, (cube, wgt) in enumerate(zip(self.cubes, weights)):
-            cv2.remap(cube, mx, my, dst=lum, **flags)
-            combine(rad, lum, mod0, mod1, blend, float(wgt), float(self.world.knee), i > 0)
+        self._combine(fast, rad, weights)
         return rad, (dep if depth else None), (flow.copy() if flow_poses is not None else None)
+
+    def _cube_lookups(self) -> None:
+        """The map layers' cube-map samples at the coordinate kernel's texels: two layers in
+        one 4-channel lookup (:func:`_layered`), else one lookup into the ``lum`` buffer."""
+        (mx, my, *_, lum), _, _ = self._buffers()
+        flags = {"interpolation": cv2.INTER_LINEAR, "borderMode": cv2.BORDER_REPLICATE}
+        if len(self.cubes) == 2:
+            if self._lum4 is None:
+                self._lum4 = np.empty(self._shape + (4,), np.float32)
+            cv2.remap(_layered(self.cubes), mx, my, dst=self._lum4, **flags)
+        else:
+            cv2.remap(self.cubes[0], mx, my, dst=lum, **flags)
+
+    def _combine(self, fast, rad, weights) -> None:
+        """The radiance from the cube and texture samples into ``rad`` (module docstring):
+        one pass of ``fast.combine_two`` for two layers, of ``fast.combine`` for one."""
+        (*_, blend, mod0, mod1, lum), _, _ = self._buffers()
+        parallel = numba_parallel()
+        knee = float(self.world.knee)
+        if len(self.cubes) == 2:
+            (fast.combine_two_parallel if parallel else fast.combine_two)(
+                rad, self._lum4, mod0, mod1, blend, float(weights[0]), float(weights[1]), knee)
+        else:
+            (fast.combine_parallel if parallel else fast.combine)(
+                rad, lum, mod0, mod1, blend, float(weights[0]), knee, False)
 
     def _textures(self) -> None:
         """The two mip levels' texture samples into their buffers from the coordinate
