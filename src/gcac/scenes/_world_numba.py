@@ -251,16 +251,22 @@ def combine_parallel(out, lum, mod0, mod1, blend, weight, knee, add):
 
 
 @numba.njit(**_JIT)
-def _combine_two_row(v, out, lum, mod0, mod1, blend, w0, w1, k):
+def _combine_two_row(v, out, lum, mod0, mod1, blend, w0, w1, k, la, lb):
+    """Row ``v`` of :func:`combine_two`: the two layers' samples copied out of the
+    4-channel rows into ``la`` / ``lb`` first (the strided reads stop the vectorised loop:
+    0.48 -> 0.31 ms a frame)."""
+    for u in range(out.shape[1]):
+        la[u] = lum[v, u, 0]
+        lb[u] = lum[v, u, 1]
     for u in range(out.shape[1]):
         m0 = mod0[v, u]
         mod = m0 + blend[v, u] * (mod1[v, u] - m0)
-        la = lum[v, u, 0]
-        lit = min(la, k)
-        val = w0 * (lit * mod + (la - lit))
-        lb = lum[v, u, 1]
-        lit = min(lb, k)
-        out[v, u] = val + w1 * (lit * mod + (lb - lit))
+        a = la[u]
+        lit = min(a, k)
+        val = w0 * (lit * mod + (a - lit))
+        b = lb[u]
+        lit = min(b, k)
+        out[v, u] = val + w1 * (lit * mod + (b - lit))
 
 
 @numba.njit(**_JIT)
@@ -268,17 +274,24 @@ def combine_two(out, lum, mod0, mod1, blend, w0, w1, knee):
     """:func:`combine` of two map layers in one pass, their samples ``lum[..., 0]`` and
     ``lum[..., 1]`` (float32 (H, W, 4)): the same operations in the same order as two
     passes of :func:`combine`."""
+    la = np.empty(out.shape[1], np.float32)
+    lb = np.empty(out.shape[1], np.float32)
     for v in range(out.shape[0]):
         _combine_two_row(v, out, lum, mod0, mod1, blend, np.float32(w0), np.float32(w1),
-                         np.float32(knee))
+                         np.float32(knee), la, lb)
 
 
 @numba.njit(parallel=True, **_JIT)
 def combine_two_parallel(out, lum, mod0, mod1, blend, w0, w1, knee):
-    """:func:`combine_two` over numba's threads."""
-    for v in numba.prange(out.shape[0]):
-        _combine_two_row(v, out, lum, mod0, mod1, blend, np.float32(w0), np.float32(w1),
-                         np.float32(knee))
+    """:func:`combine_two` over numba's threads, in bands of rows."""
+    h = out.shape[0]
+    band = 16
+    for i in numba.prange((h + band - 1) // band):
+        la = np.empty(out.shape[1], np.float32)
+        lb = np.empty(out.shape[1], np.float32)
+        for v in range(i * band, min(h, (i + 1) * band)):
+            _combine_two_row(v, out, lum, mod0, mod1, blend, np.float32(w0), np.float32(w1),
+                             np.float32(knee), la, lb)
 
 
 def warmup() -> None:
