@@ -535,19 +535,19 @@ def _taps(length: float, h: int, w: int) -> int:
     return 1 << math.ceil(math.log2(min(length, 4.0 * max(h, w))))
 
 
-def _blur_runs(coarse: np.ndarray, h: int, w: int) -> tuple[list[tuple[int, int, int]],
-                                                            np.ndarray]:
-    """``(row0, row1, taps)`` of the runs of ``BLUR_BAND_PX``-row bands with the same tap
+def _blur_runs(coarse: np.ndarray, h: int, w: int, band_px: int = BLUR_BAND_PX,
+               ) -> tuple[list[tuple[int, int, int]], np.ndarray]:
+    """``(row0, row1, taps)`` of the runs of ``band_px``-row bands with the same tap
     count (:func:`_taps` of the longest motion on the grid rows the band interpolates), and
     each grid row's longest motion, pixels."""
     row_max = np.sqrt(np.max(coarse[0] ** 2 + coarse[1] ** 2, axis=1))
-    gh, per = row_max.shape[0], BLUR_BAND_PX // FLOW_STEP
+    gh, per = row_max.shape[0], max(1, -(-band_px // FLOW_STEP))
     # a band's grid rows: its own and the next band's first (bilinear towards it)
     band_max = np.maximum.reduceat(row_max, np.arange(0, gh, per))
     band_max[:-1] = np.maximum(band_max[:-1], row_max[per::per][:band_max.size - 1])
     runs: list[tuple[int, int, int]] = []
     for b, length in enumerate(band_max.tolist()):
-        r0, r1, n = b * BLUR_BAND_PX, min(h, (b + 1) * BLUR_BAND_PX), _taps(length, h, w)
+        r0, r1, n = b * per * FLOW_STEP, min(h, (b + 1) * per * FLOW_STEP), _taps(length, h, w)
         if runs and runs[-1][2] == n:
             runs[-1] = (runs[-1][0], r1, n)
         else:
@@ -561,17 +561,19 @@ def _margin(length: float, n: int, h: int, w: int) -> int:
     return math.ceil(min(length, 4.0 * max(h, w))) + int(math.log2(n)) + 2
 
 
-def _blur_along(rad: np.ndarray, coarse: np.ndarray, work: dict | None = None) -> np.ndarray:
+def _blur_along(rad: np.ndarray, coarse: np.ndarray, work: dict | None = None, *,
+                band_px: int = BLUR_BAND_PX) -> np.ndarray:
     """The mean of ``rad`` over each pixel's motion, centred on it (module docstring, step
     2), the motion on the renderer's ``FLOW_STEP`` grid ``coarse`` (2, h', w'); ``rad``'s
-    buffer is reused. Per band of ``BLUR_BAND_PX`` rows the tap count is that of the band's
+    buffer is reused. Per band of ``band_px`` rows (a multiple of FLOW_STEP; the image
+    height or more: the whole frame's count) the tap count is that of the band's
     longest motion, so a band moving less than a pixel stays as rendered (a run of bands is
     computed on its rows and a margin that holds every row its taps read: inside the run,
     the same values as the whole frame blurred with that count). The motion is upsampled by
     ``gcac.cameras._simulated_numba.upsample_flow`` when numba is there. ``work``: a dict
     keeping the work arrays from call to call (fresh ones cost page faults)."""
     h, w = rad.shape
-    runs, row_max = _blur_runs(coarse, h, w)
+    runs, row_max = _blur_runs(coarse, h, w, band_px)
     gh = row_max.shape[0]
     if all(n == 1 for _, _, n in runs):
         return rad
