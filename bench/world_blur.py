@@ -35,6 +35,7 @@ def measure(name: str):
     """Per instant: (longest motion px, errors of banded / whole-frame / no blur, best ms of
     banded / whole-frame)."""
     import numpy as np
+
     from gcac.cameras.simulated import SimulatedCamera, _blur_along
     cam = SimulatedCamera(name, width=640, height=480, noise=False)
     ren, h = cam._world, cam.height
@@ -68,19 +69,19 @@ def main() -> int:
     results = {name: measure(name) for name in WORLDS}
     load_after = _load()
     lines = ["# World motion blur: tap counts per band of rows or per frame", "",
-             "Question: how close is a world frame's blur, with its doubling tap count chosen "
+             ("Question: how close is a world frame's blur, with its doubling tap count chosen "
              "per band of 32 rows (a band moving under a pixel left as rendered) or for the "
              "whole frame, to the mean of 32 renders over the exposure, and how long does it "
-             "take?", "",
+             "take?"), "",
              "Command: `nice python bench/world_blur.py`", "",
-             f"Machine: {machine()}; shared by other jobs: load before `{load_before}`, after "
-             f"`{load_after}`.", "",
-             f"640x480, {EXPOSURE_S * 1e3:.0f} ms exposures, noise-free radiance. Error: mean "
+             (f"Machine: {machine()}; shared by other jobs: load before `{load_before}`, after "
+             f"`{load_after}`."), "",
+             (f"640x480, {EXPOSURE_S * 1e3:.0f} ms exposures, noise-free radiance. Error: mean "
              "absolute difference from the mean of 32 renders at poses spread over the "
              "exposure, as a fraction of its 99th-percentile radiance. Time: best of 15 "
-             "interleaved calls, ms, image motion upsampling included.", "",
-             "| world | t (s) | longest motion (px) | error, banded | error, whole frame | "
-             "error, no blur | ms, banded | ms, whole frame |",
+             "interleaved calls, ms, image motion upsampling included."), "",
+             ("| world | t (s) | longest motion (px) | error, banded | error, whole frame | "
+             "error, no blur | ms, banded | ms, whole frame |"),
              "|---|---|---|---|---|---|---|---|"]
     closer = 0
     for name, rows in results.items():
@@ -90,10 +91,10 @@ def main() -> int:
                          f"{errs[2]:.5f} | {ms[0]:.2f} | {ms[1]:.2f} |")
     n = sum(len(r) for r in results.values())
     ratio = [r[3][0] / r[3][1] for rows in results.values() for r in rows if r[3][1] > 0.2]
-    lines += ["", f"Verdict: the banded blur is at least as close to the exposure's mean as the "
+    lines += ["", (f"Verdict: the banded blur is at least as close to the exposure's mean as the "
               f"whole frame's in {closer} of {n} frames (the doubling's bilinear resamplings "
               f"smooth more than a sub-pixel motion blurs) and takes "
-              f"{min(ratio):.2f}-{max(ratio):.2f}x its time.", ""]
+              f"{min(ratio):.2f}-{max(ratio):.2f}x its time."), ""]
     out = RESULTS / "world_blur.md"
     out.write_text("\n".join(lines))
     print("\n".join(lines))
