@@ -78,27 +78,19 @@ SECTIONS = (
                  "what it costs the trackers: "
                  "[bench/results/convergence_tracking.md](bench/results/convergence_tracking.md); "
                  "limit cycles in every bench trace: [bench/results/reversals.md](bench/results/reversals.md)."),
-    Section("When the lights go off on a walk, does ORB-SLAM3 tell exposures apart, and which "
-            "controller helps it?", "slam_hall", ("Verdict",),
-            note="`nice -n 10 python bench/slam.py --scenes hall-lights --frames 200 --seeds 5 "
-                 "--repeats 2 --size 640 480 --workers 2` (every controller row and a grid of "
-                 "fixed settings; ORB-SLAM3 mono and stereo); per controller and mode, paired "
-                 "against AE: "
-                 "[bench/results/slam_hall.md](bench/results/slam_hall.md); into a cellar on "
-                 "foot: [bench/results/slam_cellar_walk.md](bench/results/slam_cellar_walk.md); "
-                 "at constant light "
-                 "(walks): [bench/results/slam.md](bench/results/slam.md), "
+    Section("With ORB-SLAM3 as the judge, on the moving worlds, does GT track better than AE?",
+            "slam_summary", ("", "Per scenario and mode", "Verdict"),
+            note="Each scenario's whole table (every row and metric, the repeat spreads, wall "
+                 "time per run) and its verdict in words: "
+                 "[hall-lights](bench/results/slam_hall.md), "
+                 "[cellar-walk](bench/results/slam_cellar_walk.md), "
+                 "[night-walk](bench/results/slam_night.md), "
+                 "[tunnel-drive](bench/results/slam_tunnel.md), "
+                 "[dusk-drive](bench/results/slam_dusk_drive.md), "
+                 "[sun-walk](bench/results/slam_sun_walk.md), "
+                 "[night-street](bench/results/slam_night_street.md); at constant light "
+                 "(walks, 2 seeds): [bench/results/slam.md](bench/results/slam.md), "
                  "[bench/results/slam_cellar.md](bench/results/slam_cellar.md)."),
-    Section("Driving into a tunnel, does ORB-SLAM3 tell exposures apart, and which controller "
-            "helps it?", "slam_tunnel", ("Verdict",),
-            note="`nice -n 10 python bench/slam.py --scenes tunnel-drive --frames 200 --seeds 5 "
-                 "--repeats 2 --size 640 480`; per controller and mode, paired against AE: "
-                 "[bench/results/slam_tunnel.md](bench/results/slam_tunnel.md)."),
-    Section("Walking at dusk (dark, moving: blur against noise), does ORB-SLAM3 tell exposures "
-            "apart, and which controller helps it?", "slam_night", ("Verdict",),
-            note="`nice -n 10 python bench/slam.py --scenes night-walk --frames 200 --seeds 5 "
-                 "--repeats 2 --size 640 480 --workers 2`; per controller and mode, paired "
-                 "against AE: [bench/results/slam_night.md](bench/results/slam_night.md)."),
     Section("How does the camera's own auto exposure meet a light drop?", "camera_ae"),
     Section("How fast are the moving worlds, and how much detail do they hold?", "worlds",
             ("", "Frame time, 640x480, 10 ms / 6 dB, blur and noise on (1 thread(s); 5 "

@@ -27,12 +27,14 @@ from gcac.evaluate.slam_report import (discrimination, oracle_groups, paired_row
 
 #: scenario -> (results stem, the commit its controllers ran at, what happens in it).
 SCENARIOS = {
-    "hall-lights": ("slam_hall", "02a2482", "a hall walk at night, the lights off (-4.6 stops)"),
-    "cellar-walk": ("slam_cellar_walk", "983c07a", "a walk from sunlight into a cellar (-6 stops)"),
-    "night-walk": ("slam_night", "4e2e476", "a brisk walk right after sunset, fading a stop"),
-    "tunnel-drive": ("slam_tunnel", "b422eb3", "a drive into a tunnel (-6.5 stops in 0.4 s)"),
-    "dusk-drive": ("slam_dusk_drive", "badb4b4", "a drive at dusk (dark, fast: blur against noise)"),
-    "sun-walk": ("slam_sun_walk", "badb4b4", "a walk out of shade into sunlight"),
+    "hall-lights": ("slam_hall", "02a2482", "a hall walk at night, the lights off (-4.6 stops) and on"),
+    "cellar-walk": ("slam_cellar_walk", "983c07a", "from the sunlit entrance into a cellar (-6 stops) and out"),
+    "night-walk": ("slam_night", "4e2e476", "a brisk walk right after sunset, fading a stop over 8 s"),
+    "tunnel-drive": ("slam_tunnel", "b422eb3", "driving into a tunnel (-6.5 stops in 0.4 s) and out"),
+    "dusk-drive": ("slam_dusk_drive", "badb4b4", "a drive at 8 m/s at dusk, -3 stops over 6 s"),
+    "sun-walk": ("slam_sun_walk", "badb4b4", "out of a building's shade into the sun, +5 stops over 1 s"),
+    "night-street": ("slam_night_street", "5c68705", "a night walk between street lamps"),
+    "steady-walk": ("slam_steady_walk", "5c68705", "an indoor walk at constant light (control)"),
 }
 #: Controller columns, in order.
 COLUMNS = (("GT", ""), ("GT", "preset=paper"), ("AE", ""), ("camera-AE", ""),
@@ -104,7 +106,10 @@ def main() -> int:
              "--scenes SCENE --frames 200 --seeds 5 --repeats 2 --size 640 480 --workers 2`).",
              "", "Scenarios: " + "; ".join(f"**{s}** {w}" for s, (_, _, w) in SCENARIOS.items()
                                            if s not in missing) + ".",
-             "" if not missing else f"\nNot run yet: {', '.join(missing)}.\n",
+             "", "Not here: window-turn and sun-glare, which turn in place (no translation, so "
+             "monocular ORB-SLAM3 cannot initialise; not run in stereo either: the frame-pair judge "
+             "scores them)"
+             + (f"; not run yet: {', '.join(missing)}" if missing else "") + ".", "",
              "## Per scenario and mode", "",
              "Tracked % of frames (mean over 5 noise seeds x 2 identical repeats, 640x480, 200 "
              "frames); *fixed*: the grid's worst -> best setting (the largest repeat spread of "
