@@ -93,7 +93,7 @@ def main() -> int:
             rows.append(
                 f"| {scene} | {mode} | {worst:.0f} -> {best:.0f} "
                 f"({d['tracked_spread'] * 100:.0f}) | " + " | ".join(cells)
-                + f" | {_pct(oracle[mode]['tracked_fraction'])} | "
+                + f" | {_pct(oracle[mode]['tracked_fraction']) if mode in oracle else '-'} | "
                 + (" | ".join((_diff(gt, "tracked_fraction", 100, 1),
                                _diff(gt, "ate_m", 100, 1),
                                _diff(gt, "init_frame", 1, 1))) if gt else "- | - | -")
@@ -115,7 +115,9 @@ def main() -> int:
              "frames); *fixed*: the grid's worst -> best setting (the largest repeat spread of "
              "the two); GT - AE paired by seed, mean ± Student-t 95 % half-width, **bold** "
              "when the interval excludes 0 and the difference exceeds the repeat spread of "
-             "both rows; *code*: the commit the controllers ran at.", "",
+             "both rows; *code*: the commit the controllers and the renderer ran at (each "
+             "before the per-band motion blur of docs/decisions/065-world-speed.md, which "
+             "changes the world images where a band of rows moves less than a pixel).", "",
              "| scenario | mode | fixed: worst -> best (spread) | GT | paper GT | AE | "
              "camera-AE | shim2014 | zhang2017 | oracle | GT - AE tracked pts | "
              "GT - AE ATE cm | GT - AE init frame | code |",

@@ -94,7 +94,9 @@ def main() -> int:
     lines += ["", (f"Verdict: the banded blur is at least as close to the exposure's mean as the "
               f"whole frame's in {closer} of {n} frames (the doubling's bilinear resamplings "
               f"smooth more than a sub-pixel motion blurs) and takes "
-              f"{min(ratio):.2f}-{max(ratio):.2f}x its time."), ""]
+              f"{min(ratio):.2f}-{max(ratio):.2f}x its time where the whole frame's takes over "
+              f"0.2 ms (frames moving less than a pixel everywhere are not blurred by "
+              f"either)."), ""]
     out = RESULTS / "world_blur.md"
     out.write_text("\n".join(lines))
     print("\n".join(lines))

@@ -134,17 +134,20 @@ def test_t_does_not_cycle_on_lights_or_dusk(scene, frames, off):
 
 def test_t_does_not_cycle_at_the_tunnel_exit(monkeypatch):
     """T on the tunnel drive, 320x240, noise seed 2, through the exit (frames 260-290): no
-    reversal of more than a stop within 10 frames. Blind to the light's drift (the
-    prediction check counting every failure) it recalibrates on the entry ramp, fits a
-    gamma of ~2.8 to a linear sensor and cycles at the exit."""
+    reversal of more than a stop within 10 frames, with its hold margin and without it
+    (the light-drift rule alone). Blind to the light's drift (the prediction check
+    counting every failure) and without the margin, it recalibrates on the entry ramp,
+    fits a gamma of ~2.8 to a linear sensor and cycles at the exit."""
     from conftest import data_path
     from gcac.control.gt import controller
     from gcac.evaluate.bench import run_controller
     data_path("hdri", "noon_grass_1k.hdr")
     kw = dict(frames=300, width=320, height=240, seed=2, score=False)
     assert reversals(run_controller("tunnel-drive", "T", **kw)) == []
+    no_margin = {"hysteresis": 0.0}
+    assert reversals(run_controller("tunnel-drive", "T", options=no_margin, **kw)) == []
     monkeypatch.setattr(controller, "_held_drift", lambda *a: None)
-    assert len(reversals(run_controller("tunnel-drive", "T", **kw))) >= 1
+    assert len(reversals(run_controller("tunnel-drive", "T", options=no_margin, **kw))) >= 1
 
 
 def test_t_holds_in_the_dark_tunnel_where_its_metric_is_flat():

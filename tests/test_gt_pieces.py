@@ -157,6 +157,42 @@ def test_monitor_does_not_count_a_failure_the_drifting_light_explains():
     assert mon.failed(moved_to(2000.0), ramp(0.1), rec, index=14, light_drift=lambda: None)
 
 
+def test_monitor_counts_a_wrong_curve_in_drifting_light():
+    """The drift explains only its share: a linear camera checked with a gamma-2.2 curve
+    (residual ~0.55 a check) while the light drifts 8 % a frame (share 0.24 over a
+    1-stop step two frames on, itself above refit_tol) still fails every check and asks
+    for a recalibration."""
+    mon = PredictionMonitor(refit_tol=0.2, refit_after=2)
+    rec = StepRecord(0, Command(0, 0))
+    seed = np.linspace(0.05, 0.4, 1000).reshape(20, 50)
+    pred = seed * 2.0 ** (1 / 2.2)
+    drift = -np.log(0.92)
+    mon.remember(FixedRender(pred), 1000.0, 0.0, index=0)
+    assert not mon.failed(moved_to(2000.0), 2.0 * seed, rec, index=2, light_drift=lambda: drift)
+    assert rec.extra["prediction_residual"] > 0.5 and 0.2 < rec.extra["light_residual"] < 0.3
+    mon.remember(FixedRender(pred), 1000.0, 0.0, index=2)
+    assert mon.failed(moved_to(2000.0), 2.0 * seed, rec, index=4, light_drift=lambda: drift)
+
+
+def test_held_drift_reads_the_latest_pair_at_one_setting():
+    """_held_drift: the checked frame with the one before when both are at one setting,
+    else the two before it; None across a gap in the frame indices, at different
+    settings, or with nothing kept (after reset)."""
+    from gcac.control.gt.controller import _held_drift
+    from gcac.types import Frame
+
+    def frame(level, exposure_us=1000.0):
+        return Frame(np.full((16, 16), level, np.uint8), exposure_us, 0.0)
+
+    a, b, c = frame(100), frame(90), frame(90, 2000.0)
+    drift = _held_drift(((4, a), (5, b)), (6, c), None)         # the pair before
+    assert drift == pytest.approx(np.log(100 / 90), rel=0.02)
+    assert _held_drift((None, (5, a)), (6, frame(100)), None) == pytest.approx(0.0, abs=1e-6)
+    assert _held_drift(((3, a), (5, b)), (6, c), None) is None   # a gap: no pair
+    assert _held_drift(((4, a), (5, c)), (6, frame(80)), None) is None  # settings differ
+    assert _held_drift((None, None), (0, a), None) is None
+
+
 def test_monitor_asks_for_the_drift_only_when_a_check_fails():
     mon = PredictionMonitor(refit_tol=0.05, refit_after=2)
     mon.remember(FixedRender(ramp()), 1000.0, 0.0, index=0)

@@ -247,7 +247,8 @@ def test_motion_blur_smooths_along_motion():
 
 def _doubling_blur(rad, flow, n):
     """The whole frame's doubling box blur with ``n`` taps (module docstring of
-    gcac.cameras.simulated, step 2), written out with cv2.remap."""
+    gcac.cameras.simulated, step 2), written out with cv2.remap: the reference each band of
+    the banded blur is tested against."""
     import cv2
     h, w = rad.shape
     gx, gy = np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
@@ -278,6 +279,13 @@ def test_world_blur_bands_keep_the_whole_frame_blur_of_their_count():
     along = np.cos(0.02 * np.arange(gw))[None]
     coarse = np.stack([speed * along, 0.8 * speed * np.ones_like(along)]).astype(np.float32)
     out = _blur_along(rad.copy(), coarse)
+    # work arrays kept from an earlier frame (here: NaN-filled) change nothing
+    stale = {}
+    _blur_along(rng.random((h, w), dtype=np.float32), coarse, stale)
+    for value in stale.values():
+        if isinstance(value, np.ndarray):
+            value.fill(np.nan)
+    assert np.array_equal(_blur_along(rad.copy(), coarse, stale), out)
     flow = upsample_flow(coarse, w, h)
     band = BLUR_BAND_PX
     assert np.array_equal(out[:band], rad[:band])          # < 1 px: as rendered

@@ -120,9 +120,9 @@ class BracketedCamera(CameraBase):
         self._closed = False
         stamps = [step[0].stamp_ns for step in steps]
         period = int(np.median(np.diff(stamps))) if len(stamps) > 1 else 0
-        # a camera starts no frame before the last one's exposure ended: a stack without a
-        # frame period (one time step) is replayed one longest exposure a frame, not 1 ns
-        # (GT's image-motion rate, a shift over that time, read 1e8 px/s off a still stack)
+        # a camera starts no frame before the last one's exposure ended: the loop's frames
+        # are at least the longest exposure apart (a still stack, one time step, has no
+        # period of its own; an image-motion rate over 1 ns would be absurd)
         self._cycle_ns = (stamps[-1] - stamps[0]) + max(period, int(max(exposures) * 1e3), 1)
         self._full = 255 if self.bits == 8 else 2 ** self.bits - 1
 

@@ -41,7 +41,7 @@ class TController(GTController):
     hysteresis : float
         As GT's, default 0.2: a decision that does not beat the current settings by a
         fifth of the decision's value spread keeps them (in the dark tunnel EWG is flat,
-        about 1e-4 over every exposure, and without the margin T jumped between 20 ms and
+        about 1e-4 over every exposure, and without the margin T jumps between 20 ms and
         5 ms on noise; docs/decisions/053-steady-light-check.md).
     reoptimize : {"event", "always"}
         As GT's, default ``"always"`` (the published loop). T shares GT's other defaults,

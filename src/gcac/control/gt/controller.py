@@ -323,8 +323,7 @@ class GTController(ControllerBase):
     def _decide(self, frame: Frame, image, record: StepRecord) -> Command | None:
         from ...synthesis import prepare_seed
         bits = frame.bits if image.dtype.itemsize == 2 else None
-        before = self._previous
-        self._previous = (self._previous[-1], (self._index, frame))
+        before = self._push_frame(frame)
         if self.curve is None:
             start = (None if self.calibrator.collecting else self.far_move.startup_factor(
                 image, bits, self.synth_max_side, self.guard.clipped_factor,
@@ -369,8 +368,14 @@ class GTController(ControllerBase):
 
     def _between_decisions(self, frame: Frame) -> Command | None:
         """Settling frames step on towards the goal (the rate limit's), if any."""
-        self._previous = (self._previous[-1], (self._index, frame))  # read by _held_drift
+        self._push_frame(frame)
         return self.rate.step(frame) if self.rate.pending else None
+
+    def _push_frame(self, frame: Frame) -> tuple:
+        """Keep ``frame`` as the latest of the two frames :func:`_held_drift` reads; returns
+        the two before it."""
+        before, self._previous = self._previous, (self._previous[-1], (self._index, frame))
+        return before
 
     def _damped(self, wanted: Command, sent: Command) -> None:
         self.rate.held_back(wanted, sent)

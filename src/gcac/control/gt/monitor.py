@@ -16,13 +16,13 @@ predicts itself, so the check only runs when the settings changed by at least
 ``min_change_stops`` (exposure stops plus gain in stops of 6.02 dB).
 
 A light that keeps changing (a tunnel's entry ramp) fails every check in a row, and a
-curve fitted again during the ramp is wrong (the two calibration frames saw different
-light: T fitted gamma 2.8 for a linear sensor and cycled at the tunnel's exit). So a
-failed check does not count when the light alone explains it: the frame before the checked
-one, at the same settings, shows the light's drift per frame without any curve (the
-same settings give the same image in steady light, whatever the response), and that
-drift over the frames since the seed, as an exponent error (:func:`light_residual`),
-reaches ``refit_tol``. Why: docs/decisions/053-steady-light-check.md.
+curve fitted again during the ramp is wrong (its two calibration frames see different
+light). So a failed check does not count when the light explains it: two consecutive
+frames at one setting (the latest such pair among the checked frame and the two before
+it) show the light's drift per frame without any curve (the same settings give the same
+image in steady light, whatever the response); that drift over the frames since the seed,
+as an exponent error (:func:`light_residual`), is subtracted from the residual, and only
+what is left above ``refit_tol`` fails the check. Why: docs/decisions/053-steady-light-check.md.
 """
 from __future__ import annotations
 
@@ -85,10 +85,11 @@ class PredictionMonitor:
         restarts). The residual goes to ``record.extra["prediction_residual"]``.
 
         ``index`` is the frame's index and ``light_drift`` a callable returning the
-        light's drift per frame (:func:`quantile_residual` of the frame before at the same
-        settings against this one, ``log_k=1``) or None; asked only when the check fails.
-        A failure the drift explains (:func:`light_residual` >= ``refit_tol``) is not
-        counted (``record.extra["light_residual"]`` says so)."""
+        light's drift per frame (:func:`quantile_residual`, ``log_k=1``, of two
+        consecutive frames at one setting) or None; asked only when the check fails. A
+        failure is not counted when the residual less the drift's share
+        (:func:`light_residual`, in ``record.extra["light_residual"]``) is within
+        ``refit_tol``."""
         if self._prev is None:
             return False
         seed, t_prev, g_prev, seed_index = self._prev
@@ -109,7 +110,7 @@ class PredictionMonitor:
         if residual is None:
             return False
         if residual > self.refit_tol and self._light_explains(
-                light_drift, index, seed_index, log_k, record):
+                residual, light_drift, index, seed_index, log_k, record):
             return False
         self.failures = self.failures + 1 if residual > self.refit_tol else 0
         if self.failures < self.refit_after:
@@ -117,8 +118,10 @@ class PredictionMonitor:
         self.failures = 0
         return True
 
-    def _light_explains(self, light_drift, index, seed_index, log_k: float, record) -> bool:
-        """The light's own drift since the seed reaches the failing tolerance."""
+    def _light_explains(self, residual: float, light_drift, index, seed_index,
+                        log_k: float, record) -> bool:
+        """The residual less the light's own drift since the seed is within the tolerance
+        (a wrong curve in drifting light still fails: the drift explains only its share)."""
         if light_drift is None or index is None or seed_index is None:
             return False
         drift = light_drift()
@@ -126,7 +129,7 @@ class PredictionMonitor:
             return False
         explained = light_residual(drift, index - seed_index, log_k)
         record.extra["light_residual"] = explained
-        return explained >= self.refit_tol
+        return residual - explained <= self.refit_tol
 
 
 def light_residual(drift_per_frame: float, frames: int, log_k: float) -> float:
