@@ -137,31 +137,34 @@ def test_monitor_a_good_prediction_resets_the_count_and_small_changes_are_not_ch
 
 
 def test_monitor_does_not_count_a_failure_the_drifting_light_explains():
-    """A ramp of light fails every check in a row; read off two frames at one setting,
-    the drift (16 % a frame over the 2 frames since the seed, a 1-stop step: residual
-    0.5 >= 0.05) explains it and the count stays; a steady light (drift 0.001) or no
-    such pair (None) leaves the failures counted."""
+    """A ramp of light fails every check in a row: each real frame 1.4x its (right)
+    prediction, two frames after its seed. Read off two frames at one setting, a drift of
+    ln(1.4) / 2 a frame explains it all and the count stays; a drift the other way, a
+    steady light (drift 0) or no such pair (None) leaves the failures counted."""
     mon = PredictionMonitor(refit_tol=0.05, refit_after=2)
     rec = StepRecord(0, Command(0, 0))
-    drifting = -np.log(0.84)
+    drifting = np.log(1.4) / 2
+    pred = np.linspace(0.1, 0.6, 400).reshape(20, 20)
     for i, e in enumerate((2000.0, 4000.0, 8000.0)):
-        mon.remember(FixedRender(ramp()), e / 2, 0.0, index=2 * i)
-        assert not mon.failed(moved_to(e), ramp(0.1), rec, index=2 * i + 2,
+        mon.remember(FixedRender(pred), e / 2, 0.0, index=2 * i)
+        assert not mon.failed(moved_to(e), 1.4 * pred, rec, index=2 * i + 2,
                               light_drift=lambda: drifting)
-        assert rec.extra["light_residual"] >= 0.05 and mon.failures == 0
-    mon.remember(FixedRender(ramp()), 1000.0, 0.0, index=10)
-    assert not mon.failed(moved_to(2000.0), ramp(0.1), rec, index=12,
-                          light_drift=lambda: 0.001)
+        assert rec.extra["prediction_residual"] > 0.4 and rec.extra["light_residual"] < 1e-6
+        assert mon.failures == 0
+    for drift, fails in ((-drifting, 1), (0.0, 2)):
+        mon.remember(FixedRender(pred), 1000.0, 0.0, index=10 + fails)
+        assert mon.failed(moved_to(2000.0), 1.4 * pred, rec, index=12 + fails,
+                          light_drift=lambda: drift) == (fails == 2)
+    mon.remember(FixedRender(pred), 1000.0, 0.0, index=20)
+    assert not mon.failed(moved_to(2000.0), 1.4 * pred, rec, index=22, light_drift=lambda: None)
     assert mon.failures == 1
-    mon.remember(FixedRender(ramp()), 1000.0, 0.0, index=12)
-    assert mon.failed(moved_to(2000.0), ramp(0.1), rec, index=14, light_drift=lambda: None)
 
 
 def test_monitor_counts_a_wrong_curve_in_drifting_light():
     """The drift explains only its share: a linear camera checked with a gamma-2.2 curve
-    (residual ~0.55 a check) while the light drifts 8 % a frame (share 0.24 over a
-    1-stop step two frames on, itself above refit_tol) still fails every check and asks
-    for a recalibration."""
+    (residual ~0.55 a check) while the light brightens 8 % a frame (a share of 0.24 over
+    a 1-stop step two frames on, itself above refit_tol) still fails every check (0.30
+    left) and asks for a recalibration."""
     mon = PredictionMonitor(refit_tol=0.2, refit_after=2)
     rec = StepRecord(0, Command(0, 0))
     seed = np.linspace(0.05, 0.4, 1000).reshape(20, 50)
@@ -169,7 +172,7 @@ def test_monitor_counts_a_wrong_curve_in_drifting_light():
     drift = -np.log(0.92)
     mon.remember(FixedRender(pred), 1000.0, 0.0, index=0)
     assert not mon.failed(moved_to(2000.0), 2.0 * seed, rec, index=2, light_drift=lambda: drift)
-    assert rec.extra["prediction_residual"] > 0.5 and 0.2 < rec.extra["light_residual"] < 0.3
+    assert rec.extra["prediction_residual"] > 0.5 and 0.25 < rec.extra["light_residual"] < 0.35
     mon.remember(FixedRender(pred), 1000.0, 0.0, index=2)
     assert mon.failed(moved_to(2000.0), 2.0 * seed, rec, index=4, light_drift=lambda: drift)
 
@@ -186,7 +189,7 @@ def test_held_drift_reads_the_latest_pair_at_one_setting():
 
     a, b, c = frame(100), frame(90), frame(90, 2000.0)
     drift = _held_drift(((4, a), (5, b)), (6, c), None)         # the pair before
-    assert drift == pytest.approx(np.log(100 / 90), rel=0.02)
+    assert drift == pytest.approx(np.log(90 / 100), rel=0.02)
     assert _held_drift((None, (5, a)), (6, frame(100)), None) == pytest.approx(0.0, abs=1e-6)
     assert _held_drift(((3, a), (5, b)), (6, c), None) is None   # a gap: no pair
     assert _held_drift(((4, a), (5, c)), (6, frame(80)), None) is None  # settings differ

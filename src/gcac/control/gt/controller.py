@@ -65,7 +65,7 @@ from .calibration import OnlineCalibration
 from .guards import ClipGuard, white_fraction
 from .hold import HoldRule
 from .clip_cap import ClipCap
-from .monitor import PredictionMonitor, quantile_residual
+from .monitor import PredictionMonitor, log_shift, quantile_residual
 from .objective import RenderedMetric
 from .far_move import FarMove
 from .rate_limit import RateLimit
@@ -524,11 +524,12 @@ class GTController(ControllerBase):
 
 
 def _held_drift(before: tuple, current: tuple, bits):
-    """The light's drift per frame, ``|ln|`` of a brightness ratio (median over quantile
-    levels), read off the latest two consecutive frames at the same settings among the two
-    frames ``before`` and the ``current`` one, each ``(index, frame)`` or None (whatever the
-    response, the same settings give the same image in steady light); None without such a
-    pair. Both at 64 px (the check reads distributions, not pixels)."""
+    """The light's drift per frame, the median ``ln(later / earlier)`` over quantile levels
+    (:func:`~gcac.control.gt.monitor.log_shift`), read off the latest two consecutive
+    frames at one setting among the two frames ``before`` and the ``current`` one, each
+    ``(index, frame)`` or None (whatever the response, the same settings give the same image
+    in steady light); None without such a pair. Both at 64 px (the check reads
+    distributions, not pixels)."""
     from ..._image import check_image, downsample, to_float, to_gray
     for older, newer in ((before[1], current), before):
         if older is None or newer is None or older[0] != newer[0] - 1:
@@ -541,7 +542,7 @@ def _held_drift(before: tuple, current: tuple, bits):
                      for f in (a, b)]
         except (ValueError, TypeError):
             return None
-        return quantile_residual(small[0], small[1], log_k=1.0)
+        return log_shift(small[0], small[1])
     return None
 
 

@@ -20,9 +20,10 @@ curve fitted again during the ramp is wrong (its two calibration frames see diff
 light). So a failed check does not count when the light explains it: two consecutive
 frames at one setting (the latest such pair among the checked frame and the two before
 it) show the light's drift per frame without any curve (the same settings give the same
-image in steady light, whatever the response); that drift over the frames since the seed,
-as an exponent error (:func:`light_residual`), is subtracted from the residual, and only
-what is left above ``refit_tol`` fails the check. Why: docs/decisions/053-steady-light-check.md.
+image in steady light, whatever the response); that drift (signed: a light change moves
+every level one way, motion some up and some down) over the frames since the seed is taken
+out of the check's own shift (:func:`light_corrected_residual`), and only what is left
+above ``refit_tol`` fails the check. Why: docs/decisions/053-steady-light-check.md.
 """
 from __future__ import annotations
 
@@ -32,7 +33,7 @@ import numpy as np
 
 from .._options import check_int, check_number
 
-__all__ = ["PredictionMonitor", "quantile_residual", "light_residual"]
+__all__ = ["PredictionMonitor", "quantile_residual", "log_shift", "light_corrected_residual"]
 
 
 class PredictionMonitor:
@@ -85,11 +86,10 @@ class PredictionMonitor:
         restarts). The residual goes to ``record.extra["prediction_residual"]``.
 
         ``index`` is the frame's index and ``light_drift`` a callable returning the
-        light's drift per frame (:func:`quantile_residual`, ``log_k=1``, of two
-        consecutive frames at one setting) or None; asked only when the check fails. A
-        failure is not counted when the residual less the drift's share
-        (:func:`light_residual`, in ``record.extra["light_residual"]``) is within
-        ``refit_tol``."""
+        light's drift per frame (:func:`log_shift` of two consecutive frames at one
+        setting) or None; asked only when the check fails. A failure is not counted when
+        the residual with the drift taken out (:func:`light_corrected_residual`, in
+        ``record.extra["light_residual"]``) is within ``refit_tol``."""
         if self._prev is None:
             return False
         seed, t_prev, g_prev, seed_index = self._prev
@@ -110,7 +110,7 @@ class PredictionMonitor:
         if residual is None:
             return False
         if residual > self.refit_tol and self._light_explains(
-                residual, light_drift, index, seed_index, log_k, record):
+                pred, small, top, log_k, light_drift, index, seed_index, record):
             return False
         self.failures = self.failures + 1 if residual > self.refit_tol else 0
         if self.failures < self.refit_after:
@@ -118,47 +118,77 @@ class PredictionMonitor:
         self.failures = 0
         return True
 
-    def _light_explains(self, residual: float, light_drift, index, seed_index,
-                        log_k: float, record) -> bool:
-        """The residual less the light's own drift since the seed is within the tolerance
-        (a wrong curve in drifting light still fails: the drift explains only its share)."""
+    def _light_explains(self, pred, real, top: float, log_k: float, light_drift, index,
+                        seed_index, record) -> bool:
+        """With the light's own drift since the seed taken out, the check passes (a wrong
+        curve in drifting light still fails: the drift explains only its share, and only
+        a drift the same way as the error)."""
         if light_drift is None or index is None or seed_index is None:
             return False
         drift = light_drift()
-        if drift is None:
+        shift = log_shift(pred, real, top=top)
+        if drift is None or shift is None:
             return False
-        explained = light_residual(drift, index - seed_index, log_k)
-        record.extra["light_residual"] = explained
-        return residual - explained <= self.refit_tol
+        left = light_corrected_residual(shift, drift, index - seed_index, log_k)
+        record.extra["light_residual"] = left
+        return left <= self.refit_tol
 
 
-def light_residual(drift_per_frame: float, frames: int, log_k: float) -> float:
-    """The exponent error a drifting light alone gives a prediction check.
+def light_corrected_residual(shift: float, drift_per_frame: float, frames: int,
+                             log_k: float) -> float:
+    """A check's residual with a drifting light's part taken out.
 
     Parameters
     ----------
+    shift : float
+        Median ``ln(real / predicted)`` over the check's quantile levels (:func:`log_shift`).
     drift_per_frame : float
-        ``|ln|`` of the brightness ratio of two consecutive frames at the same settings
-        (>= 0; the median over quantile levels).
+        Median ``ln(later / earlier)`` of two consecutive frames at one setting: the light's
+        change a frame, whatever the response.
     frames : int
-        Frames between the seed and the checked frame.
+        Frames between the seed and the checked frame (the drift adds up over them).
     log_k : float
         ``ln`` of the checked step's exposure-amount ratio.
 
     Returns
     -------
     float
-        ``drift_per_frame x frames / |ln k|``: on the scale of :func:`quantile_residual`
-        (a steady drift adds up over the frames; the check divides by the step).
+        ``|shift - drift x frames| / |ln k|``, on the scale of :func:`quantile_residual`.
 
     Examples
     --------
-    Brightness falling 16 % a frame, checked two frames on after a half-stop step:
+    Brightness falling 16 % a frame, checked two frames on after a half-stop step that the
+    curve predicted right: the whole error is the light's.
 
-    >>> round(light_residual(-np.log(0.84), 2, np.log(2 ** 0.5)), 2)
-    1.01
+    >>> import numpy as np
+    >>> drift = np.log(0.84)
+    >>> round(light_corrected_residual(2 * drift, drift, 2, np.log(2 ** 0.5)), 3)
+    0.0
     """
-    return abs(drift_per_frame) * max(int(frames), 1) / max(abs(log_k), 1e-3)
+    return abs(shift - drift_per_frame * max(int(frames), 1)) / max(abs(log_k), 1e-3)
+
+
+def _log_ratios(pred: np.ndarray, real: np.ndarray, *, top: float = 1.0, n: int = 256,
+                low: float = 0.02, high: float = 1.0 - 2.0 / 255.0):
+    """``ln(real / pred)`` at the quantile levels up to ``top`` unclipped in both, or None
+    when fewer than 8 are usable."""
+    levels = np.linspace(0.0, 1.0, n + 2)[1:-1]
+    levels = levels[levels <= top]
+    if levels.size < 8:
+        return None
+    qp, qr = np.quantile(pred, levels), np.quantile(real, levels)
+    ok = (qp > low) & (qp < high) & (qr > low) & (qr < high)
+    if ok.sum() < 8:
+        return None
+    return np.log(qr[ok]) - np.log(qp[ok])
+
+
+def log_shift(earlier: np.ndarray, later: np.ndarray, *, top: float = 1.0):
+    """Median ``ln(later / earlier)`` over the quantile levels unclipped in both (a change
+    of the light moves every level one way; motion moves some up and some down); None when
+    fewer than 8 levels are usable."""
+    ratios = _log_ratios(earlier, later, top=top)
+    return None if ratios is None else float(np.median(ratios))
 
 
 def quantile_residual(pred: np.ndarray, real: np.ndarray, *, log_k: float, top: float = 1.0,
@@ -200,12 +230,5 @@ def quantile_residual(pred: np.ndarray, real: np.ndarray, *, log_k: float, top: 
     """
     if abs(log_k) < 1e-3:
         return None
-    levels = np.linspace(0.0, 1.0, n + 2)[1:-1]
-    levels = levels[levels <= top]
-    if levels.size < 8:
-        return None
-    qp, qr = np.quantile(pred, levels), np.quantile(real, levels)
-    ok = (qp > low) & (qp < high) & (qr > low) & (qr < high)
-    if ok.sum() < 8:
-        return None
-    return float(np.median(np.abs(np.log(qr[ok]) - np.log(qp[ok])))) / abs(log_k)
+    ratios = _log_ratios(pred, real, top=top, n=n, low=low, high=high)
+    return None if ratios is None else float(np.median(np.abs(ratios))) / abs(log_k)
