@@ -89,7 +89,7 @@ class FakeDevice:
     """Node map plus a frame source with settings latency."""
 
     def __init__(self, *, old_names=False, chunks=True, latency=2, gain_read_only=False,
-                 auto_read_only=False, quantize_exposure=None):
+                 auto_read_only=False, quantize_exposure=None, exposure_inc=10.0):
         self.gone = False
         self.stalled = False
         self.latency = latency
@@ -97,7 +97,7 @@ class FakeDevice:
         self.nodes = {}
         exp = "ExposureTimeAbs" if old_names else "ExposureTime"
         self.exp_name = exp
-        self.add(exp, 5000.0, lo=20.0, hi=1_000_000.0, inc=10.0)
+        self.add(exp, 5000.0, lo=20.0, hi=1_000_000.0, inc=exposure_inc)
         if old_names:
             self.gain_name = "GainRaw"
             self.add("GainRaw", 0, lo=0, hi=500, inc=1)

@@ -116,6 +116,17 @@ def test_device_that_alters_a_value_warns_and_reads_back():
     cam.close()
 
 
+def test_a_whole_microsecond_exposure_register_is_not_an_altered_setting():
+    """A continuous exposure node over a whole-microsecond register truncates (Aravis' fake
+    camera: 7500 reads back 7499): under a microsecond off is the same setting, no
+    warning; more is still reported (above)."""
+    cam, dev, _ = open_fake(FakeDevice(quantize_exposure=1.0, exposure_inc=0.0),
+                            initial=Command(5000.0, 0.0))
+    applied = cam.set(Command(1000.9, 0.0))
+    assert applied.exposure_us == 1000.0
+    cam.close()
+
+
 def test_old_feature_names_with_gain_calibration():
     cal = GainCalibration.linear(0, 500, 0.0359, source="datasheet")
     cam, dev, _ = open_fake(FakeDevice(old_names=True, chunks=False), gain_calibration=cal)

@@ -234,8 +234,10 @@ class GenApiSettings:
         got = float(self.nodes.get(node))
         inc = self.nodes.limits(node)[2]
         # a continuous float node may store a rounded value (pylon's emulator: Gain 3.3 reads
-        # back 3.299978): differences under 1e-4 relative are not a changed setting
-        if axis not in self.read_only and abs(got - value) > max(inc / 2, 1e-4 * abs(value), 1e-9):
+        # back 3.299978), and an exposure node over a whole-microsecond register truncates
+        # (Aravis' fake camera: 7500 reads back 7499): neither is a changed setting
+        tol = max(inc / 2, 1e-4 * abs(value), 1.0 if axis == "exposure" else 0.0, 1e-9)
+        if axis not in self.read_only and abs(got - value) > tol:
             warnings.warn(f"{self.name}: {name} set to {value:g} reads back {got:g}; using the "
                           "read-back value", SettingIgnoredWarning, stacklevel=4)
         return got
