@@ -34,7 +34,7 @@ SCENARIOS = {
     "dusk-drive": ("slam_dusk_drive", "badb4b4", "a drive at 8 m/s at dusk, -3 stops over 6 s"),
     "sun-walk": ("slam_sun_walk", "badb4b4", "out of a building's shade into the sun, +5 stops over 1 s"),
     "night-street": ("slam_night_street", "5c68705", "a night walk between street lamps"),
-    "steady-walk": ("slam_steady_walk", "5c68705", "an indoor walk at constant light (control)"),
+    "steady-walk": ("slam_steady_walk", "0f0159e", "an indoor walk at constant light (control)"),
 }
 #: Controller columns, in order.
 COLUMNS = (("GT", ""), ("GT", "preset=paper"), ("AE", ""), ("camera-AE", ""),
@@ -115,9 +115,10 @@ def main() -> int:
              "frames); *fixed*: the grid's worst -> best setting (the largest repeat spread of "
              "the two); GT - AE paired by seed, mean ± Student-t 95 % half-width, **bold** "
              "when the interval excludes 0 and the difference exceeds the repeat spread of "
-             "both rows; *code*: the commit the controllers and the renderer ran at (each "
-             "before the per-band motion blur of docs/decisions/065-world-speed.md, which "
-             "changes the world images where a band of rows moves less than a pixel).", "",
+             "both rows; *code*: the commit the controllers and the renderer ran at (before "
+             "0f0159e: before the per-band motion blur of docs/decisions/065-world-speed.md, "
+             "which changes the world images where a band of rows moves less than a pixel).",
+             "",
              "| scenario | mode | fixed: worst -> best (spread) | GT | paper GT | AE | "
              "camera-AE | shim2014 | zhang2017 | oracle | GT - AE tracked pts | "
              "GT - AE ATE cm | GT - AE init frame | code |",

@@ -8,13 +8,15 @@ from __future__ import annotations
 import os
 import sys
 import time
+import warnings
 
 import numpy as np
 import pytest
 
 from _camera_checks import assert_close_releases, assert_times_out, run_cli
 
-from gcac.cameras import CameraError, GainCalibration, UncalibratedGainWarning, open_camera
+from gcac.cameras import (CameraError, GainCalibration, SettingIgnoredWarning,
+                          UncalibratedGainWarning, open_camera)
 from gcac.types import Command
 
 
@@ -111,6 +113,10 @@ def test_missing_aravis_gives_the_install_commands(monkeypatch):
 
 @pytest.mark.parametrize("controller", ["GT", "AE"])
 def test_gcac_run_on_the_fake_camera_end_to_end(tmp_path, capsys, controller):
-    with pytest.warns(UncalibratedGainWarning):
-        rows = run_cli(capsys, tmp_path / controller, "aravis:fake", controller)
+    # the fake camera's exposure register truncates (7500 reads back 7499): reported once
+    # (SettingIgnoredWarning), the run goes on with the read-back values
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SettingIgnoredWarning)
+        with pytest.warns(UncalibratedGainWarning):
+            rows = run_cli(capsys, tmp_path / controller, "aravis:fake", controller)
     assert len({r["exposure_us"] for r in rows}) > 1

@@ -116,14 +116,19 @@ def test_device_that_alters_a_value_warns_and_reads_back():
     cam.close()
 
 
-def test_a_whole_microsecond_exposure_register_is_not_an_altered_setting():
-    """A continuous exposure node over a whole-microsecond register truncates (Aravis' fake
-    camera: 7500 reads back 7499): under a microsecond off is the same setting, no
-    warning; more is still reported (above)."""
+def test_an_altering_device_is_reported_once_per_axis():
+    """A device that alters every exposure it is sent (a whole-microsecond register that
+    truncates) warns on the first and then uses the read-back values quietly: one warning,
+    not one a frame."""
+    import warnings
     cam, dev, _ = open_fake(FakeDevice(quantize_exposure=1.0, exposure_inc=0.0),
                             initial=Command(5000.0, 0.0))
-    applied = cam.set(Command(1000.9, 0.0))
-    assert applied.exposure_us == 1000.0
+    with pytest.warns(SettingIgnoredWarning, match="1000.9 reads back 1000") as caught:
+        assert cam.set(Command(1000.9, 0.0)).exposure_us == 1000.0
+    assert len(caught) == 1
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert cam.set(Command(2000.7, 0.0)).exposure_us == 2000.0
     cam.close()
 
 

@@ -157,6 +157,7 @@ class GenApiSettings:
         self.read_only = {axis for axis, n in (("exposure", self.exposure_node),
                                                 ("gain", self.gain_node))
                           if not nodes.writable(nodes.node(n))}
+        self._altered: set = set()     # axes whose read-back differed (reported once)
         for axis in sorted(self.read_only):
             warnings.warn(f"{name}: the {axis} feature is not writable; it stays at its current "
                           "value and frames report that value", SettingIgnoredWarning, stacklevel=4)
@@ -234,12 +235,15 @@ class GenApiSettings:
         got = float(self.nodes.get(node))
         inc = self.nodes.limits(node)[2]
         # a continuous float node may store a rounded value (pylon's emulator: Gain 3.3 reads
-        # back 3.299978), and an exposure node over a whole-microsecond register truncates
-        # (Aravis' fake camera: 7500 reads back 7499): neither is a changed setting
-        tol = max(inc / 2, 1e-4 * abs(value), 1.0 if axis == "exposure" else 0.0, 1e-9)
-        if axis not in self.read_only and abs(got - value) > tol:
+        # back 3.299978): differences under 1e-4 relative are not a changed setting; a
+        # device that alters what it is sent (a coarser grid than it advertises, a register
+        # that truncates) is reported once per axis, and its read-back values are used
+        if (axis not in self.read_only and axis not in self._altered
+                and abs(got - value) > max(inc / 2, 1e-4 * abs(value), 1e-9)):
+            self._altered.add(axis)
             warnings.warn(f"{self.name}: {name} set to {value:g} reads back {got:g}; using the "
-                          "read-back value", SettingIgnoredWarning, stacklevel=4)
+                          "read-back value (further differences on this axis are not "
+                          "reported)", SettingIgnoredWarning, stacklevel=4)
         return got
 
     def enable_chunks(self) -> set[str]:
