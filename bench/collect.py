@@ -88,7 +88,8 @@ SECTIONS = (
                  "[tunnel-drive](bench/results/slam_tunnel.md), "
                  "[dusk-drive](bench/results/slam_dusk_drive.md), "
                  "[sun-walk](bench/results/slam_sun_walk.md), "
-                 "[night-street](bench/results/slam_night_street.md); at constant light "
+                 "[night-street](bench/results/slam_night_street.md), "
+                 "[steady-walk](bench/results/slam_steady_walk.md); at constant light, older "
                  "(walks, 2 seeds): [bench/results/slam.md](bench/results/slam.md), "
                  "[bench/results/slam_cellar.md](bench/results/slam_cellar.md)."),
     Section("How does the camera's own auto exposure meet a light drop?", "camera_ae"),
