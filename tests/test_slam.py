@@ -108,6 +108,21 @@ def test_score_run_aligns_only_tracked_frames():
     assert stereo["ate_m"] > 0.1 and stereo["scale"] == 1.0
 
 
+def test_score_run_on_a_turn_in_place_has_no_ate_but_its_states_and_rotation():
+    """A camera that only turns: the true positions do not move, so there is nothing to
+    align (evo's Umeyama raises on it) -- ATE NaN, not a failed run; the tracked fraction
+    and the rotation error are still measured."""
+    n = 30
+    ref = _poses(np.zeros((n, 3)), yaw_deg=60)
+    est = ref.copy()
+    states = np.array([NOT_INIT] * 4 + [OK] * 26)
+    est[:4] = np.nan
+    m = S.score_run(S.SlamRun("stereo", states, est, np.full(n, 50), 1.0), ref,
+                    np.arange(n) / 20.0)
+    assert m["tracked_fraction"] == 1.0 and m["init_frame"] == 4
+    assert math.isnan(m["ate_m"]) and math.isnan(m["rpe_m"]) and m["rpe_deg"] < 1e-6
+
+
 def test_repeat_spread():
     assert S.repeat_spread([0.010, 0.012, 0.011]) == pytest.approx(0.002)
     assert S.repeat_spread([0.5]) == 0.0

@@ -128,6 +128,11 @@ def _evo():
     return geometry
 
 
+#: The true path's smallest extent (m) over the posed frames that is aligned for ATE: below
+#: it (a turn in place) the positions have nothing to align and ATE is NaN.
+MIN_EXTENT_M = 1e-3
+
+
 def align_positions(est_xyz, ref_xyz, *, scale: bool) -> tuple[np.ndarray, float]:
     """Least-squares alignment of ``est_xyz`` onto ``ref_xyz`` (Umeyama, via evo).
 
@@ -223,7 +228,9 @@ def score_run(run: SlamRun, ref_wc, t_s, *, rpe_delta=(1.0, "s")) -> dict:
     dict
         :func:`state_metrics` plus ``ate_m``, ``rpe_m``, ``rpe_deg``, ``scale`` (Sim(3)
         scale, 1 for stereo), ``posed_frames``, ``median_map_points``, ``seconds``,
-        ``error``; the trajectory numbers are NaN with fewer than 3 posed frames.
+        ``error``; the trajectory numbers are NaN with fewer than 3 posed frames, and ATE,
+        scale and the translation RPE on a path that does not translate (a turn in place:
+        its extent under :data:`MIN_EXTENT_M`).
     """
     ref = np.asarray(ref_wc, float)
     out = state_metrics(run.states)
@@ -237,12 +244,17 @@ def score_run(run: SlamRun, ref_wc, t_s, *, rpe_delta=(1.0, "s")) -> dict:
     if posed.sum() >= 3:
         mono = run.mode == "mono"
         est_xyz, ref_xyz = run.poses_wc[posed, :3, 3], ref[posed, :3, 3]
+        est = np.where(posed[:, None, None], run.poses_wc, np.nan)
+        delta = _delta_frames(ref, t_s, rpe_delta)
+        if np.ptp(ref_xyz, axis=0).max() < MIN_EXTENT_M:
+            # a turn in place: no extent to align (evo's Umeyama is degenerate), so no ATE
+            # and no translation error; the rotation error needs no alignment
+            out["rpe_deg"] = rpe_rmse(est, ref, scale=1.0, delta=delta)[1]
+            return out
         aligned, scale = align_positions(est_xyz, ref_xyz, scale=mono)
         out["ate_m"] = float(np.sqrt(np.mean(np.sum((aligned - ref_xyz) ** 2, axis=1))))
         out["scale"] = scale
-        est = np.where(posed[:, None, None], run.poses_wc, np.nan)
-        out["rpe_m"], out["rpe_deg"] = rpe_rmse(est, ref, scale=scale,
-                                                delta=_delta_frames(ref, t_s, rpe_delta))
+        out["rpe_m"], out["rpe_deg"] = rpe_rmse(est, ref, scale=scale, delta=delta)
     return out
 
 
