@@ -139,14 +139,14 @@ def test_t_does_not_cycle_at_the_tunnel_exit(monkeypatch):
     counting every failure) and without the margin, it recalibrates on the entry ramp,
     fits a gamma of ~2.8 to a linear sensor and cycles at the exit."""
     from conftest import data_path
-    from gcac.control.gt import controller
+    from gcac.control.gt import monitor
     from gcac.evaluate.bench import run_controller
     data_path("hdri", "noon_grass_1k.hdr")
     kw = dict(frames=300, width=320, height=240, seed=2, score=False)
     assert reversals(run_controller("tunnel-drive", "T", **kw)) == []
     no_margin = {"hysteresis": 0.0}
     assert reversals(run_controller("tunnel-drive", "T", options=no_margin, **kw)) == []
-    monkeypatch.setattr(controller, "_held_drift", lambda *a: None)
+    monkeypatch.setattr(monitor, "held_drift", lambda *a: None)
     assert len(reversals(run_controller("tunnel-drive", "T", options=no_margin, **kw))) >= 1
 
 

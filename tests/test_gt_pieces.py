@@ -178,22 +178,22 @@ def test_monitor_counts_a_wrong_curve_in_drifting_light():
 
 
 def test_held_drift_reads_the_latest_pair_at_one_setting():
-    """_held_drift: the checked frame with the one before when both are at one setting,
+    """held_drift: the checked frame with the one before when both are at one setting,
     else the two before it; None across a gap in the frame indices, at different
     settings, or with nothing kept (after reset)."""
-    from gcac.control.gt.controller import _held_drift
+    from gcac.control.gt.monitor import held_drift
     from gcac.types import Frame
 
     def frame(level, exposure_us=1000.0):
         return Frame(np.full((16, 16), level, np.uint8), exposure_us, 0.0)
 
     a, b, c = frame(100), frame(90), frame(90, 2000.0)
-    drift = _held_drift(((4, a), (5, b)), (6, c), None)         # the pair before
+    drift = held_drift(((4, a), (5, b), (6, c)))                # the pair before
     assert drift == pytest.approx(np.log(90 / 100), rel=0.02)
-    assert _held_drift((None, (5, a)), (6, frame(100)), None) == pytest.approx(0.0, abs=1e-6)
-    assert _held_drift(((3, a), (5, b)), (6, c), None) is None   # a gap: no pair
-    assert _held_drift(((4, a), (5, c)), (6, frame(80)), None) is None  # settings differ
-    assert _held_drift((None, None), (0, a), None) is None
+    assert held_drift((None, (5, a), (6, frame(100)))) == pytest.approx(0.0, abs=1e-6)
+    assert held_drift(((3, a), (5, b), (6, c))) is None         # a gap: no pair
+    assert held_drift(((4, a), (5, c), (6, frame(80)))) is None  # settings differ
+    assert held_drift((None, None, (0, a))) is None
 
 
 def test_monitor_asks_for_the_drift_only_when_a_check_fails():

@@ -65,7 +65,7 @@ from .calibration import OnlineCalibration
 from .guards import ClipGuard, white_fraction
 from .hold import HoldRule
 from .clip_cap import ClipCap
-from .monitor import PredictionMonitor, log_shift, quantile_residual
+from .monitor import PredictionMonitor, quantile_residual
 from .objective import RenderedMetric
 from .far_move import FarMove
 from .rate_limit import RateLimit
@@ -313,7 +313,6 @@ class GTController(ControllerBase):
         self.curve = self.initial_curve
         self._prev_x = None             # previous decision, unit square (warm start)
         self._jump = False              # the next decision may jump (after clipped frames)
-        self._previous = (None, None)   # (index, frame) of the two frames before this one
         self.last_result = None
         for piece in (self.calibrator, self.guard, self.monitor, self.hold, self.cap,
                       self.trigger, self.rate, self.far_move, self.blur, self.objective):
@@ -323,7 +322,7 @@ class GTController(ControllerBase):
     def _decide(self, frame: Frame, image, record: StepRecord) -> Command | None:
         from ...synthesis import prepare_seed
         bits = frame.bits if image.dtype.itemsize == 2 else None
-        before = self._push_frame(frame)
+        self.monitor.observe(self._index, frame)
         if self.curve is None:
             start = (None if self.calibrator.collecting else self.far_move.startup_factor(
                 image, bits, self.synth_max_side, self.guard.clipped_factor,
@@ -339,9 +338,8 @@ class GTController(ControllerBase):
         # the check first: a frame the white guard catches right after a decision the clip
         # cap let through is a failed prediction too (a curve fitted with the wrong
         # exponent puts every brightening decision past the cap)
-        if self.initial_curve is None and self.monitor.failed(
-                frame, seed.image, record, index=self._index,
-                light_drift=lambda: _held_drift(before, (self._index, frame), bits)):
+        if self.initial_curve is None and self.monitor.failed(frame, seed.image, record,
+                                                              index=self._index):
             self.curve = None
             self.calibrator.reset()
             self._forget()
@@ -368,14 +366,8 @@ class GTController(ControllerBase):
 
     def _between_decisions(self, frame: Frame) -> Command | None:
         """Settling frames step on towards the goal (the rate limit's), if any."""
-        self._push_frame(frame)
+        self.monitor.observe(self._index, frame)   # the light's drift reads settling frames
         return self.rate.step(frame) if self.rate.pending else None
-
-    def _push_frame(self, frame: Frame) -> tuple:
-        """Keep ``frame`` as the latest of the two frames :func:`_held_drift` reads; returns
-        the two before it."""
-        before, self._previous = self._previous, (self._previous[-1], (self._index, frame))
-        return before
 
     def _damped(self, wanted: Command, sent: Command) -> None:
         self.rate.held_back(wanted, sent)
@@ -521,29 +513,6 @@ class GTController(ControllerBase):
         if math.isfinite(current_value):
             seeds[0] = (points[0], current_value)
         return seeds
-
-
-def _held_drift(before: tuple, current: tuple, bits):
-    """The light's drift per frame, the median ``ln(later / earlier)`` over quantile levels
-    (:func:`~gcac.control.gt.monitor.log_shift`), read off the latest two consecutive
-    frames at one setting among the two frames ``before`` and the ``current`` one, each
-    ``(index, frame)`` or None (whatever the response, the same settings give the same image
-    in steady light); None without such a pair. Both at 64 px (the check reads
-    distributions, not pixels)."""
-    from ..._image import check_image, downsample, to_float, to_gray
-    for older, newer in ((before[1], current), before):
-        if older is None or newer is None or older[0] != newer[0] - 1:
-            continue
-        a, b = older[1], newer[1]
-        if (float(a.exposure_us), float(a.gain_db)) != (float(b.exposure_us), float(b.gain_db)):
-            continue
-        try:
-            small = [to_float(downsample(to_gray(check_image(f.image, bits=bits)), 64), bits)
-                     for f in (a, b)]
-        except (ValueError, TypeError):
-            return None
-        return log_shift(small[0], small[1])
-    return None
 
 
 def _check_anchors(anchors) -> tuple:

@@ -33,7 +33,8 @@ import numpy as np
 
 from .._options import check_int, check_number
 
-__all__ = ["PredictionMonitor", "quantile_residual", "log_shift", "light_corrected_residual"]
+__all__ = ["PredictionMonitor", "quantile_residual", "log_shift", "held_drift",
+           "light_corrected_residual"]
 
 
 class PredictionMonitor:
@@ -66,7 +67,13 @@ class PredictionMonitor:
         """Forget the last seed and the failure count."""
         self._prev = None        # (seed, exposure_us, gain_db, index) of the last decision
         self._checked = None     # settings of the last check
+        self._recent = (None, None, None)   # (index, frame) of the last three frames seen
         self.failures = 0
+
+    def observe(self, index: int, frame) -> None:
+        """Every frame the controller sees (decision or settling), with its index: the
+        light's drift is read off the latest two consecutive ones at one setting."""
+        self._recent = (*self._recent[1:], (index, frame))
 
     def remember(self, seed, exposure_us: float, gain_db: float,
                  index: int | None = None) -> None:
@@ -86,9 +93,9 @@ class PredictionMonitor:
         restarts). The residual goes to ``record.extra["prediction_residual"]``.
 
         ``index`` is the frame's index and ``light_drift`` a callable returning the
-        light's drift per frame (:func:`log_shift` of two consecutive frames at one
-        setting) or None; asked only when the check fails. A failure is not counted when
-        the residual with the drift taken out (:func:`light_corrected_residual`, in
+        light's drift per frame or None (default: :func:`held_drift` of the frames
+        :meth:`observe` kept); asked only when the check fails. A failure is not counted
+        when the residual with the drift taken out (:func:`light_corrected_residual`, in
         ``record.extra["light_residual"]``) is within ``refit_tol``."""
         if self._prev is None:
             return False
@@ -123,15 +130,34 @@ class PredictionMonitor:
         """With the light's own drift since the seed taken out, the check passes (a wrong
         curve in drifting light still fails: the drift explains only its share, and only
         a drift the same way as the error)."""
-        if light_drift is None or index is None or seed_index is None:
+        if index is None or seed_index is None:
             return False
-        drift = light_drift()
+        drift = held_drift(self._recent) if light_drift is None else light_drift()
         shift = log_shift(pred, real, top=top)
         if drift is None or shift is None:
             return False
         left = light_corrected_residual(shift, drift, index - seed_index, log_k)
         record.extra["light_residual"] = left
         return left <= self.refit_tol
+
+
+def held_drift(recent) -> float | None:
+    """The light's drift per frame, the median ``ln(later / earlier)`` over quantile levels
+    (:func:`log_shift`), read off the latest two consecutive frames at one setting among
+    ``recent`` (the last three ``(index, frame)``, oldest first, None where there is none;
+    whatever the response, the same settings give the same image in steady light); None
+    without such a pair. Both at 64 px (the check reads distributions, not pixels)."""
+    from ..._image import downsample, to_float, to_gray
+    for older, newer in ((recent[1], recent[2]), (recent[0], recent[1])):
+        if older is None or newer is None or older[0] != newer[0] - 1:
+            continue
+        a, b = older[1], newer[1]
+        if (float(a.exposure_us), float(a.gain_db)) != (float(b.exposure_us), float(b.gain_db)):
+            continue
+        small = [to_float(downsample(to_gray(np.asarray(f.image)), 64),
+                          f.bits if f.image.dtype == np.uint16 else None) for f in (a, b)]
+        return log_shift(small[0], small[1])
+    return None
 
 
 def light_corrected_residual(shift: float, drift_per_frame: float, frames: int,
