@@ -35,7 +35,12 @@ SCENARIOS = {
     "sun-walk": ("slam_sun_walk", "badb4b4", "out of a building's shade into the sun, +5 stops over 1 s"),
     "night-street": ("slam_night_street", "5c68705", "a night walk between street lamps"),
     "steady-walk": ("slam_steady_walk", "0f0159e", "an indoor walk at constant light (control)"),
+    "window-turn": ("slam_window_turn", "f464b72", "turning in place from dark machinery to bright windows and back, 45 deg/s"),
+    "sun-glare": ("slam_sun_glare", "f464b72", "a turn in place across the low sun, 80 deg/s"),
 }
+#: Scenarios that turn in place: no translation, so monocular ORB-SLAM3 cannot initialise
+#: and there is no ATE (the rotation error judges the trajectory there).
+TURNS = ("window-turn", "sun-glare")
 #: Controller columns, in order.
 COLUMNS = (("GT", ""), ("GT", "preset=paper"), ("AE", ""), ("camera-AE", ""),
            ("shim2014", ""), ("zhang2017", ""))
@@ -54,9 +59,10 @@ def _diff(p, metric, scale, nd) -> str:
     return f"**{text}**" if p[metric]["differs"] else text
 
 
-def _verdict(p) -> int:
-    """+1: GT tracks more than AE (or as much with a smaller ATE), -1 the other way, 0 even."""
-    t, a = p["tracked_fraction"], p["ate_m"]
+def _verdict(p, turn: bool) -> int:
+    """+1: GT tracks more than AE (or as much with a smaller ATE; on a turn in place, with a
+    smaller rotation error), -1 the other way, 0 even."""
+    t, a = p["tracked_fraction"], p["rpe_deg" if turn else "ate_m"]
     if t["differs"]:
         return 1 if t["diff"] > 0 else -1
     if a["differs"]:
@@ -89,14 +95,15 @@ def main() -> int:
             gt, cam = paired.get((mode, "GT", "")), paired.get((mode, "camera-AE", ""))
             for name, p in (("GT", gt), ("camera-AE", cam)):
                 if p is not None:
-                    verdicts[name].append((scene, mode, _verdict(p)))
+                    verdicts[name].append((scene, mode, _verdict(p, scene in TURNS)))
             rows.append(
                 f"| {scene} | {mode} | {worst:.0f} -> {best:.0f} "
                 f"({d['tracked_spread'] * 100:.0f}) | " + " | ".join(cells)
                 + f" | {_pct(oracle[mode]['tracked_fraction']) if mode in oracle else '-'} | "
                 + (" | ".join((_diff(gt, "tracked_fraction", 100, 1),
                                _diff(gt, "ate_m", 100, 1),
-                               _diff(gt, "init_frame", 1, 1))) if gt else "- | - | -")
+                               _diff(gt, "rpe_deg", 1, 2),
+                               _diff(gt, "init_frame", 1, 1))) if gt else "- | - | - | -")
                 + f" | {commit} |")
     lines = ["# ORB-SLAM3 over every scenario: GT against AE", "",
              "Question: over the moving-world scenarios, does ORB-SLAM3 track better with GT "
@@ -106,9 +113,9 @@ def main() -> int:
              "--scenes SCENE --frames 200 --seeds 5 --repeats 2 --size 640 480 --workers 2`).",
              "", "Scenarios: " + "; ".join(f"**{s}** {w}" for s, (_, _, w) in SCENARIOS.items()
                                            if s not in missing) + ".",
-             "", "Not here: window-turn and sun-glare, which turn in place (no translation, so "
-             "monocular ORB-SLAM3 cannot initialise; not run in stereo either: the frame-pair judge "
-             "scores them)"
+             "", f"{' and '.join(TURNS)} turn in place: without translation monocular "
+             "ORB-SLAM3 cannot initialise, and a path without extent has no ATE (its rotation "
+             "error judges the trajectory)"
              + (f"; not run yet: {', '.join(missing)}" if missing else "") + ".", "",
              "## Per scenario and mode", "",
              "Tracked % of frames (mean over 5 noise seeds x 2 identical repeats, 640x480, 200 "
@@ -121,8 +128,8 @@ def main() -> int:
              "",
              "| scenario | mode | fixed: worst -> best (spread) | GT | paper GT | AE | "
              "camera-AE | shim2014 | zhang2017 | oracle | GT - AE tracked pts | "
-             "GT - AE ATE cm | GT - AE init frame | code |",
-             "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|", *rows, ""]
+             "GT - AE ATE cm | GT - AE RPE deg | GT - AE init frame | code |",
+             "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|", *rows, ""]
 
     def count(name):
         v = [x for _, _, x in verdicts[name]]
@@ -131,7 +138,8 @@ def main() -> int:
         return (f"{name} against AE over {len(v)} scenario-modes: better on {len(better)}"
                 + (f" ({', '.join(better)})" if better else "") + f", worse on {len(worse)}"
                 + (f" ({', '.join(worse)})" if worse else "")
-                + f", even on {v.count(0)} (tracked fraction first, then ATE).")
+                + f", even on {v.count(0)} (tracked fraction first, then ATE; on a turn the "
+                "rotation error).")
 
     lines += ["## Verdict", "", "- " + count("GT"), "- " + count("camera-AE"), ""]
     out = RESULTS / "slam_summary.md"

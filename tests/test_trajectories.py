@@ -89,3 +89,28 @@ def test_a_map_and_a_path_kind_name_a_world():
         scene_name("corridor", "walk")
     with pytest.raises(ValueError, match="path"):
         scenes.get(file, path="drive")                        # a room has no road
+    with pytest.raises(ValueError, match="path must be one of"):
+        scenes.get(file, path="jog")                          # a room map: named, not a KeyError
+
+
+def test_a_world_name_carries_the_path_speed_and_duration():
+    file = str(data_path("hdri", "peppermint_powerplant_1k.hdr"))
+    name = scene_name(file, "walk", 0.5, 2.0)
+    assert name == file + ":walk,speed=0.5,duration_s=2"
+    slow, default = scenes.get(name), scenes.get(scene_name(file, "walk"))
+    assert (slow.path.speed_m_s, slow.path.duration_s) == (0.5, 2.0)
+    assert default.path.speed_m_s != 0.5
+    step = np.linalg.norm(slow.pose(1.0)[:3, 3] - slow.pose(0.0)[:3, 3])
+    assert step == pytest.approx(0.5, rel=0.1)                # metres in a second (bob aside)
+    turn = scenes.get(scene_name(file, "turn", 30.0))
+    assert turn.path.speed_deg_s == 30.0
+    with pytest.raises(ValueError, match="--path-speed / --path-duration-s need --path"):
+        scene_name(file, None, 0.5)
+    with pytest.raises(ValueError, match="--path-speed must be a finite number > 0"):
+        scene_name(file, "walk", -1.0)
+    with pytest.raises(ValueError, match="--path-duration-s"):
+        scene_name(file, "turn", None, 3.0)
+    with pytest.raises(ValueError, match="path options"):
+        scenes.get(file + ":walk,pace=2")
+    with pytest.raises(ValueError, match="speed must be a number"):
+        scenes.get(file + ":walk,speed=fast")

@@ -12,6 +12,7 @@ from conftest import data_path
 from gcac.cameras.simulated import SimulatedCamera
 from gcac.scenes import trajectories
 from gcac.scenes.world import Ground, Room, World
+from gcac.types import Command
 from gcac.scenes.world_render import Renderer
 from gcac.types import Bounds
 
@@ -302,6 +303,34 @@ def test_stereo_right_image_has_its_own_noise():
     twin = SimulatedCamera(world, width=64, height=48, stereo_baseline_m=0.12, noise=False)
     g = twin.grab()
     assert not np.array_equal(f.meta["right_image"], g.meta["right_image"])
+    # at a baseline of a micrometre both eyes see the same radiance: what differs is noise,
+    # and it is not the left image's draw
+    near = SimulatedCamera(world, width=64, height=48, stereo_baseline_m=1e-6, seed=3)
+    h = near.capture(5_000.0, 12.0, t_s=0.5)             # mid-grey, not clipped
+    left, right = h.image.astype(np.float64), h.meta["right_image"].astype(np.float64)
+    assert np.mean(left != right) > 0.5
+    clean = SimulatedCamera(world, width=64, height=48, stereo_baseline_m=1e-6, noise=False)
+    c = clean.capture(5_000.0, 12.0, t_s=0.5).image.astype(np.float64)
+    noise_l, noise_r = (left - c).ravel(), (right - c).ravel()
+    assert abs(np.corrcoef(noise_l, noise_r)[0, 1]) < 0.2
+
+
+def test_the_right_camera_must_stay_in_the_world():
+    world = World("m", _marker_map([], h=64), ROOM, trajectories.Turn(), surfaces={})
+    with pytest.raises(ValueError, match="stereo_baseline_m = 5.0 m .*leaves the world"):
+        SimulatedCamera(world, width=64, height=48, stereo_baseline_m=5.0)
+
+
+def test_a_pose_past_the_checked_horizon_is_refused_when_rendered():
+    def late_nan(t):
+        p = np.eye(4)
+        p[0, 3] = np.nan if t > 100.0 else 0.0
+        return p
+    world = World("m", _marker_map([], h=64), ROOM, late_nan, surfaces={})   # checked to 60 s
+    cam = SimulatedCamera(world, width=64, height=48)
+    cam.grab()
+    with pytest.raises(ValueError, match="path: at t = 150.00 s the pose is not a finite"):
+        cam.capture(10_000.0, 0.0, t_s=150.0)
 
 
 @pytest.mark.parametrize("baseline", [0.0, -0.1, float("nan")])

@@ -63,7 +63,7 @@ from ..noise import IMX174, SensorModel
 from ..response.curve import ResponseCurve
 from ..scenes import PHOTONS_PER_LUX_S, Scene, get as get_scene
 from ..scenes import panorama
-from ..scenes.world import World
+from ..scenes.world import World, check_path, check_pose
 from ..scenes.world_render import FLOW_STEP, Renderer as WorldRenderer, upsample_flow
 from .._accel import kernels, numba_parallel
 from ..types import Bounds, Command, Frame
@@ -182,6 +182,10 @@ class SimulatedCamera(CameraBase):
         self.stereo_baseline_m = None if stereo_baseline_m is None else float(stereo_baseline_m)
         if isinstance(scene, World):
             self._world = WorldRenderer(scene, int(width), int(height))
+            if self.stereo_baseline_m is not None:
+                b = self.stereo_baseline_m
+                check_path(lambda t: self._shifted(scene.pose(t), b), scene.proxy,
+                           what=f"stereo_baseline_m = {b} m (the right camera)")
         elif scene.projection == "equirect":
             panorama.check_path(scene.path, int(width), int(height))
             layers = [scene.reflectance] + ([] if scene.emission is None else [scene.emission])
@@ -364,6 +368,9 @@ class SimulatedCamera(CameraBase):
         steps 1-2) and its meta data; ``baseline_m`` shifts the camera along its x axis."""
         tm = t0_s + exp_s / 2
         poses = [self._shifted(self.scene.pose(t), baseline_m) for t in (tm, t0_s, t0_s + exp_s)]
+        if baseline_m:
+            check_pose(poses[0], self.scene.proxy, tm,
+                       what=f"stereo_baseline_m = {baseline_m} m (the right camera)")
         light, emit = self._factors(t0_s, exp_s)
         moving = self.motion_blur and self._world.motion_bound_px(*poses[1:]) >= 1.0
         rad, depth, flow = self._world.render(poses[0], (light, emit), depth=self.depth,

@@ -43,6 +43,7 @@ import json
 import sys
 
 from ._engine import add_engine_args, engine_options, parse_seeds, parse_size, report_failures
+from .run import add_path_options
 
 __all__ = ["add_parser", "run"]
 
@@ -60,6 +61,7 @@ def add_parser(sub) -> None:
                    "sun-walk sun-glare steady-walk night-street, bracketed:borealhdr)")
     p.add_argument("--path", default=None, choices=("walk", "drive", "turn", "shake"),
                    help="every .hdr map in --scenes becomes a world seen along this path")
+    add_path_options(p)
     p.add_argument("--controllers", nargs="+", default=None, metavar="NAME",
                    help="controllers, each NAME or NAME:key=value,... with options "
                    "(e.g. GT:preset=paper; default: GT GT:preset=paper T AE camera-AE shim2014 "
@@ -106,11 +108,14 @@ def run(args) -> int:
         raise ValueError(f"--frames must be >= 2, got {args.frames}")
     from .run import scene_name
     sizes = [parse_size(s) for s in args.size] if args.size else None
+    if (args.path_speed is not None or args.path_duration_s is not None) and not args.path:
+        raise ValueError("--path-speed / --path-duration-s need --path")
     if args.path and not args.scenes:
         raise ValueError("--path needs --scenes with one or more .hdr maps")
     if args.path:
-        args.scenes = [scene_name(s, args.path) if s.lower().endswith((".hdr", ".pic", ".exr"))
-                       else s for s in args.scenes]
+        args.scenes = [scene_name(s, args.path, args.path_speed, args.path_duration_s)
+                       if s.lower().endswith((".hdr", ".pic", ".exr")) else s
+                       for s in args.scenes]
     seeds = parse_seeds(args.seeds)
     try:
         variants = ([parse_variant(c, check=False) for c in args.controllers] if args.controllers

@@ -39,6 +39,7 @@ def add_parser(sub) -> None:
     p.add_argument("--path", default=None, choices=("walk", "drive", "turn", "shake"),
                    help="with a 2:1 .hdr map as --scene: a world (the map on a proxy room or "
                    "ground) seen by a camera moving along this path (docs/worlds.md)")
+    add_path_options(p)
     p.add_argument("--controller", nargs="+", default=list(DEFAULT_CONTROLLERS),
                    metavar="NAME", help="one or several of: GT T AE camera-AE shim2014 zhang2017 "
                    "fixed (default: GT AE T)")
@@ -72,28 +73,50 @@ def _open_camera(args):
     kwargs = {}
     # pylon: used only when the device is pylon's camera emulator (fed the simulated scene)
     if args.camera.split(":")[0] in ("sim", "pylon"):
-        kwargs.update(scene=scene_name(args.scene, args.path), seed=args.seed)
+        kwargs.update(scene=scene_name(args.scene, args.path, args.path_speed,
+                                       args.path_duration_s), seed=args.seed)
         if args.lux is not None:
             kwargs["lux"] = args.lux
     return open_camera(args.camera, **kwargs)
 
 
-def scene_name(scene: str, path: str | None) -> str:
-    """``scene``, or the world name of map ``scene`` along ``path`` (``--path``).
+def add_path_options(p) -> None:
+    """``--path-speed`` and ``--path-duration-s``: the path's own parameters."""
+    p.add_argument("--path-speed", type=float, default=None, metavar="SPEED",
+                   help="with --path: m/s for walk and drive, peak deg/s for turn, the tremor "
+                   "scale for shake (default: the path's own)")
+    p.add_argument("--path-duration-s", type=float, default=None, metavar="S",
+                   help="with --path walk, drive or shake: a walk's leg, a drive's straight, "
+                   "the shake's look-around, s (default: the path's own)")
+
+
+def scene_name(scene: str, path: str | None, speed: float | None = None,
+               duration_s: float | None = None) -> str:
+    """``scene``, or the world name of map ``scene`` along ``path`` (``--path``) with its
+    ``speed`` and ``duration_s`` (``--path-speed``, ``--path-duration-s``).
 
     Raises
     ------
     ValueError
-        ``--path`` with a scene that is not a radiance-map file.
+        ``--path`` with a scene that is not a radiance-map file; a path option without
+        ``--path``, or not a finite number > 0.
     """
     if path is None:
+        if speed is not None or duration_s is not None:
+            raise ValueError("--path-speed / --path-duration-s need --path")
         return scene
     from pathlib import Path as _Path
     from ..scenes import world_spec
     if _Path(scene).suffix.lower() not in (".hdr", ".pic", ".exr"):
         raise ValueError(f"--path applies to a radiance-map file (.hdr), not to the scene "
                          f"{scene!r}; the named moving scenarios have their own paths")
-    return world_spec(scene, path)
+    if duration_s is not None and path == "turn":
+        raise ValueError("--path-duration-s: a turn's duration follows from its amplitude "
+                         "and speed")
+    for flag, value in (("--path-speed", speed), ("--path-duration-s", duration_s)):
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise ValueError(f"{flag} must be a finite number > 0, got {value}")
+    return world_spec(scene, path, speed=speed, duration_s=duration_s)
 
 
 def _controller(name, camera, args, options):

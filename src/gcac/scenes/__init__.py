@@ -26,6 +26,7 @@ scenarios (:mod:`gcac.scenes.scenarios`) are registered by name beside the scene
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from .._registry import validate_method
@@ -63,21 +64,47 @@ SCENE_METHODS = {"office": office, "corridor": corridor, "sunset": sunset, "tunn
                  **SCENARIOS}
 
 
-def world_spec(map_file, path: str) -> str:
-    """The scene name of the world ``map_file`` seen along path kind ``path``
-    (``"MAP.hdr:walk"``), for :func:`get` and the CLI's ``--path``."""
+#: Path options a world name may carry after its kind (``"MAP.hdr:walk,speed=1.2"``).
+WORLD_PATH_OPTIONS = ("speed", "duration_s")
+
+
+def world_spec(map_file, path: str, *, speed: float | None = None,
+               duration_s: float | None = None) -> str:
+    """The scene name of the world ``map_file`` seen along path kind ``path``, with its
+    ``speed`` and ``duration_s`` when given (:func:`gcac.scenes.trajectories.make_path`):
+    ``"MAP.hdr:walk"``, ``"MAP.hdr:walk,speed=1.2,duration_s=8"``; a string, so a bench
+    task carries it."""
     if path not in trajectories.PATH_KINDS:
         raise ValueError(f"path must be one of {', '.join(trajectories.PATH_KINDS)}, "
                          f"got {path!r}")
-    return f"{map_file}:{path}"
+    opts = []
+    for key, value in (("speed", speed), ("duration_s", duration_s)):
+        if value is None:
+            continue
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            raise ValueError(f"{key} must be a finite number > 0, got {value!r}")
+        opts.append(f"{key}={float(value):g}")
+    return ",".join([f"{map_file}:{path}", *opts])
 
 
 def _split_world(key: str):
-    """``(map file, path kind)`` of a world name ``"MAP.hdr:kind"``, or None."""
-    head, sep, kind = key.rpartition(":")
-    if sep and kind in trajectories.PATH_KINDS and Path(head).suffix.lower() in _MAP_SUFFIXES:
-        return head, kind
-    return None
+    """``(map file, path kind, path options)`` of a world name (:func:`world_spec`), or
+    None."""
+    head, sep, tail = key.rpartition(":")
+    kind, *pairs = tail.split(",")
+    if not (sep and kind in trajectories.PATH_KINDS and Path(head).suffix.lower() in _MAP_SUFFIXES):
+        return None
+    opts = {}
+    for pair in pairs:
+        name, eq, value = pair.partition("=")
+        if name not in WORLD_PATH_OPTIONS or not eq:
+            raise ValueError(f"world {key!r}: path options are {', '.join(WORLD_PATH_OPTIONS)}"
+                             f" as name=value, got {pair!r}")
+        try:
+            opts[name] = float(value)
+        except ValueError:
+            raise ValueError(f"world {key!r}: {name} must be a number, got {value!r}") from None
+    return head, kind, opts
 
 
 def names() -> tuple[str, ...]:
@@ -100,7 +127,7 @@ def get(name: str | Path, **params) -> Scene:
     key = str(name)
     world = _split_world(key)
     if world is not None:
-        return from_map(world[0], **{"path": world[1], **params})
+        return from_map(world[0], **{"path": world[1], **world[2], **params})
     if key not in SCENE_METHODS and (Path(key).suffix.lower() in _MAP_SUFFIXES
                                      or Path(key).is_file()):
         if isinstance(params.get("path"), str) or callable(params.get("path")):

@@ -38,7 +38,7 @@ from .cubemap import build_cube
 from .light import Constant
 from .panorama import is_panorama
 
-__all__ = ["Room", "Ground", "World", "check_path", "from_map", "MAP_DEFAULTS",
+__all__ = ["Room", "Ground", "World", "check_pose", "check_path", "from_map", "MAP_DEFAULTS",
            "SURFACES"]
 
 #: Surface ids of the proxy (kernel order): the box faces by axis and sign, then the dome.
@@ -143,23 +143,35 @@ class Ground:
         return ""
 
 
-def check_path(path, proxy, *, duration_s: float | None = None, step_s: float = 0.02) -> None:
-    """Raise ValueError naming ``path`` when a pose is not a finite rigid transform or the
-    camera leaves the ``proxy``; sampled every ``step_s`` over one period of the path (its
-    ``period_s``; else ``duration_s``, default 60 s)."""
+_EYE3, _LAST_ROW = np.eye(3), np.array([0.0, 0.0, 0.0, 1.0])
+
+
+def check_pose(m, proxy, t_s: float, *, what: str = "path") -> np.ndarray:
+    """``m`` as a float64 (4, 4) pose; ValueError naming ``what`` and ``t_s`` when it is not
+    a finite rigid transform or its camera is outside the ``proxy``."""
+    m = np.asarray(m, dtype=np.float64)
+    if m.shape != (4, 4) or not np.all(np.isfinite(m)):
+        raise ValueError(f"{what}: at t = {t_s:.2f} s the pose is not a finite 4x4 matrix")
+    r = m[:3, :3]
+    if (np.abs(r @ r.T - _EYE3).max() > 1e-6 or abs(np.linalg.det(r) - 1) > 1e-6
+            or np.abs(m[3] - _LAST_ROW).max() > 1e-8):
+        raise ValueError(f"{what}: at t = {t_s:.2f} s the pose is not a rigid transform "
+                         "(rotation block orthonormal with det 1, last row 0 0 0 1)")
+    why = proxy.why_outside(m[:3, 3])
+    if why:
+        raise ValueError(f"{what}: at t = {t_s:.2f} s the camera leaves the world: {why}")
+    return m
+
+
+def check_path(path, proxy, *, duration_s: float | None = None, step_s: float = 0.02,
+               what: str = "path") -> None:
+    """Raise ValueError naming ``what`` when a pose is not a finite rigid transform or the
+    camera leaves the ``proxy`` (:func:`check_pose`); sampled every ``step_s`` over one
+    period of the path (its ``period_s``; else ``duration_s``, default 60 s). A pose past
+    that horizon is checked when it is rendered (:meth:`World.pose`)."""
     horizon = duration_s or getattr(path, "period_s", None) or 60.0
     for t in np.arange(0.0, horizon + step_s / 2, step_s):
-        m = np.asarray(path(float(t)), dtype=np.float64)
-        if m.shape != (4, 4) or not np.all(np.isfinite(m)):
-            raise ValueError(f"path: at t = {t:.2f} s the pose is not a finite 4x4 matrix")
-        r = m[:3, :3]
-        if (not np.allclose(r @ r.T, np.eye(3), atol=1e-6) or abs(np.linalg.det(r) - 1) > 1e-6
-                or not np.allclose(m[3], [0, 0, 0, 1])):
-            raise ValueError(f"path: at t = {t:.2f} s the pose is not a rigid transform "
-                             "(rotation block orthonormal with det 1, last row 0 0 0 1)")
-        why = proxy.why_outside(m[:3, 3])
-        if why:
-            raise ValueError(f"path: at t = {t:.2f} s the camera leaves the world: {why}")
+        check_pose(path(float(t)), proxy, float(t), what=what)
 
 
 @dataclass(frozen=True, eq=False)
@@ -251,8 +263,10 @@ class World:
         return dataclasses.replace(self, **changes)
 
     def pose(self, t_s: float) -> np.ndarray:
-        """Camera-to-world pose at ``t_s``, float64 (4, 4)."""
-        return np.asarray(self.path(t_s), dtype=np.float64)
+        """Camera-to-world pose at ``t_s``, float64 (4, 4); ValueError naming ``path`` when
+        it is not a finite rigid transform inside the proxy (:func:`check_pose`: the path
+        was sampled over one horizon when the world was made, a render may go past it)."""
+        return check_pose(self.path(t_s), self.proxy, float(t_s))
 
     def factors(self, t_s: float) -> tuple[float, float]:
         """``(light(t), emit(t))``."""
@@ -397,6 +411,9 @@ def from_map(file, *, path="walk", lux: float = 100.0, proxy=None, surfaces=None
 def default_path(kind: str, proxy, *, speed=None, duration_s=None, **params):
     """A path ``kind`` fitted to ``proxy``: along the room's long axis from near one end
     (a walk's leg shortened to fit), or from the capture point outdoors."""
+    if kind not in trajectories.PATH_KINDS:
+        raise ValueError(f"path must be one of {', '.join(trajectories.PATH_KINDS)}, "
+                         f"got {kind!r}")
     if isinstance(proxy, Room):
         lo, hi = proxy.bounds
         cx = (lo[0] + hi[0]) / 2
