@@ -66,7 +66,7 @@ SECTIONS = (
     Section("What would the best possible exposure give the trackers (the oracle)?",
             "judge_oracle",
             note="Under the current judge (SPEC section 7). The same question on all 11 "
-                 "scenes under the earlier `fast5-grid` judge: "
+                 "scenes under the `fast5-grid` judge: "
                  "[bench/results/oracle.md](bench/results/oracle.md)."),
     Section("Does the frame-pair judge fail pairs it should pass?", "judge", ("Verdict",),
             note="Command: `python bench/judge.py noise-free --size 320 240` (and `--worlds`, "

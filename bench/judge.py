@@ -6,10 +6,10 @@
 
 Two judges score the same frames (``gcac.evaluate.tracking.JUDGES``):
 
-- **old** (``fast5-grid``): ORB with a fixed FAST threshold of 5, RANSAC homography; a pair
+- ``fast5-grid``: ORB with a fixed FAST threshold of 5, RANSAC homography; a pair
   fails with < 30 inliers or a mean error > 5 px of the 8-parameter homography on a 5 x 5
   grid spanning the image (corners included);
-- **new** (``orbslam``, SPEC section 7): ORB with ORB-SLAM's FAST threshold (20 per ~30 px
+- ``orbslam`` (SPEC section 7): ORB with ORB-SLAM's FAST threshold (20 per ~30 px
   cell, 7 where a cell finds none); a pair fails with < 30 inliers or when the estimate is
   wrong where it has support (mean error over the inliers' own points > 3 px).
 
@@ -208,9 +208,9 @@ def noise_free_tables(data: dict, summary: dict | None = None, label: str = "") 
              f"{STEP_STOPS:g} stop between them) / all failures (of which error failures: "
              ">= 30 inliers, error test failed); pairs per scene: "
              f"{len(rows[0]['inliers_orbslam'])}.", "",
-             "| scene | best setting old (FAST 5) | mean inliers | old rule | FAST 5 + "
-             "support rule | best setting new (FAST 20/7) | mean inliers | FAST 20/7 + grid "
-             "rule | new rule |", "|---|---|---:|---:|---:|---|---:|---:|---:|"]
+             "| scene | best setting (FAST 5) | mean inliers | `fast5-grid` | FAST 5 + "
+             "support rule | best setting (FAST 20/7) | mean inliers | FAST 20/7 + grid "
+             "rule | `orbslam` |", "|---|---|---:|---:|---:|---|---:|---:|---:|"]
     totals = dict.fromkeys(COMBOS, 0)
     false_totals = dict.fromkeys(COMBOS, 0)
     why = []
@@ -231,7 +231,8 @@ def noise_free_tables(data: dict, summary: dict | None = None, label: str = "") 
                 cells.append(f"**{nf}** / {n} ({ne})")
                 if name in ("old", "new") and n:
                     kinds = {x or "false": reasons.count(x) for x in dict.fromkeys(reasons)}
-                    why.append(f"{scene}, {name} rule at {_setting_label(best)}: "
+                    label = "`fast5-grid`" if name == "old" else "`orbslam`"
+                    why.append(f"{scene}, {label} at {_setting_label(best)}: "
                                + ", ".join(f"{v} {k}" for k, v in kinds.items()))
         lines.append("| " + " | ".join(cells) + " |")
     cell = {k: f"**{false_totals[k]}** / {totals[k]}" for k in COMBOS}
@@ -246,8 +247,8 @@ def noise_free_tables(data: dict, summary: dict | None = None, label: str = "") 
         summary.update({"false": false_totals, "all": totals, "pairs": n_pairs,
                         "oracle": oracle, "size": meta["size"]})
     lines += ["", f"Pairs that fail at every fixed setting (the noise-free frame-pair oracle's "
-              f"failures): old rule {oracle['old']}, new rule {oracle['new']} of {n_pairs}."]
-    lines += ["", "Failures at every grid setting (rows: scene; per setting old / new; a dark "
+              f"failures): `fast5-grid` {oracle['old']}, `orbslam` {oracle['new']} of {n_pairs}."]
+    lines += ["", "Failures at every grid setting (rows: scene; per setting `fast5-grid` / `orbslam`; a dark "
               "or clipped setting can fail for want of texture, which is no false failure):",
               ""]
     labels = [_setting_label(r) for r in next(iter(by.values()))]
@@ -313,15 +314,16 @@ def verdict_tables(data: dict) -> list:
     runs = data["runs"]
     opts = data["meta"][0]["options"]
     secs = sum(m["seconds"] for m in data["meta"])
-    lines = ["## Verdicts under the `fast5-grid` (old) and `orbslam` (new) judges", "",
+    lines = ["## Verdicts under the `fast5-grid` and `orbslam` judges", "",
              f"Command: `{data['command']}` ({opts['frames']} frames per run at "
              f"{opts['width']}x{opts['height']}, seeds {opts['seeds']}; {secs:.0f} s over "
              f"{len(data['meta'])} invocations; {data['machine']}; load at the end "
              f"`{data['uptime']}`). Both judges score the same frames.", "",
              "Failures per run and mean inliers, mean ± Student-t 95 % half-width over seeds; "
              "Δ vs AE: paired by seed (**bold**: the interval excludes 0).", "",
-             "| scene | controller | failures old | failures new | Δ failures vs AE old | "
-             "Δ vs AE new | inliers old | inliers new | Δ inliers vs AE old | Δ vs AE new |",
+             "| scene | controller | failures fast5-grid | failures orbslam | Δ failures vs AE "
+             "fast5-grid | Δ vs AE orbslam | inliers fast5-grid | inliers orbslam | Δ inliers "
+             "vs AE fast5-grid | Δ vs AE orbslam |",
              "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     summ = {j: {(s["scene"], s["controller"], s["variant"]): s
                 for s in summarise_seeds(_rows_for(runs, j))} for j in (OLD, NEW)}
@@ -336,7 +338,7 @@ def verdict_tables(data: dict) -> list:
             cells += [_diff(comp[j].get(key, {}).get(m), nd) for j in (OLD, NEW)]
             d_old, d_new = (comp[j].get(key, {}).get(m) for j in (OLD, NEW))
             if d_old and d_new and _sign(d_old) != _sign(d_new):
-                flips.append(f"{key[0]} {name} {m}: old {_diff(d_old, nd)}, new "
+                flips.append(f"{key[0]} {name} {m}: fast5-grid {_diff(d_old, nd)}, orbslam "
                              f"{_diff(d_new, nd)}")
         lines.append("| " + " | ".join(cells[:2] + [cells[2], cells[3], cells[4], cells[5],
                                                      cells[6], cells[7], cells[8], cells[9]])
@@ -403,7 +405,7 @@ def oracle_tables(data: dict) -> list:
                 for name in ("AE", "GT"):
                     cols[f"{name}_f"].append(int(np.sum(ctl[name]["failed"])))
                     cols[f"{name}_i"].append(float(np.mean(ctl[name]["inliers"])))
-            lines.append(f"| {scene} | {'old' if j == OLD else 'new' if j == NEW else j} | "
+            lines.append(f"| {scene} | {'fast5-grid' if j == OLD else 'orbslam' if j == NEW else j} | "
                          + " | ".join(_mm(cols[k], nd) for k, nd in
                                       (("AE_f", 1), ("GT_f", 1), ("O_f", 1), ("C_f", 1),
                                        ("AE_i", 0), ("GT_i", 0), ("O_i", 0))) + " |")

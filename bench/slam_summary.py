@@ -23,7 +23,7 @@ RESULTS = ROOT / "bench" / "results"
 sys.path.insert(0, str(ROOT / "src"))
 
 from gcac.evaluate.slam_report import (discrimination, oracle_groups, paired_rows,  # noqa: E402
-                                       slam_groups)
+                                       slam_groups, summarise_repeats)
 
 #: scenario -> (results stem, the commit its controllers ran at, what happens in it).
 SCENARIOS = {
@@ -62,7 +62,7 @@ def _diff(p, metric, scale, nd) -> str:
 def _verdict(p, turn: bool) -> int:
     """+1: GT tracks more than AE (or as much with a smaller ATE; on a turn in place, with a
     smaller rotation error), -1 the other way, 0 even."""
-    t, a = p["tracked_fraction"], p["rpe_deg" if turn else "ate_m"]
+    t, a = p["tracked_all"], p["rpe_deg" if turn else "ate_m"]
     if t["differs"]:
         return 1 if t["diff"] > 0 else -1
     if a["differs"]:
@@ -77,7 +77,9 @@ def main() -> int:
         if not path.is_file():
             missing.append(scene)
             continue
-        runs = json.loads(path.read_text())["runs"]
+        # re-summarised from the stored repeats: metrics added since a run are derived
+        runs = [{**r, **summarise_repeats(r["slam_runs"])}
+                for r in json.loads(path.read_text())["runs"]]
         groups = slam_groups(runs)
         disc = {d["mode"]: d for d in discrimination(groups)}
         paired = {(p["mode"], p["controller"], p["variant"]): p for p in paired_rows(groups)}
@@ -88,19 +90,20 @@ def main() -> int:
             if d is None:
                 continue
             fixed = [g for g in groups if g["mode"] == mode and g["controller"] == "fixed"]
-            worst = min(g["tracked_fraction"]["mean"] for g in fixed) * 100
-            best = max(g["tracked_fraction"]["mean"] for g in fixed) * 100
-            cells = [_pct(by[(mode, c, v)]["tracked_fraction"]) if (mode, c, v) in by else "-"
+            worst = min(g["tracked_all"]["mean"] for g in fixed) * 100
+            best = max(g["tracked_all"]["mean"] for g in fixed) * 100
+            cells = [_pct(by[(mode, c, v)]["tracked_all"]) if (mode, c, v) in by else "-"
                      for c, v in COLUMNS]
             gt, cam = paired.get((mode, "GT", "")), paired.get((mode, "camera-AE", ""))
             for name, p in (("GT", gt), ("camera-AE", cam)):
                 if p is not None:
-                    verdicts[name].append((scene, mode, _verdict(p, scene in TURNS)))
+                    verdicts[name].append((scene, mode, _verdict(p, scene in TURNS), p))
             rows.append(
                 f"| {scene} | {mode} | {worst:.0f} -> {best:.0f} "
-                f"({d['tracked_spread'] * 100:.0f}) | " + " | ".join(cells)
-                + f" | {_pct(oracle[mode]['tracked_fraction']) if mode in oracle else '-'} | "
-                + (" | ".join((_diff(gt, "tracked_fraction", 100, 1),
+                f"({d['tracked_spread'] * 100:.0f}){'' if d['discriminates'] else ' no'} | "
+                + " | ".join(cells)
+                + f" | {_pct(oracle[mode]['tracked_all']) if mode in oracle else '-'} | "
+                + (" | ".join((_diff(gt, "tracked_all", 100, 1),
                                _diff(gt, "ate_m", 100, 1),
                                _diff(gt, "rpe_deg", 1, 2),
                                _diff(gt, "init_frame", 1, 1))) if gt else "- | - | - | -")
@@ -118,9 +121,11 @@ def main() -> int:
              "error judges the trajectory)"
              + (f"; not run yet: {', '.join(missing)}" if missing else "") + ".", "",
              "## Per scenario and mode", "",
-             "Tracked % of frames (mean over 5 noise seeds x 2 identical repeats, 640x480, 200 "
-             "frames); *fixed*: the grid's worst -> best setting (the largest repeat spread of "
-             "the two); GT - AE paired by seed, mean ± Student-t 95 % half-width, **bold** "
+             "Tracked % of all frames (OK frames over all 200, so a late start counts; mean "
+             "over 5 noise seeds x 2 identical repeats, 640x480); *fixed*: the grid's worst -> "
+             "best setting (the largest repeat spread of the two; *no*: the difference is "
+             "within it, the judge does not tell the settings apart there); *oracle*: the "
+             "best fixed setting; GT - AE paired by seed, mean ± Student-t 95 % half-width, **bold** "
              "when the interval excludes 0 and the difference exceeds the repeat spread of "
              "both rows; *code*: the commit the controllers and the renderer ran at (before "
              "0f0159e: before the per-band motion blur of docs/decisions/065-world-speed.md, "
@@ -131,15 +136,20 @@ def main() -> int:
              "GT - AE ATE cm | GT - AE RPE deg | GT - AE init frame | code |",
              "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|", *rows, ""]
 
+    def how(p) -> str:
+        t, i = p["tracked_all"], p["init_frame"]
+        text = f"{t['diff'] * 100:+.1f} points"
+        return text + (f", starts {i['diff']:+.0f} frames" if math.isfinite(i["diff"]) else "")
+
     def count(name):
-        v = [x for _, _, x in verdicts[name]]
-        better = [f"{s} {m}" for s, m, x in verdicts[name] if x > 0]
-        worse = [f"{s} {m}" for s, m, x in verdicts[name] if x < 0]
+        v = [x for _, _, x, _ in verdicts[name]]
+        better = [f"{s} {m}: {how(p)}" for s, m, x, p in verdicts[name] if x > 0]
+        worse = [f"{s} {m}: {how(p)}" for s, m, x, p in verdicts[name] if x < 0]
         return (f"{name} against AE over {len(v)} scenario-modes: better on {len(better)}"
-                + (f" ({', '.join(better)})" if better else "") + f", worse on {len(worse)}"
-                + (f" ({', '.join(worse)})" if worse else "")
-                + f", even on {v.count(0)} (tracked fraction first, then ATE; on a turn the "
-                "rotation error).")
+                + (f" ({'; '.join(better)})" if better else "") + f", worse on {len(worse)}"
+                + (f" ({'; '.join(worse)})" if worse else "")
+                + f", even on {v.count(0)} (tracked % of all frames first, then ATE; on a turn "
+                "the rotation error).")
 
     lines += ["## Verdict", "", "- " + count("GT"), "- " + count("camera-AE"), ""]
     out = RESULTS / "slam_summary.md"

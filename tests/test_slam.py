@@ -45,14 +45,15 @@ def _poses(xyz, yaw_deg=None):
 def test_a_blank_stretch_counts_one_loss():
     states = [NOT_INIT] * 3 + [OK] * 10 + [RECENT] * 2 + [LOST] * 5 + [OK] * 10
     m = S.state_metrics(states)
-    assert m == {"frames": 30, "init_frame": 3, "tracked_fraction": 20 / 27, "losses": 1}
+    assert m == {"frames": 30, "init_frame": 3, "tracked_fraction": 20 / 27,
+                 "tracked_all": 20 / 30, "losses": 1}
 
 
 def test_every_drop_from_ok_is_a_loss_and_a_run_that_never_tracks_scores_zero():
     assert S.state_metrics([OK, LOST, OK, NOT_INIT, NOT_INIT, OK, OK])["losses"] == 2
     assert S.state_metrics([OK] * 5)["losses"] == 0
     assert S.state_metrics([NOT_INIT] * 4 + [LOST]) == {
-        "frames": 5, "init_frame": -1, "tracked_fraction": 0.0, "losses": 0}
+        "frames": 5, "init_frame": -1, "tracked_fraction": 0.0, "tracked_all": 0.0, "losses": 0}
     assert S.state_metrics([OK, LOST])["tracked_fraction"] == 0.5
     assert S.state_metrics([OK, LOST])["losses"] == 1
 

@@ -7,21 +7,49 @@ import json
 import pytest
 
 from gcac.evaluate import bench as B
+from gcac.evaluate import slam as S
 from gcac.evaluate import slam_report as R
 
 needs_orbslam3 = pytest.mark.skipif(importlib.util.find_spec("pyorbslam3") is None,
                                     reason="pyorbslam3 (gcac[slam]) not installed")
 
 
-def _row(controller, variant, seed, tracked, ate, *, t_spread=0.0, a_spread=0.0):
+def _row(controller, variant, seed, tracked, ate, *, t_spread=0.0, a_spread=0.0, all_=None):
     row = {"scene": "walk", "width": 320, "height": 240, "mode": "mono", "controller": controller,
            "variant": variant, "seed": seed, "repeats": 2, "failed_repeats": 0,
            "slam_seconds": 3.0}
     for m in R.SLAM_METRICS:
         row[m], row[m + "_spread"] = 1.0, 0.0
     row.update(tracked_fraction=tracked, tracked_fraction_spread=t_spread, ate_m=ate,
-               ate_m_spread=a_spread)
+               ate_m_spread=a_spread, tracked_all=tracked if all_ is None else all_,
+               tracked_all_spread=t_spread)
     return row
+
+
+def test_a_late_start_does_not_make_an_oracle():
+    # 1 ms initialises at frame 192 of 200 and tracks those 8 frames: "100 %" from its start,
+    # 4 % of the run; 20 ms starts at frame 10 and tracks 95 % from there
+    rows = []
+    for s in range(3):
+        rows += [_row("fixed", "exposure_us=1000", s, 1.0, 0.003, all_=0.04),
+                 _row("fixed", "exposure_us=20000", s, 0.95, 0.02, all_=0.90)]
+    groups = R.slam_groups(rows)
+    assert [o["variant"] for o in R.oracle_groups(groups)] == ["exposure_us=20000"]
+    d = R.discrimination(groups)[0]
+    assert d["best"] == "exposure_us=20000" and d["tracked_diff"] == pytest.approx(0.86)
+
+
+def test_tracked_all_is_derived_for_stored_runs_without_it():
+    run = {"frames": 200, "init_frame": 192, "tracked_fraction": 1.0}
+    assert R.tracked_all(run) == pytest.approx(8 / 200)
+    assert R.tracked_all({"frames": 200, "init_frame": -1, "tracked_fraction": 0.0}) == 0.0
+    states = [1] * 50 + [2] * 100 + [3] * 10 + [2] * 40          # init at 50, a loss at 150
+    scored = S.state_metrics(states)
+    derived = {k: v for k, v in scored.items() if k != "tracked_all"}
+    assert R.tracked_all(derived) == pytest.approx(scored["tracked_all"]) == 140 / 200
+    repeats = [dict(derived, ate_m=0.01, rpe_m=0.0, rpe_deg=0.0, median_map_points=100.0,
+                    seconds=1.0, error="")] * 2
+    assert R.summarise_repeats(repeats)["tracked_all"] == pytest.approx(0.7)
 
 
 def test_oracle_is_the_best_fixed_setting_and_the_grid_discriminates():

@@ -19,8 +19,8 @@ right where it was fitted. Whole-image accuracy is a number, not a failure: the
 3-parameter rotation fitted to the inliers (:func:`fit_rotation`, ``K`` known) against the
 true motion on a 5 x 5 grid spanning the image (:func:`rotation_grid_error_px`).
 
-The rule the bench used before (any inlier count >= 30 passes unless the 8-parameter
-homography's mean error on that 5 x 5 grid exceeds 5 px) stays as :func:`grid_rule_failed`
+The `fast5-grid` judge's rule (any inlier count >= 30 passes unless the 8-parameter
+homography's mean error on that 5 x 5 grid exceeds 5 px) is :func:`grid_rule_failed`, kept
 for comparisons. Why these thresholds: docs/decisions/080-pair-rule.md.
 """
 from __future__ import annotations

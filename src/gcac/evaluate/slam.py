@@ -101,22 +101,25 @@ def state_metrics(states) -> dict:
     -------
     dict
         ``init_frame`` (-1 when never OK), ``tracked_fraction`` (OK frames over frames from
-        ``init_frame`` on; 0 when never OK), ``losses`` (OK -> not OK transitions),
-        ``frames``.
+        ``init_frame`` on; 0 when never OK), ``tracked_all`` (OK frames over all frames: a
+        late start counts against it, so a setting that initialises at the last frames
+        does not rank as "100 %"), ``losses`` (OK -> not OK transitions), ``frames``.
 
     Examples
     --------
     >>> state_metrics([1, 1, 2, 2, 3, 4, 2, 2])
-    {'frames': 8, 'init_frame': 2, 'tracked_fraction': 0.6666666666666666, 'losses': 1}
+    {'frames': 8, 'init_frame': 2, 'tracked_fraction': 0.6666666666666666, 'tracked_all': 0.5, 'losses': 1}
     """
     s = np.asarray(states).astype(int).ravel()
     ok = np.isin(s, STATE_OK)
     if not ok.any():
-        return {"frames": int(s.size), "init_frame": -1, "tracked_fraction": 0.0, "losses": 0}
+        return {"frames": int(s.size), "init_frame": -1, "tracked_fraction": 0.0,
+                "tracked_all": 0.0, "losses": 0}
     init = int(np.argmax(ok))
     losses = int(np.sum(ok[init:-1] & ~ok[init + 1:]))
     return {"frames": int(s.size), "init_frame": init,
-            "tracked_fraction": float(ok[init:].mean()), "losses": losses}
+            "tracked_fraction": float(ok[init:].mean()), "tracked_all": float(ok.mean()),
+            "losses": losses}
 
 
 def _evo():

@@ -10,13 +10,18 @@ A bench run with ``--tracker orbslam3-mono`` / ``orbslam3-stereo`` scores every
   interval over seeds (:func:`gcac.evaluate.seeds.interval`), and the largest repeat spread
   of any of its seeds;
 - :func:`oracle_groups`: the **oracle row**, per scene the best ``fixed`` setting of the
-  grid (highest mean tracked fraction, then lowest ATE; chosen on the reported seeds, so an
-  optimistic reference);
+  grid (most frames tracked of all, ``tracked_all``, then lowest ATE; chosen on the reported
+  seeds, so an optimistic reference);
 - :func:`paired_rows`: controller minus reference paired by seed; a difference is marked
   only when its interval excludes 0 **and** it is larger than the repeat spread of both
   groups (a difference smaller than what identical runs differ by is no difference);
 - :func:`discrimination`: per scene, the best and the worst fixed setting's difference in
-  tracked fraction and ATE against the repeat spread (does the judge tell images apart?);
+  frames tracked of all and ATE against the repeat spread (does the judge tell images apart?);
+
+``tracked_fraction`` (the issue's definition: OK frames over frames from the first
+initialisation) rates a setting that starts at frame 192 of 200 as tracking everything;
+``tracked_all`` (OK frames over all frames) counts the late start, so the oracle and the
+discrimination rank by it.
 - :func:`slam_tables`: the markdown.
 """
 from __future__ import annotations
@@ -28,12 +33,13 @@ import numpy as np
 from .seeds import _cell as seed_cell, _diff_cell as seed_diff_cell, _name, interval
 from .slam import repeat_spread
 
-__all__ = ["SLAM_METRICS", "summarise_repeats", "slam_groups", "oracle_groups",
+__all__ = ["SLAM_METRICS", "tracked_all", "summarise_repeats", "slam_groups", "oracle_groups",
            "paired_rows", "discrimination", "slam_tables"]
 
 #: Metrics: summary key -> (label, display scale, decimals).
 SLAM_METRICS = {
     "tracked_fraction": ("tracked %", 100.0, 1),
+    "tracked_all": ("tracked % of all", 100.0, 1),
     "losses": ("losses", 1.0, 2),
     "init_frame": ("init frame", 1.0, 1),
     "ate_m": ("ATE cm", 100.0, 2),
@@ -42,7 +48,19 @@ SLAM_METRICS = {
     "median_map_points": ("map points", 1.0, 0),
 }
 #: Metrics whose repeat spread decides whether a difference counts.
-SPREAD_METRICS = ("tracked_fraction", "losses", "ate_m", "rpe_m", "rpe_deg")
+SPREAD_METRICS = ("tracked_fraction", "tracked_all", "losses", "ate_m", "rpe_m", "rpe_deg")
+
+
+def tracked_all(run: dict) -> float:
+    """OK frames over all frames of one scored run (:func:`gcac.evaluate.slam.state_metrics`),
+    derived from ``frames``, ``init_frame`` and ``tracked_fraction`` where a stored run
+    predates the key (exact: the tracked fraction counts from ``init_frame``)."""
+    if "tracked_all" in run:
+        return float(run["tracked_all"])
+    init, n = float(run["init_frame"]), float(run["frames"])
+    if init < 0 or n <= 0:
+        return 0.0
+    return float(run["tracked_fraction"]) * (n - init) / n
 
 
 def summarise_repeats(repeats) -> dict:
@@ -60,7 +78,7 @@ def summarise_repeats(repeats) -> dict:
         over those that initialised; NaN when none) and ``<key>_spread``; ``repeats``,
         ``failed_repeats``, ``slam_seconds`` (median wall time per run), ``slam_errors``.
     """
-    ran = [r for r in repeats if not r.get("error")]
+    ran = [{**r, "tracked_all": tracked_all(r)} for r in repeats if not r.get("error")]
     out = {"repeats": len(repeats), "failed_repeats": len(repeats) - len(ran),
            "slam_seconds": float(np.median([r["seconds"] for r in repeats]))
            if repeats else float("nan"),
@@ -116,8 +134,9 @@ def slam_groups(rows) -> list[dict]:
 
 
 def _better(a: dict, b: dict) -> bool:
-    """Is group ``a`` a better fixed setting than ``b``: more tracked, then lower ATE."""
-    ta, tb = a["tracked_fraction"]["mean"], b["tracked_fraction"]["mean"]
+    """Is group ``a`` a better fixed setting than ``b``: more frames tracked of all, then
+    lower ATE."""
+    ta, tb = a["tracked_all"]["mean"], b["tracked_all"]["mean"]
     if ta != tb:
         return ta > tb
     ea, eb = a["ate_m"]["mean"], b["ate_m"]["mean"]
@@ -140,7 +159,8 @@ def oracle_groups(groups) -> list[dict]:
 
 def discrimination(groups) -> list[dict]:
     """Per (scene, size, mode) with >= 2 fixed settings: the best and worst setting's difference
-    in tracked fraction (points) and ATE, against the largest repeat spread of the two.
+    in frames tracked of all (``tracked_all``, points) and ATE, against the largest repeat
+    spread of the two.
 
     Returns
     -------
@@ -157,11 +177,11 @@ def discrimination(groups) -> list[dict]:
     for (scene, size, mode), gs in by.items():
         if len(gs) < 2:
             continue
-        ranked = sorted(gs, key=lambda g: (-g["tracked_fraction"]["mean"],
+        ranked = sorted(gs, key=lambda g: (-g["tracked_all"]["mean"],
                                            np.nan_to_num(g["ate_m"]["mean"], nan=np.inf)))
         best, worst = ranked[0], ranked[-1]
-        td = best["tracked_fraction"]["mean"] - worst["tracked_fraction"]["mean"]
-        ts = np.nanmax([best["tracked_fraction"]["spread"], worst["tracked_fraction"]["spread"]])
+        td = best["tracked_all"]["mean"] - worst["tracked_all"]["mean"]
+        ts = np.nanmax([best["tracked_all"]["spread"], worst["tracked_all"]["spread"]])
         ea, eb = best["ate_m"]["mean"], worst["ate_m"]["mean"]
         ed = abs(eb - ea) if math.isfinite(ea) and math.isfinite(eb) else float("nan")
         es = np.nanmax([best["ate_m"]["spread"], worst["ate_m"]["spread"]])
@@ -229,7 +249,9 @@ def slam_tables(rows, *, reference=("AE", "")) -> list[str]:
              "± half-width of the Student-t 95 % interval over seeds. *Repeat spread*: the "
              "largest max - min between identical repeats of one seed (ORB-SLAM3 is not "
              "repeatable to the bit). *oracle*: the best fixed setting of the grid per scene "
-             "(most tracked, then least ATE), chosen on these seeds (optimistic).", "",
+             "(most frames tracked of all, then least ATE), chosen on these seeds (optimistic). "
+             "*tracked %* counts from the first initialisation, *tracked % of all* over every "
+             "frame.", "",
              "| scene | size | mode | controller | seeds x repeats | " + heads
              + " | spread tracked % | spread ATE cm | failed runs | s / run |",
              "|---|---|---|---|---:|" + "---:|" * (len(SLAM_METRICS) + 4)]
@@ -244,7 +266,7 @@ def slam_tables(rows, *, reference=("AE", "")) -> list[str]:
     disc = discrimination(groups)
     if disc:
         lines += ["", "### Does the judge tell settings apart (best vs worst fixed setting)", "",
-                  "| scene | size | mode | best | worst | tracked % diff | repeat spread | "
+                  "| scene | size | mode | best | worst | tracked % of all diff | repeat spread | "
                   "ATE diff cm | repeat spread cm | discriminates |",
                   "|---|---|---|---|---|---:|---:|---:|---:|---|"]
         for d in disc:

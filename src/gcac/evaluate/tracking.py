@@ -122,8 +122,8 @@ def make_orb(*, n_features: int = ORB_FEATURES, fast_threshold: int | None = Non
     fast_threshold : int, optional
         None (default): ORB-SLAM's FAST threshold, 20 per ~30 px cell and 7 in cells where
         20 finds none (:class:`~gcac.evaluate.orb.GridFastORB`). An int: a plain
-        ``cv2.ORB`` with that FAST threshold for every pixel (5 is what the bench used
-        before; it finds corners in noise and in dim regions, which flatters dark frames;
+        ``cv2.ORB`` with that FAST threshold for every pixel (5 is the `fast5-grid`
+        judge's; it finds corners in noise and in dim regions, which flatters dark frames;
         why: docs/decisions/080-pair-rule.md).
     """
     if n_features < 1 or (fast_threshold is not None and fast_threshold < 1):
