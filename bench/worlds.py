@@ -3,11 +3,11 @@
 Run:  nice python bench/worlds.py [--threads 1|2]
       (writes bench/results/worlds.md; with 2 threads worlds_2threads.md)
 
-1. Speed: SimulatedCamera.grab() at 640x480, 10 ms / 6 dB, motion blur and noise on, on
-   world scenarios (a room, a ground under a dome, a world with an emitter layer), a
-   stereo pair (``stereo_baseline_m=0.12``), and the "hall" panorama in the same run as
-   the reference (medians and best-of of interleaved rounds), and the stages of one
-   world grab (coordinate kernel, lookups, blur, sensor; best of 30). The hall grab runs
+1. Speed: SimulatedCamera.grab() at 640x480, motion blur and noise on, on every world
+   scenario at 10 ms / 6 dB and at 20 ms / 12 dB (twice the blur), alone and as a stereo
+   pair (``stereo_baseline_m=0.12``), and the "hall" panorama in the same run as the
+   reference (medians and best-of of interleaved rounds); and the stages of one world grab
+   (coordinate kernel, lookups, blur, sensor; best of 30) on four of them. The hall grab runs
    on the NumPy / OpenCV paths (``GCAC_NO_NUMBA``, noise from ``cv2.randn``): the work
    whose idle time is :data:`PANORAMA_IDLE_MS`, whatever the kernels become.
 2. Texture: ORB features (nfeatures 5000, OpenCV defaults otherwise) per frame on 12
@@ -37,6 +37,10 @@ PANORAMA_IDLE_MS = 2.4
 #: on the measured medians themselves.
 IDLE_LOAD = 1.0
 SPEED_WORLDS = ("steady-walk", "night-walk", "night-street", "tunnel-drive")
+#: The reference camera's row: the hall panorama (a rotating camera).
+REFERENCE = "hall (panorama)"
+#: The settings every world is timed at: (exposure_us, gain_db).
+SPEED_SETTINGS = ((10_000.0, 6.0), (20_000.0, 12.0))
 
 
 def _load() -> str:
@@ -74,29 +78,33 @@ def _reference(fn):
 
 
 def speed(rounds: int = 5, repeat: int = 12):
-    """Per camera: median grab ms (median of the rounds' medians), best grab ms (the
-    minimum over all grabs: the least disturbed by other jobs), blur at the centre px."""
+    """Per camera (``"<world> <ms> ms"``, ``"... stereo pair"``, the hall panorama at
+    10 ms): median grab ms (median of the rounds' medians), best grab ms (the minimum over
+    all grabs: the least disturbed by other jobs), blur at the centre px."""
     import numpy as np
+    import gcac.scenes as scenes
     from gcac.cameras.simulated import SimulatedCamera
     from gcac.types import Command
-    cams = {"hall (panorama)": SimulatedCamera("hall", width=640, height=480,
-                                               noise_backend="opencv")}
-    for name in SPEED_WORLDS:
-        cams[name] = SimulatedCamera(name, width=640, height=480)
-        cams[name + " stereo pair"] = SimulatedCamera(name, width=640, height=480,
-                                                      stereo_baseline_m=0.12)
+    cams = {REFERENCE: (SimulatedCamera("hall", width=640, height=480,
+                                                noise_backend="opencv"), SPEED_SETTINGS[0])}
+    for name in sorted(scenes.SCENARIOS):
+        for setting in SPEED_SETTINGS:
+            key = f"{name} {setting[0] / 1e3:.0f} ms"
+            cams[key] = (SimulatedCamera(name, width=640, height=480), setting)
+            cams[key + " stereo pair"] = (SimulatedCamera(name, width=640, height=480,
+                                                          stereo_baseline_m=0.12), setting)
     med = {k: [] for k in cams}
     best = {k: [] for k in cams}
-    for cam in cams.values():
-        cam.set(Command(10_000.0, 6.0))
+    for cam, setting in cams.values():
+        cam.set(Command(*setting))
         for _ in range(3):
             cam.grab()
     for _ in range(rounds):
-        for key, cam in cams.items():
-            m, b = _timed(_reference(cam.grab) if key.startswith("hall") else cam.grab, repeat)
+        for key, (cam, _) in cams.items():
+            m, b = _timed(_reference(cam.grab) if key == REFERENCE else cam.grab, repeat)
             med[key].append(m)
             best[key].append(b)
-    blur = {k: float(np.hypot(*cams[k].grab().meta["blur_px"])) for k in cams}
+    blur = {k: float(np.hypot(*c.grab().meta["blur_px"])) for k, (c, _) in cams.items()}
     return ({k: float(np.median(v)) * 1e3 for k, v in med.items()},
             {k: float(np.min(v)) * 1e3 for k, v in best.items()}, blur)
 
@@ -225,7 +233,7 @@ def main() -> int:
     parts = {name: stages(name) for name in SPEED_WORLDS}
     load_after = _load()
     counts = orb_counts(sorted(scenes.SCENARIOS)) if not args.no_orb else []
-    ref, ref_best = times["hall (panorama)"], best["hall (panorama)"]
+    ref, ref_best = times[REFERENCE], best[REFERENCE]
     lines = ["# Moving worlds: speed and texture", "",
              "Question: how long does a 640x480 world frame (motion blur and noise included) and "
              "a stereo pair take, and how much detail (ORB features) do the worlds' frames hold "
@@ -233,12 +241,13 @@ def main() -> int:
              f"Command: `nice python bench/worlds.py --threads {args.threads}`", "",
              f"Machine: {machine()}; shared by other jobs: load before `{load_before}`, "
              f"after `{load_after}`.", "",
-             f"## Frame time, 640x480, 10 ms / 6 dB, blur and noise on ({args.threads} "
-             "thread(s); 5 interleaved rounds of 12 grabs)", "",
+             f"## Frame time, 640x480, blur and noise on, 10 ms / 6 dB and 20 ms / 12 dB "
+             f"({args.threads} thread(s); 5 interleaved rounds of 12 grabs)", "",
              "Median: the median of the rounds' medians; best: the fastest grab of all 60 "
-             "(12 grabs of one camera in a row: warm caches; a long grab is preempted by the "
-             "other jobs more often than a short one, so the idle estimate comes from the "
-             f"stages below when the machine is shared; the hall panorama takes {PANORAMA_IDLE_MS} ms idle).", "",
+             "(12 grabs of one camera in a row: warm caches; on a shared machine a long grab "
+             "is preempted more often than a short one, so the best is optimistic and the "
+             f"verdict scales the medians; the hall panorama takes {PANORAMA_IDLE_MS} ms "
+             "idle).", "",
              "| camera | median ms | x hall | best ms | best x hall | "
              "blur at the centre (px) |",
              "|---|---|---|---|---|---|"]
@@ -281,32 +290,33 @@ def main() -> int:
             cells = " | ".join(f"{med[k]:.0f} (min {low[k]})"
                                for k in ("panorama", "world, map only", "world"))
             lines.append(f"| {name} | {shape[1]}x{shape[0]} | {cells} |")
-    mono = [k for k in times if "stereo" not in k and "hall" not in k]
+    mono = [k for k in times if "stereo" not in k and k != REFERENCE]
     pairs = [k for k in times if "stereo" in k]
-    frame_ms = [e[1] for e in est.values()]
     raw = [e[2] for e in est.values()]
     idle = max(_load_1min(load_before), _load_1min(load_after)) < IDLE_LOAD
     mono_ms = [times[k] for k in mono]
     pair_ms = [times[k] for k in pairs]
-    lines += ["", f"Verdict: world frames take {min(mono_ms):.1f}-{max(mono_ms):.1f} ms median "
-              f"(the hall panorama {ref:.1f} ms in the same run), stereo pairs "
-              f"{min(pair_ms):.1f}-{max(pair_ms):.1f} ms; from the stages, a frame takes "
+    slowest = max(mono, key=times.get), max(pairs, key=times.get)
+    lines += ["", f"Verdict: over {len(mono)} world cameras ({len(mono) // len(SPEED_SETTINGS)} "
+              f"scenarios x {len(SPEED_SETTINGS)} settings) frames take {min(mono_ms):.1f}-"
+              f"{max(mono_ms):.1f} ms median (slowest: {slowest[0]}), stereo pairs "
+              f"{min(pair_ms):.1f}-{max(pair_ms):.1f} ms (slowest: {slowest[1]}); the hall "
+              f"panorama {ref:.1f} ms in the same run; the stages of four worlds add up to "
               f"{min(raw):.1f}-{max(raw):.1f} ms."]
-    if idle:
-        lines += [f"The machine was idle (load < {IDLE_LOAD} before and after), so the medians "
-                  f"themselves are judged: the 6 ms / 12 ms targets are "
-                  f"{'met' if max(mono_ms) <= 6 else 'NOT met'} / "
-                  f"{'met' if max(pair_ms) <= 12 else 'NOT met'} "
-                  f"({sum(m <= 6 for m in mono_ms)} of {len(mono_ms)} worlds within 6 ms a "
-                  f"frame, {sum(m <= 12 for m in pair_ms)} of {len(pair_ms)} within 12 ms a "
-                  "pair).", ""]
-    else:
-        lines += [f"The machine was shared, so an idle frame is estimated from the stages' "
-                  f"ratio to the hall grab times its {PANORAMA_IDLE_MS} ms idle median: "
-                  f"{min(frame_ms):.1f}-{max(frame_ms):.1f} ms a frame, "
-                  f"{2 * min(frame_ms):.1f}-{2 * max(frame_ms):.1f} ms a pair: the 6 ms / 12 ms "
-                  f"targets are {'met' if max(frame_ms) <= 6 else 'NOT met'} / "
-                  f"{'met' if 2 * max(frame_ms) <= 12 else 'NOT met'} (estimated).", ""]
+    if not idle:    # shared: each camera's median ratio to the hall grab, times its idle time
+        mono_ms = [times[k] / ref * PANORAMA_IDLE_MS for k in mono]
+        pair_ms = [times[k] / ref * PANORAMA_IDLE_MS for k in pairs]
+    how = (f"The machine was idle (load < {IDLE_LOAD} before and after), so the medians "
+           "themselves are judged" if idle else
+           "The machine was shared, so each median is scaled by its ratio to the hall grab "
+           f"of the same run times the hall's {PANORAMA_IDLE_MS} ms idle median (estimated: "
+           f"{min(mono_ms):.1f}-{max(mono_ms):.1f} ms a frame, {min(pair_ms):.1f}-"
+           f"{max(pair_ms):.1f} ms a pair)")
+    lines += [f"{how}: the 6 ms / 12 ms targets are "
+              f"{'met' if max(mono_ms) <= 6 else 'NOT met'} / "
+              f"{'met' if max(pair_ms) <= 12 else 'NOT met'} ({sum(m <= 6 for m in mono_ms)} "
+              f"of {len(mono_ms)} within 6 ms a frame, {sum(m <= 12 for m in pair_ms)} of "
+              f"{len(pair_ms)} within 12 ms a pair).", ""]
     if counts:
         gain = [r[2]["world"] / max(r[2]["panorama"], 1) for r in counts]
         lines += [f"The albedo photographs give {min(gain):.1f}-{max(gain):.1f}x the ORB "
