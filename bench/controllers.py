@@ -48,7 +48,7 @@ def _cell(x, nd):
 
 def totals(runs, judge) -> list:
     """Markdown lines: per controller, each key's mean over seeds and its difference vs AE."""
-    lines = [f"| controller | " + " | ".join(f"{t} | vs AE" for _, _, t, _ in KEYS) + " |",
+    lines = ["| controller | " + " | ".join(f"{t} | vs AE" for _, _, t, _ in KEYS) + " |",
              "|---|" + "---:|---:|" * len(KEYS)]
     cols = {key: _per_seed(runs, key, red, judge) for key, red, _, _ in KEYS}
     for lab in cols["failures"]:

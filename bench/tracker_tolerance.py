@@ -27,7 +27,6 @@ from _common import machine, one_thread  # noqa: E402
 
 one_thread()
 
-import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
 from gcac._progress import Progress  # noqa: E402

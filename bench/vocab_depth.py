@@ -14,7 +14,6 @@ textures' (5, 6).
 from __future__ import annotations
 
 import argparse
-import subprocess
 import sys
 import tempfile
 import time

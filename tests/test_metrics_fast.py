@@ -20,7 +20,6 @@ from hypothesis import strategies as st
 from gcac import _accel
 
 import gcac.metrics as M
-from gcac.metrics import _filters
 from gcac.metrics._filters import _local_entropy_cv, local_entropy, numba_kernels
 from gcac.metrics.ewg import ewg_terms
 

@@ -2,7 +2,6 @@
 setting per pair and counts a failure only where every setting fails."""
 from __future__ import annotations
 
-import math
 import sys
 from pathlib import Path
 

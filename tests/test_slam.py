@@ -124,6 +124,39 @@ def test_score_run_on_a_turn_in_place_has_no_ate_but_its_states_and_rotation():
     assert math.isnan(m["ate_m"]) and math.isnan(m["rpe_m"]) and m["rpe_deg"] < 1e-6
 
 
+def _turn_frames(n=12, translate_m=0.0):
+    from gcac.types import Frame
+    ref = _poses(np.stack([np.linspace(0.0, translate_m, n), np.zeros(n), np.zeros(n)], 1),
+                 yaw_deg=30)
+    K = np.diag([50.0, 50.0, 1.0])
+    return [Frame(np.zeros((48, 64), np.uint8), 10_000.0, 0.0, int(i * 5e7), bits=8,
+                  meta={"pose_wc": ref[i], "K": K, "t_s": i * 0.05,
+                        "right_image": np.zeros((48, 64), np.uint8), "baseline_m": 0.12})
+            for i in range(n)]
+
+
+def test_mono_on_a_turn_in_place_is_recorded_as_not_run(monkeypatch):
+    """Mono ORB-SLAM3 cannot initialise without translation (on a turn it searched for 10+
+    minutes a run): run_frames records the repeats as not run without starting it, and a
+    bench task in both modes tracks a turn in stereo only."""
+    def never(*a, **k):
+        raise AssertionError("ORB-SLAM3 started")
+    monkeypatch.setattr(S, "run_orbslam3", never)
+    runs = S.run_frames(_turn_frames(), mode="mono", vocab="v.txt", repeats=2)
+    assert [r["repeat"] for r in runs] == [0, 1]
+    assert all(r["error"] == S.NO_TRANSLATION and r["tracked_fraction"] == 0.0
+               and r["init_frame"] == -1 for r in runs)
+    with pytest.raises(AssertionError, match="started"):          # a walk is tracked
+        S.run_frames(_turn_frames(translate_m=0.5), mode="mono", vocab="v.txt")
+    from gcac.evaluate import bench as B
+    seen = []
+    monkeypatch.setattr(S, "run_frames", lambda shot, mode, **k: seen.append(mode) or [])
+    B._slam_runs(_turn_frames(), "orbslam3", 1, "v.txt", None)
+    B._slam_runs(_turn_frames(translate_m=0.5), "orbslam3", 1, "v.txt", None)
+    B._slam_runs(_turn_frames(), "orbslam3-mono", 1, "v.txt", None)
+    assert seen == ["stereo", "mono", "stereo", "mono"]
+
+
 def test_repeat_spread():
     assert S.repeat_spread([0.010, 0.012, 0.011]) == pytest.approx(0.002)
     assert S.repeat_spread([0.5]) == 0.0

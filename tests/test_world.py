@@ -12,7 +12,6 @@ from conftest import data_path
 from gcac.cameras.simulated import SimulatedCamera
 from gcac.scenes import trajectories
 from gcac.scenes.world import Ground, Room, World
-from gcac.types import Command
 from gcac.scenes.world_render import Renderer
 from gcac.types import Bounds
 

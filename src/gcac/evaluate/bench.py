@@ -434,10 +434,14 @@ def score_frames(frames, judge: str = DEFAULT_JUDGE, *, klt: bool = True):
 
 
 def _slam_runs(shot, tracker: str, repeats: int, vocab, timeout_s) -> list:
-    """ORB-SLAM3's per-repeat metrics of a stream; RPE over 1 m on a drive, else 1 s."""
-    from .slam import run_frames
+    """ORB-SLAM3's per-repeat metrics of a stream; RPE over 1 m on a drive, else 1 s. With
+    both modes (``"orbslam3"``) a stream that does not translate (a turn in place) is
+    tracked in stereo only; asked for mono alone, its runs are recorded as not run."""
+    from .slam import run_frames, translates
     kind = shot[0].meta.get("path_kind", "")
     modes = ("mono", "stereo") if tracker == "orbslam3" else (tracker.split("-", 1)[1],)
+    if tracker == "orbslam3" and not translates([f.meta["pose_wc"] for f in shot]):
+        modes = ("stereo",)
     return [r for mode in modes
             for r in run_frames(shot, mode=mode, vocab=vocab, repeats=repeats,
                                 rpe_delta=(1.0, "m") if kind == "drive" else (1.0, "s"),

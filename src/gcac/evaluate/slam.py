@@ -134,6 +134,16 @@ def _evo():
 #: The true path's smallest extent (m) over the posed frames that is aligned for ATE: below
 #: it (a turn in place) the positions have nothing to align and ATE is NaN.
 MIN_EXTENT_M = 1e-3
+#: Why a monocular run on a path without translation is not run.
+NO_TRANSLATION = ("not run: monocular ORB-SLAM3 needs translation to initialise, and the true "
+                  "camera positions span < 1 mm (a turn in place)")
+
+
+def translates(pose_wc) -> bool:
+    """Do the true camera-to-world poses (n, 4, 4) move the camera by
+    :data:`MIN_EXTENT_M` or more along some axis?"""
+    xyz = np.asarray(pose_wc, float)[:, :3, 3]
+    return bool(np.ptp(xyz, axis=0).max() >= MIN_EXTENT_M)
 
 
 def align_positions(est_xyz, ref_xyz, *, scale: bool) -> tuple[np.ndarray, float]:
@@ -249,7 +259,7 @@ def score_run(run: SlamRun, ref_wc, t_s, *, rpe_delta=(1.0, "s")) -> dict:
         est_xyz, ref_xyz = run.poses_wc[posed, :3, 3], ref[posed, :3, 3]
         est = np.where(posed[:, None, None], run.poses_wc, np.nan)
         delta = _delta_frames(ref, t_s, rpe_delta)
-        if np.ptp(ref_xyz, axis=0).max() < MIN_EXTENT_M:
+        if not translates(ref[posed]):
             # a turn in place: no extent to align (evo's Umeyama is degenerate), so no ATE
             # and no translation error; the rotation error needs no alignment
             out["rpe_deg"] = rpe_rmse(est, ref, scale=1.0, delta=delta)[1]
@@ -497,6 +507,14 @@ def run_frames(frames, *, mode: str = "mono", vocab, repeats: int = 1,
     if isinstance(repeats, bool) or int(repeats) != repeats or repeats < 1:
         raise ValueError(f"repeats must be an integer >= 1, got {repeats!r}")
     a = frames_to_arrays(frames, stereo=mode == "stereo")
+    if mode == "mono" and not translates(a["pose_wc"]):
+        # the monocular initialiser needs parallax: on a turn in place it searches for
+        # minutes a run (10+ at 640x480 on 2 cores) and never starts
+        n = len(a["t_s"])
+        run = SlamRun("mono", np.full(n, STATE_NOT_RUN), np.full((n, 4, 4), np.nan),
+                      np.zeros(n, int), 0.0, error=NO_TRANSLATION)
+        return [{"repeat": k, "mode": mode, **score_run(run, a["pose_wc"], a["t_s"])}
+                for k in range(int(repeats))]
     out = []
     for k in range(int(repeats)):
         run = run_orbslam3(a["images"], a["t_s"], a["K"], right=a["right"],
