@@ -231,8 +231,8 @@ def noise_free_tables(data: dict, summary: dict | None = None, label: str = "") 
                 cells.append(f"**{nf}** / {n} ({ne})")
                 if name in ("old", "new") and n:
                     kinds = {x or "false": reasons.count(x) for x in dict.fromkeys(reasons)}
-                    label = "`fast5-grid`" if name == "old" else "`orbslam`"
-                    why.append(f"{scene}, {label} at {_setting_label(best)}: "
+                    judge = "`fast5-grid`" if name == "old" else "`orbslam`"
+                    why.append(f"{scene}, {judge} at {_setting_label(best)}: "
                                + ", ".join(f"{v} {k}" for k, v in kinds.items()))
         lines.append("| " + " | ".join(cells) + " |")
     cell = {k: f"**{false_totals[k]}** / {totals[k]}" for k in COMBOS}

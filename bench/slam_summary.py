@@ -2,12 +2,14 @@
 
 Reads the per-scenario results of ``bench/slam.py`` (bench/results/slam_<name>.json, one
 scenario each, the same rows, seeds and repeats) and puts them side by side: per scenario and
-mode, the fixed grid's worst and best tracked fraction (does the judge tell settings
-apart there), each controller's tracked fraction, and GT's and the camera AE's paired
-differences against AE in tracked fraction, ATE and initialisation frame
-(:mod:`gcac.evaluate.slam_report`: a difference counts when its Student-t interval over
+mode, the fixed grid's worst and best share of frames tracked (``tracked_all``: OK frames
+over all frames; does the judge tell settings apart there), each controller's, and GT's
+paired differences against AE in frames tracked, ATE, rotation RPE and initialisation frame
+(:mod:`gcac.evaluate.slam_report`: a difference is marked when its Student-t interval over
 seeds excludes 0 and it is larger than the repeat spread of both rows). Then the count of
-scenario-modes where GT is better, worse or even.
+scenario-modes where GT (and the camera's AE) is better, worse or even than AE: frames
+tracked first, when the difference is marked and at least :data:`MIN_TRACKED_POINTS`; else
+ATE (on a turn in place, the rotation RPE) when marked.
 
     python bench/slam_summary.py        # writes bench/results/slam_summary.md
 """
@@ -59,15 +61,22 @@ def _diff(p, metric, scale, nd) -> str:
     return f"**{text}**" if p[metric]["differs"] else text
 
 
-def _verdict(p, turn: bool) -> int:
-    """+1: GT tracks more than AE (or as much with a smaller ATE; on a turn in place, with a
-    smaller rotation error), -1 the other way, 0 even."""
-    t, a = p["tracked_all"], p["rpe_deg" if turn else "ate_m"]
-    if t["differs"]:
-        return 1 if t["diff"] > 0 else -1
-    if a["differs"]:
-        return 1 if a["diff"] < 0 else -1
-    return 0
+#: The smallest difference in frames tracked (points of all frames) a verdict counts: 4
+#: frames of 200. Smaller marked differences are deterministic start-up offsets (GT's first
+#: decision comes after a one-stop calibration probe, so stereo starts 2 frames after AE's:
+#: -1 point), listed but read as even.
+MIN_TRACKED_POINTS = 2.0
+
+
+def _verdict(p, turn: bool) -> tuple[int, str]:
+    """(+1: the row tracks more frames than AE, or as many with a smaller ATE -- on a turn
+    in place, a smaller rotation error --; -1 the other way; 0 even, the deciding metric)."""
+    t, m = p["tracked_all"], "rpe_deg" if turn else "ate_m"
+    if t["differs"] and abs(t["diff"]) * 100 >= MIN_TRACKED_POINTS:
+        return (1 if t["diff"] > 0 else -1), "tracked_all"
+    if p[m]["differs"]:
+        return (1 if p[m]["diff"] < 0 else -1), m
+    return 0, "tracked_all" if t["differs"] else ""
 
 
 def main() -> int:
@@ -97,7 +106,7 @@ def main() -> int:
             gt, cam = paired.get((mode, "GT", "")), paired.get((mode, "camera-AE", ""))
             for name, p in (("GT", gt), ("camera-AE", cam)):
                 if p is not None:
-                    verdicts[name].append((scene, mode, _verdict(p, scene in TURNS), p))
+                    verdicts[name].append((scene, mode, *_verdict(p, scene in TURNS), p))
             rows.append(
                 f"| {scene} | {mode} | {worst:.0f} -> {best:.0f} "
                 f"({d['tracked_spread'] * 100:.0f}){'' if d['discriminates'] else ' no'} | "
@@ -136,20 +145,24 @@ def main() -> int:
              "GT - AE ATE cm | GT - AE RPE deg | GT - AE init frame | code |",
              "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|", *rows, ""]
 
-    def how(p) -> str:
-        t, i = p["tracked_all"], p["init_frame"]
-        text = f"{t['diff'] * 100:+.1f} points"
-        return text + (f", starts {i['diff']:+.0f} frames" if math.isfinite(i["diff"]) else "")
+    def how(p, metric) -> str:
+        d, i = p[metric]["diff"], p["init_frame"]["diff"]
+        text = {"tracked_all": f"{d * 100:+.1f} points of frames tracked",
+                "ate_m": f"ATE {d * 100:+.1f} cm", "rpe_deg": f"RPE {d:+.2f} deg"}[metric]
+        return text + (f", starts {i:+.0f} frames" if math.isfinite(i) else "")
 
     def count(name):
-        v = [x for _, _, x, _ in verdicts[name]]
-        better = [f"{s} {m}: {how(p)}" for s, m, x, p in verdicts[name] if x > 0]
-        worse = [f"{s} {m}: {how(p)}" for s, m, x, p in verdicts[name] if x < 0]
+        v = [x for _, _, x, _, _ in verdicts[name]]
+        better = [f"{s} {m}: {how(p, k)}" for s, m, x, k, p in verdicts[name] if x > 0]
+        worse = [f"{s} {m}: {how(p, k)}" for s, m, x, k, p in verdicts[name] if x < 0]
+        small = [f"{s} {m}: {how(p, k)}" for s, m, x, k, p in verdicts[name] if x == 0 and k]
         return (f"{name} against AE over {len(v)} scenario-modes: better on {len(better)}"
                 + (f" ({'; '.join(better)})" if better else "") + f", worse on {len(worse)}"
                 + (f" ({'; '.join(worse)})" if worse else "")
-                + f", even on {v.count(0)} (tracked % of all frames first, then ATE; on a turn "
-                "the rotation error).")
+                + f", even on {v.count(0)}"
+                + (f" (of which marked but under {MIN_TRACKED_POINTS:g} points: "
+                   f"{'; '.join(small)})" if small else "")
+                + ". Frames tracked first, then ATE; on a turn the rotation error.")
 
     lines += ["## Verdict", "", "- " + count("GT"), "- " + count("camera-AE"), ""]
     out = RESULTS / "slam_summary.md"

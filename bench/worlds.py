@@ -33,8 +33,8 @@ RESULTS = Path(__file__).resolve().parent / "results"
 #: 0.6): the reference the idle estimates scale when a run shares the machine. The host is
 #: itself shared: the same grab has also measured 4.7 ms at load < 1.
 PANORAMA_IDLE_MS = 2.4
-#: One-minute load average below which the machine counts as idle and the targets are judged
-#: on the measured medians themselves.
+#: One-minute load average, read as the bench begins (its own work raises it), below which
+#: the machine counts as idle and the targets are judged on the measured medians themselves.
 IDLE_LOAD = 1.0
 SPEED_WORLDS = ("steady-walk", "night-walk", "night-street", "tunnel-drive")
 #: The reference camera's row: the hall panorama (a rotating camera).
@@ -47,9 +47,6 @@ def _load() -> str:
     return subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
 
 
-def _load_1min(uptime: str) -> float:
-    """The one-minute load average of an ``uptime`` line."""
-    return float(uptime.rsplit("load average:", 1)[1].split(",")[0])
 
 
 def _timed(fn, repeat: int):
@@ -228,7 +225,7 @@ def main() -> int:
         os.environ.setdefault("NUMBA_NUM_THREADS", "2")
         os.environ.setdefault("GCAC_NUMBA_PARALLEL", "1")
     import gcac.scenes as scenes
-    load_before = _load()
+    load_before, idle = _load(), os.getloadavg()[0] < IDLE_LOAD   # before the bench's own
     times, best, blur = speed()
     parts = {name: stages(name) for name in SPEED_WORLDS}
     load_after = _load()
@@ -293,7 +290,6 @@ def main() -> int:
     mono = [k for k in times if "stereo" not in k and k != REFERENCE]
     pairs = [k for k in times if "stereo" in k]
     raw = [e[2] for e in est.values()]
-    idle = max(_load_1min(load_before), _load_1min(load_after)) < IDLE_LOAD
     mono_ms = [times[k] for k in mono]
     pair_ms = [times[k] for k in pairs]
     slowest = max(mono, key=times.get), max(pairs, key=times.get)
@@ -306,7 +302,7 @@ def main() -> int:
     if not idle:    # shared: each camera's median ratio to the hall grab, times its idle time
         mono_ms = [times[k] / ref * PANORAMA_IDLE_MS for k in mono]
         pair_ms = [times[k] / ref * PANORAMA_IDLE_MS for k in pairs]
-    how = (f"The machine was idle (load < {IDLE_LOAD} before and after), so the medians "
+    how = (f"The machine was idle (load < {IDLE_LOAD} when the bench began), so the medians "
            "themselves are judged" if idle else
            "The machine was shared, so each median is scaled by its ratio to the hall grab "
            f"of the same run times the hall's {PANORAMA_IDLE_MS} ms idle median (estimated: "

@@ -155,3 +155,38 @@ def test_cli_fixed_grid_and_tracker_options(monkeypatch, tmp_path):
                                 ("fixed", {"exposure_us": 20000.0, "gain_db": 12.0})]
     with pytest.raises(ValueError, match="exposure_us:gain_db"):
         cli._grid(["fast:0"])
+
+
+def _paired(tracked, tracked_differs, ate=0.0, ate_differs=False, rpe=0.0, rpe_differs=False):
+    cell = lambda d, on: {"diff": d, "half_width": 0.0, "n": 5, "spread": 0.0, "differs": on}
+    return {"tracked_all": cell(tracked, tracked_differs), "ate_m": cell(ate, ate_differs),
+            "rpe_deg": cell(rpe, rpe_differs), "init_frame": cell(2.0, True)}
+
+
+def test_the_summary_verdict_needs_a_marked_difference_of_some_frames():
+    import sys
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
+    summary = pytest.importorskip("slam_summary")
+    v = summary._verdict
+    assert v(_paired(0.08, True), turn=False) == (1, "tracked_all")
+    assert v(_paired(-0.08, True), turn=False) == (-1, "tracked_all")
+    assert v(_paired(0.08, False), turn=False) == (0, "")                # not marked
+    # a 2-frame start-up offset (-1 point): marked, under the minimum, read as even ...
+    assert v(_paired(-0.01, True), turn=False) == (0, "tracked_all")
+    # ... unless the trajectory error decides: ATE on a walk, the rotation RPE on a turn
+    assert v(_paired(-0.01, True, ate=-0.02, ate_differs=True), turn=False) == (1, "ate_m")
+    assert v(_paired(0.0, False, rpe=0.3, rpe_differs=True), turn=True) == (-1, "rpe_deg")
+    assert v(_paired(0.0, False, rpe=0.3, rpe_differs=True), turn=False) == (0, "")
+
+
+def test_on_a_turn_the_oracle_breaks_ties_by_rotation_error_and_nan_ranks_last():
+    rows = []
+    for s in range(3):
+        rows += [_row("fixed", "exposure_us=20000", s, float("nan"), float("nan")),  # first seen
+                 _row("fixed", "exposure_us=1000", s, 1.0, float("nan")),
+                 _row("fixed", "exposure_us=8000", s, 1.0, float("nan"))]
+    for r in rows:
+        r["rpe_deg"] = 0.5 if r["variant"] == "exposure_us=1000" else 0.2
+    groups = R.slam_groups(rows)
+    assert [o["variant"] for o in R.oracle_groups(groups)] == ["exposure_us=8000"]

@@ -96,7 +96,7 @@ def test_a_map_and_a_path_kind_name_a_world():
 def test_a_world_name_carries_the_path_speed_and_duration():
     file = str(data_path("hdri", "peppermint_powerplant_1k.hdr"))
     name = scene_name(file, "walk", 0.5, 2.0)
-    assert name == file + ":walk,speed=0.5,duration_s=2"
+    assert name == file + ":walk,speed=0.5,duration_s=2.0"
     slow, default = scenes.get(name), scenes.get(scene_name(file, "walk"))
     assert (slow.path.speed_m_s, slow.path.duration_s) == (0.5, 2.0)
     assert default.path.speed_m_s != 0.5
@@ -112,5 +112,10 @@ def test_a_world_name_carries_the_path_speed_and_duration():
         scene_name(file, "turn", None, 3.0)
     with pytest.raises(ValueError, match="path options"):
         scenes.get(file + ":walk,pace=2")
-    with pytest.raises(ValueError, match="speed must be a number"):
+    with pytest.raises(ValueError, match="speed must be a finite number > 0"):
         scenes.get(file + ":walk,speed=fast")
+    with pytest.raises(ValueError, match="duration_s must be a finite number > 0"):
+        scenes.get(file + ":walk,duration_s=0")               # not the default's 4 s
+    with pytest.raises(ValueError, match="each once"):
+        scenes.get(file + ":walk,speed=1,speed=2")
+    assert scenes.world_spec(file, "walk", duration_s=12.3456789).endswith("=12.3456789")

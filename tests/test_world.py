@@ -320,6 +320,18 @@ def test_the_right_camera_must_stay_in_the_world():
         SimulatedCamera(world, width=64, height=48, stereo_baseline_m=5.0)
 
 
+def test_a_right_camera_leaving_the_world_past_the_checked_horizon_is_refused():
+    def drift(t):                  # 1 cm/s towards the +x wall after a minute (x = 3.8 m)
+        p = np.eye(4)
+        p[0, 3] = 0.01 * max(0.0, t - 60.0)
+        return p
+    world = World("m", _marker_map([], h=64), ROOM, drift, surfaces={})   # checked to 60 s
+    cam = SimulatedCamera(world, width=64, height=48, stereo_baseline_m=0.5)
+    cam.capture(10_000.0, 0.0, t_s=300.0)      # left at 2.4 m, right at 2.9 m: inside
+    with pytest.raises(ValueError, match="stereo_baseline_m = 0.5 m .*leaves the world"):
+        cam.capture(10_000.0, 0.0, t_s=400.0)  # left at 3.4 m (inside), right at 3.9 m
+
+
 def test_a_pose_past_the_checked_horizon_is_refused_when_rendered():
     def late_nan(t):
         p = np.eye(4)

@@ -185,6 +185,7 @@ class SimulatedCamera(CameraBase):
             if self.stereo_baseline_m is not None:
                 b = self.stereo_baseline_m
                 check_path(lambda t: self._shifted(scene.pose(t), b), scene.proxy,
+                           duration_s=getattr(scene.path, "period_s", None),
                            what=f"stereo_baseline_m = {b} m (the right camera)")
         elif scene.projection == "equirect":
             panorama.check_path(scene.path, int(width), int(height))

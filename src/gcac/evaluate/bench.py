@@ -440,7 +440,8 @@ def _slam_runs(shot, tracker: str, repeats: int, vocab, timeout_s) -> list:
     from .slam import run_frames, translates
     kind = shot[0].meta.get("path_kind", "")
     modes = ("mono", "stereo") if tracker == "orbslam3" else (tracker.split("-", 1)[1],)
-    if tracker == "orbslam3" and not translates([f.meta["pose_wc"] for f in shot]):
+    poses = [f.meta.get("pose_wc") for f in shot]
+    if tracker == "orbslam3" and all(p is not None for p in poses) and not translates(poses):
         modes = ("stereo",)
     return [r for mode in modes
             for r in run_frames(shot, mode=mode, vocab=vocab, repeats=repeats,

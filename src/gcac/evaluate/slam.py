@@ -142,8 +142,8 @@ NO_TRANSLATION = ("not run: monocular ORB-SLAM3 needs translation to initialise,
 def translates(pose_wc) -> bool:
     """Do the true camera-to-world poses (n, 4, 4) move the camera by
     :data:`MIN_EXTENT_M` or more along some axis?"""
-    xyz = np.asarray(pose_wc, float)[:, :3, 3]
-    return bool(np.ptp(xyz, axis=0).max() >= MIN_EXTENT_M)
+    xyz = np.asarray(pose_wc, float).reshape(-1, 4, 4)[:, :3, 3]
+    return bool(xyz.size and np.ptp(xyz, axis=0).max() >= MIN_EXTENT_M)
 
 
 def align_positions(est_xyz, ref_xyz, *, scale: bool) -> tuple[np.ndarray, float]:
@@ -500,7 +500,9 @@ def run_frames(frames, *, mode: str = "mono", vocab, repeats: int = 1,
     -------
     list of dict
         One :func:`score_run` dict per repeat (with ``repeat`` and ``mode``); a failed run has its
-        ``error`` and the metrics of a run that never tracked.
+        ``error`` and the metrics of a run that never tracked. Mono on frames whose true
+        positions do not move (:func:`translates`: a turn in place) is not run: each repeat
+        is recorded with the error :data:`NO_TRANSLATION`.
     """
     if mode not in MODES:
         raise ValueError(f"mode must be one of {MODES}, got {mode!r}")

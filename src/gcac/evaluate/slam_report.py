@@ -17,12 +17,12 @@ A bench run with ``--tracker orbslam3-mono`` / ``orbslam3-stereo`` scores every
   groups (a difference smaller than what identical runs differ by is no difference);
 - :func:`discrimination`: per scene, the best and the worst fixed setting's difference in
   frames tracked of all and ATE against the repeat spread (does the judge tell images apart?);
-
-``tracked_fraction`` (the issue's definition: OK frames over frames from the first
-initialisation) rates a setting that starts at frame 192 of 200 as tracking everything;
-``tracked_all`` (OK frames over all frames) counts the late start, so the oracle and the
-discrimination rank by it.
 - :func:`slam_tables`: the markdown.
+
+``tracked_fraction`` (SPEC section 7: OK frames over frames from the first initialisation)
+rates a setting that starts at frame 192 of 200 as tracking everything; ``tracked_all`` (OK
+frames over all frames) counts the late start, so the oracle and the discrimination rank by
+it.
 """
 from __future__ import annotations
 
@@ -135,12 +135,15 @@ def slam_groups(rows) -> list[dict]:
 
 def _better(a: dict, b: dict) -> bool:
     """Is group ``a`` a better fixed setting than ``b``: more frames tracked of all, then
-    lower ATE."""
-    ta, tb = a["tracked_all"]["mean"], b["tracked_all"]["mean"]
+    lower ATE, then (a turn in place has no ATE) lower rotation error; NaN ranks last."""
+    ta, tb = (np.nan_to_num(g["tracked_all"]["mean"], nan=-1.0) for g in (a, b))
     if ta != tb:
         return ta > tb
-    ea, eb = a["ate_m"]["mean"], b["ate_m"]["mean"]
-    return math.isfinite(ea) and (not math.isfinite(eb) or ea < eb)
+    for m in ("ate_m", "rpe_deg"):
+        ea, eb = a[m]["mean"], b[m]["mean"]
+        if math.isfinite(ea) or math.isfinite(eb):
+            return math.isfinite(ea) and (not math.isfinite(eb) or ea < eb)
+    return False
 
 
 def oracle_groups(groups) -> list[dict]:

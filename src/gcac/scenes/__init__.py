@@ -27,6 +27,7 @@ scenarios (:mod:`gcac.scenes.scenarios`) are registered by name beside the scene
 from __future__ import annotations
 
 import math
+import numbers
 from pathlib import Path
 
 from .._registry import validate_method
@@ -77,14 +78,19 @@ def world_spec(map_file, path: str, *, speed: float | None = None,
     if path not in trajectories.PATH_KINDS:
         raise ValueError(f"path must be one of {', '.join(trajectories.PATH_KINDS)}, "
                          f"got {path!r}")
-    opts = []
-    for key, value in (("speed", speed), ("duration_s", duration_s)):
-        if value is None:
-            continue
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-            raise ValueError(f"{key} must be a finite number > 0, got {value!r}")
-        opts.append(f"{key}={float(value):g}")
+    opts = [f"{key}={_path_option(key, value)!r}"
+            for key, value in (("speed", speed), ("duration_s", duration_s)) if value is not None]
     return ",".join([f"{map_file}:{path}", *opts])
+
+
+def _path_option(key: str, value) -> float:
+    """``value`` of path option ``key`` as a float; ValueError naming ``key`` unless it is
+    a finite number > 0."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{key} must be a finite number > 0, got {value!r}")
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{key} must be a finite number > 0, got {value!r}")
+    return float(value)
 
 
 def _split_world(key: str):
@@ -97,13 +103,14 @@ def _split_world(key: str):
     opts = {}
     for pair in pairs:
         name, eq, value = pair.partition("=")
-        if name not in WORLD_PATH_OPTIONS or not eq:
+        if name not in WORLD_PATH_OPTIONS or not eq or name in opts:
             raise ValueError(f"world {key!r}: path options are {', '.join(WORLD_PATH_OPTIONS)}"
-                             f" as name=value, got {pair!r}")
+                             f", each once as name=value, got {pair!r}")
         try:
-            opts[name] = float(value)
-        except ValueError:
-            raise ValueError(f"world {key!r}: {name} must be a number, got {value!r}") from None
+            opts[name] = _path_option(name, float(value))
+        except ValueError as exc:
+            raise ValueError(f"world {key!r}: {name} must be a finite number > 0, got "
+                             f"{value!r}") from exc
     return head, kind, opts
 
 
