@@ -35,6 +35,21 @@ def median_time_s(fn, *, repeat: int = 50, warmup: int = 3, inner: int = 1) -> f
     return statistics.median(times)
 
 
+def code_commit() -> str:
+    """The commit the figures' code ran at (short hash of the checkout holding this file),
+    with "+ uncommitted changes" when ``src/`` differs from it; "unknown" outside git."""
+    import subprocess
+    root = Path(__file__).resolve().parents[1]
+    try:
+        head = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"],
+                              capture_output=True, text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "src"],
+                               capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return head + (" + uncommitted changes" if dirty else "")
+
+
 def machine() -> str:
     """One line naming the machine the figures were measured on (CPU, cores, Python, OpenCV)."""
     from gcac.evaluate.bench import _machine

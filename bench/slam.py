@@ -23,7 +23,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from _common import machine  # noqa: E402
+from _common import code_commit, machine  # noqa: E402
 
 
 def _load() -> str:
@@ -77,6 +77,7 @@ def main() -> int:
              "bad one by more than its own run-to-run spread, and how do the controllers "
              "compare under it?", "",
              f"Command: `{command}`", "",
+             f"Code: the controllers and the renderer at commit {code_commit()}.", "",
              f"Machine: {machine()}; load average {load0} at the start, {_load()} at the end "
              f"(2 cores shared with other work). Whole run {wall / 60:.1f} min; per task "
              f"(one controller, scene and seed: render + control {statistics.median(per_task):.0f}"
