@@ -10,6 +10,12 @@ camera's AE where registered, shim2014, zhang2017) and the fixed grid, whose bes
 is the oracle row. Writes bench/results/slam.md (the question, the command, the machine and
 its load, the tables, the verdict: per scene and mode, do the best and the worst fixed
 setting differ by more than the repeat spread) and bench/results/slam.json.
+
+    python bench/slam.py --report bench/results/slam_NAME.json
+
+re-renders that file's Markdown tables and verdict lines from its JSON with the current
+report code (:mod:`gcac.evaluate.slam_report`), keeping the rest of the Markdown (the
+command, code, machine and any text written beside the tables).
 """
 from __future__ import annotations
 
@@ -30,6 +36,43 @@ def _load() -> str:
     return " ".join(open("/proc/loadavg").read().split()[:3])
 
 
+def _verdict_lines(disc) -> list[str]:
+    """One line per scene and mode: do the best and the worst fixed setting differ?"""
+    return [f"- {d['scene']} {d['mode']}: best fixed {d['best']} vs worst {d['worst']}: "
+            f"tracked {100 * d['tracked_diff']:+.1f} points of all frames (repeat spread "
+            f"{100 * d['tracked_spread']:.1f}), ATE {100 * d['ate_diff_m']:.2f} cm (spread "
+            f"{100 * d['ate_spread_m']:.2f}): "
+            + ("the judge discriminates." if d["discriminates"]
+               else "no difference beyond the repeat spread: too easy (or too hard) a scene.")
+            for d in disc]
+
+
+TABLES_HEAD = "## ORB-SLAM3 per scene and controller"
+
+
+def report(json_path: Path) -> int:
+    """Re-render ``json_path``'s Markdown twin from the JSON (module docstring)."""
+    from gcac.evaluate.slam_report import (discrimination, oracle_groups, resummarise,
+                                           slam_groups, slam_tables)
+    md = json_path.with_suffix(".md")
+    runs = resummarise(json.loads(json_path.read_text())["runs"])
+    lines = md.read_text().split("\n")
+    groups = slam_groups(runs)
+    verdict = _verdict_lines(discrimination(groups + oracle_groups(groups)))
+    old = [i for i, line in enumerate(lines) if line.startswith("- ") and " best fixed " in line]
+    if not old or TABLES_HEAD not in lines:
+        raise SystemExit(f"{md}: no verdict lines or no '{TABLES_HEAD}' section to replace")
+    lines[old[0]:old[-1] + 1] = verdict
+    start = lines.index(TABLES_HEAD)
+    body = start + 1 + next(i for i, line in enumerate(lines[start + 1:]) if line.startswith("Mean "))
+    end = next((i for i in range(body, len(lines)) if lines[i].startswith("## ")), len(lines))
+    lines[body:end] = slam_tables(runs) + [""]
+    from gcac.scenes.real import DATA       # map paths as the commands give them
+    md.write_text("\n".join(lines).replace(str(Path(DATA).resolve()), "../shared/data"))
+    print(f"wrote {md}")
+    return 0
+
+
 def main() -> int:
     from gcac import control
     from gcac.cli.bench import _grid
@@ -37,7 +80,9 @@ def main() -> int:
                                      parse_variant, to_markdown)
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--scenes", nargs="+", required=True)
+    ap.add_argument("--report", type=Path, default=None, metavar="JSON",
+                    help="only re-render this result's Markdown from its JSON")
+    ap.add_argument("--scenes", nargs="+", default=None)
     ap.add_argument("--frames", type=int, default=200)
     ap.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1")
     ap.add_argument("--repeats", type=int, default=2)
@@ -51,6 +96,10 @@ def main() -> int:
                     help="controller rows (default: the bench's SLAM_VARIANTS)")
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "slam"))
     args = ap.parse_args()
+    if args.report is not None:
+        return report(args.report)
+    if not args.scenes:
+        ap.error("--scenes is required (or --report JSON)")
     rows = ([parse_variant(c) for c in args.controllers] if args.controllers
             else [v for v in SLAM_VARIANTS if v[0] in control.names()])
     rows += fixed_grid(_grid(args.fixed_grid) if args.fixed_grid else FIXED_GRID)
@@ -84,14 +133,7 @@ def main() -> int:
              f" s median, then {2 * args.repeats} ORB-SLAM3 runs of "
              f"{statistics.median(slam_s) if slam_s else float('nan'):.0f} s median) about "
              f"{task_s / 60:.1f} min.", ""]
-    lines += ["## Verdict", ""]
-    for d in disc:
-        lines.append(f"- {d['scene']} {d['mode']}: best fixed {d['best']} vs worst "
-                     f"{d['worst']}: tracked {100 * d['tracked_diff']:+.1f} points (repeat "
-                     f"spread {100 * d['tracked_spread']:.1f}), ATE "
-                     f"{100 * d['ate_diff_m']:.2f} cm (spread {100 * d['ate_spread_m']:.2f}): "
-                     + ("the judge discriminates." if d["discriminates"]
-                        else "no difference beyond the repeat spread: too easy (or too hard) a scene."))
+    lines += ["## Verdict", "", *_verdict_lines(disc)]
     if args.seeds < 5:                     # a verdict needs >= 5 seeds: what they cost
         target = 5 * len(args.scenes) * n_rows
         lines += ["", f"Cost of the full table (>= 5 seeds, these {n_rows} rows, "

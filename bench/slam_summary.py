@@ -25,7 +25,7 @@ RESULTS = ROOT / "bench" / "results"
 sys.path.insert(0, str(ROOT / "src"))
 
 from gcac.evaluate.slam_report import (discrimination, oracle_groups, paired_rows,  # noqa: E402
-                                       slam_groups, summarise_repeats)
+                                       resummarise, slam_groups)
 
 #: scenario -> (results stem, the commit its controllers ran at, what happens in it).
 SCENARIOS = {
@@ -37,8 +37,8 @@ SCENARIOS = {
     "sun-walk": ("slam_sun_walk", "badb4b4", "out of a building's shade into the sun, +5 stops over 1 s"),
     "night-street": ("slam_night_street", "5c68705", "a night walk between street lamps"),
     "steady-walk": ("slam_steady_walk", "0f0159e", "an indoor walk at constant light (control)"),
-    "window-turn": ("slam_window_turn", "f464b72", "turning in place from dark machinery to bright windows and back, 45 deg/s"),
-    "sun-glare": ("slam_sun_glare", "f464b72", "a turn in place across the low sun, 80 deg/s"),
+    "window-turn": ("slam_window_turn", "0a3f8d3", "turning in place from dark machinery to bright windows and back, 45 deg/s"),
+    "sun-glare": ("slam_sun_glare", "0a3f8d3", "a turn in place across the low sun, 80 deg/s"),
 }
 #: Scenarios that turn in place: no translation, so monocular ORB-SLAM3 cannot initialise
 #: and there is no ATE (the rotation error judges the trajectory there).
@@ -86,9 +86,7 @@ def main() -> int:
         if not path.is_file():
             missing.append(scene)
             continue
-        # re-summarised from the stored repeats: metrics added since a run are derived
-        runs = [{**r, **summarise_repeats(r["slam_runs"])}
-                for r in json.loads(path.read_text())["runs"]]
+        runs = resummarise(json.loads(path.read_text())["runs"])
         groups = slam_groups(runs)
         disc = {d["mode"]: d for d in discrimination(groups)}
         paired = {(p["mode"], p["controller"], p["variant"]): p for p in paired_rows(groups)}

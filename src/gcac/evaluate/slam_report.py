@@ -33,7 +33,7 @@ import numpy as np
 from .seeds import _cell as seed_cell, _diff_cell as seed_diff_cell, _name, interval
 from .slam import repeat_spread
 
-__all__ = ["SLAM_METRICS", "tracked_all", "summarise_repeats", "slam_groups", "oracle_groups",
+__all__ = ["SLAM_METRICS", "tracked_all", "summarise_repeats", "resummarise", "slam_groups", "oracle_groups",
            "paired_rows", "discrimination", "slam_tables"]
 
 #: Metrics: summary key -> (label, display scale, decimals).
@@ -92,6 +92,12 @@ def summarise_repeats(repeats) -> dict:
     return out
 
 
+def resummarise(runs) -> list[dict]:
+    """Stored run rows with their repeat summary recomputed from ``slam_runs`` (every
+    repeat's metrics), so metrics added since the rows were written are there."""
+    return [{**r, **summarise_repeats(r["slam_runs"])} for r in runs]
+
+
 def _key(row) -> tuple:
     return (row["scene"], f"{row['width']}x{row['height']}", row.get("mode", ""),
             row["controller"], row.get("variant", ""))
@@ -133,17 +139,12 @@ def slam_groups(rows) -> list[dict]:
     return out
 
 
-def _better(a: dict, b: dict) -> bool:
-    """Is group ``a`` a better fixed setting than ``b``: more frames tracked of all, then
-    lower ATE, then (a turn in place has no ATE) lower rotation error; NaN ranks last."""
-    ta, tb = (np.nan_to_num(g["tracked_all"]["mean"], nan=-1.0) for g in (a, b))
-    if ta != tb:
-        return ta > tb
-    for m in ("ate_m", "rpe_deg"):
-        ea, eb = a[m]["mean"], b[m]["mean"]
-        if math.isfinite(ea) or math.isfinite(eb):
-            return math.isfinite(ea) and (not math.isfinite(eb) or ea < eb)
-    return False
+def _rank(g: dict) -> tuple:
+    """Sort key of a fixed setting, best first: more frames tracked of all, then lower ATE,
+    then (a turn in place has no ATE) lower rotation error; NaN ranks last."""
+    return (-np.nan_to_num(g["tracked_all"]["mean"], nan=-1.0),
+            np.nan_to_num(g["ate_m"]["mean"], nan=np.inf),
+            np.nan_to_num(g["rpe_deg"]["mean"], nan=np.inf))
 
 
 def oracle_groups(groups) -> list[dict]:
@@ -154,7 +155,7 @@ def oracle_groups(groups) -> list[dict]:
         if g["controller"] != "fixed":
             continue
         k = (g["scene"], g["size"], g["mode"])
-        if k not in best or _better(g, best[k]):
+        if k not in best or _rank(g) < _rank(best[k]):
             best[k] = g
     return [{**g, "controller": "oracle", "variant": g["variant"] or "defaults"}
             for g in best.values()]
@@ -180,14 +181,14 @@ def discrimination(groups) -> list[dict]:
     for (scene, size, mode), gs in by.items():
         if len(gs) < 2:
             continue
-        ranked = sorted(gs, key=lambda g: (-g["tracked_all"]["mean"],
-                                           np.nan_to_num(g["ate_m"]["mean"], nan=np.inf)))
+        ranked = sorted(gs, key=_rank)
         best, worst = ranked[0], ranked[-1]
         td = best["tracked_all"]["mean"] - worst["tracked_all"]["mean"]
         ts = np.nanmax([best["tracked_all"]["spread"], worst["tracked_all"]["spread"]])
         ea, eb = best["ate_m"]["mean"], worst["ate_m"]["mean"]
         ed = abs(eb - ea) if math.isfinite(ea) and math.isfinite(eb) else float("nan")
-        es = np.nanmax([best["ate_m"]["spread"], worst["ate_m"]["spread"]])
+        es = max((x for x in (best["ate_m"]["spread"], worst["ate_m"]["spread"])
+                  if math.isfinite(x)), default=float("nan"))
         out.append({"scene": scene, "size": size, "mode": mode, "best": best["variant"],
                     "worst": worst["variant"], "tracked_diff": float(td),
                     "tracked_spread": float(ts), "ate_diff_m": float(ed),
