@@ -89,17 +89,20 @@ SECTIONS = (
                  "[dusk-drive](bench/results/slam_dusk_drive.md), "
                  "[sun-walk](bench/results/slam_sun_walk.md), "
                  "[night-street](bench/results/slam_night_street.md), "
-                 "[steady-walk](bench/results/slam_steady_walk.md); at constant light, older "
+                 "[steady-walk](bench/results/slam_steady_walk.md), "
+                 "[window-turn](bench/results/slam_window_turn.md), "
+                 "[sun-glare](bench/results/slam_sun_glare.md); at constant light "
                  "(walks, 2 seeds): [bench/results/slam.md](bench/results/slam.md), "
                  "[bench/results/slam_cellar.md](bench/results/slam_cellar.md)."),
     Section("How does the camera's own auto exposure meet a light drop?", "camera_ae"),
     Section("How fast are the moving worlds, and how much detail do they hold?", "worlds",
-            ("", "Frame time, 640x480, 10 ms / 6 dB, blur and noise on (1 thread(s); 5 "
-                 "interleaved rounds of 12 grabs)",
+            ("", "Frame time, 640x480, blur and noise on, 10 ms / 6 dB and 20 ms / 12 dB "
+                 "(1 thread(s); 5 interleaved rounds of 12 grabs)",
              "ORB features per frame (nfeatures 5000; median, min over 12 noise-free frames "
              "along the path, median pixel at 40 % of full scale)"),
             note="Where a frame's time goes, stage by stage: "
-                 "[bench/results/worlds.md](bench/results/worlds.md)."),
+                 "[bench/results/worlds.md](bench/results/worlds.md); on two threads: "
+                 "[bench/results/worlds_2threads.md](bench/results/worlds_2threads.md)."),
     Section("Is it reliable over long runs?", "soak", ("",),
             note="Property-based tests of every public entry point (examples run, calls per "
                  "function, each a finite result or a ValueError): the same file; faults "

@@ -3,11 +3,12 @@
 Run:  nice python bench/world_blur.py   (writes bench/results/world_blur.md)
 
 The blur of a world frame (``gcac.cameras.simulated._blur_along``) picks its doubling tap
-count per band of 32 rows from the band's longest motion (a band moving less than a pixel
-is left as rendered); with one band the size of the frame it is the whole frame's count.
-Both, and no blur at all, are compared with the mean of 32 noise-free renders at poses
-spread over the exposure (the blur the doubling approximates), on four worlds at three
-instants, 10 ms exposures, 640x480; mean absolute error as a fraction of the reference's
+count per band of 32 rows from the band's longest motion (a band moving less than
+``MIN_BLUR_PX``, 2 px, is left as rendered); with one band the size of the frame it is the
+whole frame's count. Those, the bands blurred from 1 px on, and no blur at all, are
+compared with the mean of 32 noise-free renders at poses spread over the exposure (the blur
+the doubling approximates), on six worlds (walks, a drive, two turns) at three instants,
+10 ms exposures, 640x480; mean absolute error as a fraction of the reference's
 99th-percentile radiance, and the blur's time (best of 15 interleaved calls, ms).
 """
 from __future__ import annotations
@@ -21,7 +22,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import machine, one_thread
 
 RESULTS = Path(__file__).resolve().parent / "results"
-WORLDS = ("steady-walk", "night-walk", "night-street", "tunnel-drive")
+WORLDS = ("steady-walk", "night-walk", "night-street", "tunnel-drive", "window-turn",
+          "sun-glare")
 TIMES_S = (0.7, 1.9, 3.1)
 EXPOSURE_S = 0.01
 SUBFRAMES = 32
@@ -32,11 +34,19 @@ def _load() -> str:
 
 
 def measure(name: str):
-    """Per instant: (longest motion px, errors of banded / whole-frame / no blur, best ms of
-    banded / whole-frame)."""
+    """Per instant: (longest motion px, errors of banded / banded from 1 px / whole-frame /
+    no blur, best ms of banded / banded from 1 px / whole-frame)."""
     import numpy as np
 
-    from gcac.cameras.simulated import SimulatedCamera, _blur_along
+    import gcac.cameras.simulated as sim
+    from gcac.cameras.simulated import SimulatedCamera
+
+    def blur(rad, coarse, min_px=sim.MIN_BLUR_PX, **kw):
+        keep, sim.MIN_BLUR_PX = sim.MIN_BLUR_PX, min_px
+        try:
+            return sim._blur_along(rad, coarse, **kw)
+        finally:
+            sim.MIN_BLUR_PX = keep
     cam = SimulatedCamera(name, width=640, height=480, noise=False)
     ren, h = cam._world, cam.height
     rows = []
@@ -47,8 +57,8 @@ def measure(name: str):
         truth = np.mean([ren.render(cam.scene.pose(t0 + EXPOSURE_S * (j + 0.5) / SUBFRAMES),
                                     weights)[0] for j in range(SUBFRAMES)], axis=0)
         scale = float(np.percentile(truth, 99))
-        variants = {"banded": {}, "whole": {"band_px": h}}
-        errs = [float(np.mean(np.abs(_blur_along(rad.copy(), coarse, **kw) - truth))) / scale
+        variants = {"banded": {}, "from 1 px": {"min_px": 1.0}, "whole": {"band_px": h}}
+        errs = [float(np.mean(np.abs(blur(rad.copy(), coarse, **kw) - truth))) / scale
                 for kw in variants.values()]
         errs.append(float(np.mean(np.abs(rad - truth))) / scale)
         best = {k: float("inf") for k in variants}
@@ -56,7 +66,7 @@ def measure(name: str):
             for key, kw in variants.items():
                 copy = rad.copy()
                 start = time.perf_counter()
-                _blur_along(copy, coarse, **kw)
+                blur(copy, coarse, **kw)
                 best[key] = min(best[key], time.perf_counter() - start)
         length = float(np.sqrt(np.max(coarse[0] ** 2 + coarse[1] ** 2)))
         rows.append((t0, length, errs, [best[k] * 1e3 for k in variants]))
@@ -70,9 +80,9 @@ def main() -> int:
     load_after = _load()
     lines = ["# World motion blur: tap counts per band of rows or per frame", "",
              ("Question: how close is a world frame's blur, with its doubling tap count chosen "
-             "per band of 32 rows (a band moving under a pixel left as rendered) or for the "
-             "whole frame, to the mean of 32 renders over the exposure, and how long does it "
-             "take?"), "",
+             "per band of 32 rows (a band moving under 2 px left as rendered; or under 1 px) or "
+             "for the whole frame, to the mean of 32 renders over the exposure, and how long "
+             "does it take?"), "",
              "Command: `nice python bench/world_blur.py`", "",
              (f"Machine: {machine()}; shared by other jobs: load before `{load_before}`, after "
              f"`{load_after}`."), "",
@@ -80,23 +90,28 @@ def main() -> int:
              "absolute difference from the mean of 32 renders at poses spread over the "
              "exposure, as a fraction of its 99th-percentile radiance. Time: best of 15 "
              "interleaved calls, ms, image motion upsampling included."), "",
-             ("| world | t (s) | longest motion (px) | error, banded | error, whole frame | "
-             "error, no blur | ms, banded | ms, whole frame |"),
-             "|---|---|---|---|---|---|---|---|"]
-    closer = 0
+             ("| world | t (s) | longest motion (px) | error, banded (from 2 px) | error, "
+              "banded from 1 px | error, whole frame | error, no blur | ms, banded | ms, from "
+              "1 px | ms, whole frame |"),
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    closer = closer_1px = 0
     for name, rows in results.items():
         for t0, length, errs, ms in rows:
-            closer += errs[0] <= errs[1]
-            lines.append(f"| {name} | {t0:.1f} | {length:.1f} | {errs[0]:.5f} | {errs[1]:.5f} | "
-                         f"{errs[2]:.5f} | {ms[0]:.2f} | {ms[1]:.2f} |")
+            closer += errs[0] <= errs[2]
+            closer_1px += errs[0] <= errs[1]
+            lines.append(f"| {name} | {t0:.1f} | {length:.1f} | "
+                         + " | ".join(f"{e:.5f}" for e in errs) + " | "
+                         + " | ".join(f"{m:.2f}" for m in ms) + " |")
     n = sum(len(r) for r in results.values())
-    ratio = [r[3][0] / r[3][1] for rows in results.values() for r in rows if r[3][1] > 0.2]
-    lines += ["", (f"Verdict: the banded blur is at least as close to the exposure's mean as the "
-              f"whole frame's in {closer} of {n} frames (the doubling's bilinear resamplings "
-              f"smooth more than a sub-pixel motion blurs) and takes "
-              f"{min(ratio):.2f}-{max(ratio):.2f}x its time where the whole frame's takes over "
-              f"0.2 ms (frames moving less than a pixel everywhere are not blurred by "
-              f"either)."), ""]
+    ratio = [r[3][0] / r[3][2] for rows in results.values() for r in rows if r[3][2] > 0.2]
+    ratio_1px = [r[3][0] / r[3][1] for rows in results.values() for r in rows if r[3][1] > 0.2]
+    lines += ["", (f"Verdict: the banded blur (bands under 2 px as rendered) is at least as close "
+              f"to the exposure's mean as the whole frame's in {closer} of {n} frames and as the "
+              f"bands blurred from 1 px on in {closer_1px} of {n} (the doubling's bilinear "
+              f"resamplings smooth more than a motion under 2 px blurs); it takes "
+              f"{min(ratio):.2f}-{max(ratio):.2f}x the whole frame's time and "
+              f"{min(ratio_1px):.2f}-{max(ratio_1px):.2f}x the from-1-px bands' where those "
+              "take over 0.2 ms."), ""]
     out = RESULTS / "world_blur.md"
     out.write_text("\n".join(lines))
     print("\n".join(lines))

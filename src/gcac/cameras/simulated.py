@@ -373,7 +373,7 @@ class SimulatedCamera(CameraBase):
             check_pose(poses[0], self.scene.proxy, tm,
                        what=f"stereo_baseline_m = {baseline_m} m (the right camera)")
         light, emit = self._factors(t0_s, exp_s)
-        moving = self.motion_blur and self._world.motion_bound_px(*poses[1:]) >= 1.0
+        moving = self.motion_blur and self._world.motion_bound_px(*poses[1:]) >= MIN_BLUR_PX
         rad, depth, flow = self._world.render(poses[0], (light, emit), depth=self.depth,
                                               flow_poses=poses[1:] if moving else None,
                                               coarse_flow=True)
@@ -533,12 +533,17 @@ def _flow_at(coarse: np.ndarray, x: int, y: int) -> tuple[float, float]:
 #: its own longest motion (docs/decisions/065-world-speed.md: most of a frame moves less than
 #: its edges).
 BLUR_BAND_PX = 32
+#: A world band whose longest motion over the exposure is shorter than this (pixels) stays
+#: as rendered: under 2 px the doubling's bilinear resamplings smooth more than the motion
+#: does, and the unblurred render is the closer to the mean of 32 renders over the exposure
+#: (bench/results/world_blur.md; docs/decisions/065-world-speed.md).
+MIN_BLUR_PX = 2.0
 
 
 def _taps(length: float, h: int, w: int) -> int:
     """The box's tap count ``2**ceil(log2 length)`` for a motion of ``length`` pixels (capped
-    at ``4 max(h, w)``), 1 below a pixel (or NaN): no blur."""
-    if not length >= 1.0:
+    at ``4 max(h, w)``), 1 below :data:`MIN_BLUR_PX` (or NaN): no blur."""
+    if not length >= MIN_BLUR_PX:
         return 1
     return 1 << math.ceil(math.log2(min(length, 4.0 * max(h, w))))
 
