@@ -29,14 +29,14 @@ from gcac.evaluate.slam_report import (discrimination, oracle_groups, paired_row
 
 #: scenario -> (results stem, the commit its controllers ran at, what happens in it).
 SCENARIOS = {
-    "hall-lights": ("slam_hall", "02a2482", "a hall walk at night, the lights off (-4.6 stops) and on"),
-    "cellar-walk": ("slam_cellar_walk", "983c07a", "from the sunlit entrance into a cellar (-6 stops) and out"),
-    "night-walk": ("slam_night", "4e2e476", "a brisk walk right after sunset, fading a stop over 8 s"),
-    "tunnel-drive": ("slam_tunnel", "b422eb3", "driving into a tunnel (-6.5 stops in 0.4 s) and out"),
-    "dusk-drive": ("slam_dusk_drive", "badb4b4", "a drive at 8 m/s at dusk, -3 stops over 6 s"),
-    "sun-walk": ("slam_sun_walk", "badb4b4", "out of a building's shade into the sun, +5 stops over 1 s"),
-    "night-street": ("slam_night_street", "5c68705", "a night walk between street lamps"),
-    "steady-walk": ("slam_steady_walk", "0f0159e", "an indoor walk at constant light (control)"),
+    "hall-lights": ("slam_hall", "2fab110", "a hall walk at night, the lights off (-4.6 stops) and on"),
+    "cellar-walk": ("slam_cellar_walk", "2fab110", "from the sunlit entrance into a cellar (-6 stops) and out"),
+    "night-walk": ("slam_night", "2fab110", "a brisk walk right after sunset, fading a stop over 8 s"),
+    "tunnel-drive": ("slam_tunnel", "2fab110", "driving into a tunnel (-6.5 stops in 0.4 s) and out"),
+    "dusk-drive": ("slam_dusk_drive", "2fab110", "a drive at 8 m/s at dusk, -3 stops over 6 s"),
+    "sun-walk": ("slam_sun_walk", "2fab110", "out of a building's shade into the sun, +5 stops over 1 s"),
+    "night-street": ("slam_night_street", "2fab110", "a night walk between street lamps"),
+    "steady-walk": ("slam_steady_walk", "2fab110", "an indoor walk at constant light (control)"),
     "window-turn": ("slam_window_turn", "0a3f8d3", "turning in place from dark machinery to bright windows and back, 45 deg/s"),
     "sun-glare": ("slam_sun_glare", "0a3f8d3", "a turn in place across the low sun, 80 deg/s"),
 }
