@@ -135,10 +135,9 @@ def main() -> int:
              "best fixed setting; GT - AE paired by seed, mean ± Student-t 95 % half-width, **bold** "
              "when the interval excludes 0 and the difference exceeds the repeat spread of "
              "both rows; *code*: the commit the controllers and the renderer ran at; each "
-             "scenario's own file says what the current code differs by. The world images: "
-             "the per-band motion blur of docs/decisions/065-world-speed.md ran in "
-             "steady-walk, window-turn and sun-glare (bands under 1 px as rendered), the "
-             "current 2 px threshold in none; GT's rules: docs/decisions/050-053.",
+             "scenario's own file says what the current code differs by: the runs at 2fab110 "
+             "left a world band moving under 2 px as rendered, the current renderer under 1 "
+             "px (docs/decisions/065-world-speed.md); the controllers are the current ones.",
              "",
              "| scenario | mode | fixed: worst -> best (spread) | GT | paper GT | AE | "
              "camera-AE | shim2014 | zhang2017 | oracle | GT - AE tracked pts | "

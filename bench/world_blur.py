@@ -4,8 +4,8 @@ Run:  nice python bench/world_blur.py   (writes bench/results/world_blur.md)
 
 The blur of a world frame (``gcac.cameras.simulated._blur_along``) picks its doubling tap
 count per band of 32 rows from the band's longest motion (a band moving less than
-``MIN_BLUR_PX``, 2 px, is left as rendered); with one band the size of the frame it is the
-whole frame's count. Those, the bands blurred from 1 px on, and no blur at all, are
+``MIN_BLUR_PX``, 1 px, is left as rendered); with one band the size of the frame it is the
+whole frame's count. Those, the bands left as rendered up to 2 px, and no blur at all, are
 compared with the mean of 32 noise-free renders at poses spread over the exposure (the blur
 the doubling approximates), on six worlds (walks, a drive, two turns) at three instants,
 10 ms exposures, 640x480; mean absolute error as a fraction of the reference's
@@ -34,8 +34,8 @@ def _load() -> str:
 
 
 def measure(name: str):
-    """Per instant: (longest motion px, errors of banded / banded from 1 px / whole-frame /
-    no blur, best ms of banded / banded from 1 px / whole-frame)."""
+    """Per instant: (longest motion px, errors of banded / banded from 2 px / whole-frame /
+    no blur, best ms of banded / banded from 2 px / whole-frame)."""
     import numpy as np
 
     import gcac.cameras.simulated as sim
@@ -57,7 +57,7 @@ def measure(name: str):
         truth = np.mean([ren.render(cam.scene.pose(t0 + EXPOSURE_S * (j + 0.5) / SUBFRAMES),
                                     weights)[0] for j in range(SUBFRAMES)], axis=0)
         scale = float(np.percentile(truth, 99))
-        variants = {"banded": {}, "from 1 px": {"min_px": 1.0}, "whole": {"band_px": h}}
+        variants = {"banded": {}, "from 2 px": {"min_px": 2.0}, "whole": {"band_px": h}}
         errs = [float(np.mean(np.abs(blur(rad.copy(), coarse, **kw) - truth))) / scale
                 for kw in variants.values()]
         errs.append(float(np.mean(np.abs(rad - truth))) / scale)
@@ -80,7 +80,7 @@ def main() -> int:
     load_after = _load()
     lines = ["# World motion blur: tap counts per band of rows or per frame", "",
              ("Question: how close is a world frame's blur, with its doubling tap count chosen "
-             "per band of 32 rows (a band moving under 2 px left as rendered; or under 1 px) or "
+             "per band of 32 rows (a band moving under 1 px left as rendered; or under 2 px) or "
              "for the whole frame, to the mean of 32 renders over the exposure, and how long "
              "does it take?"), "",
              "Command: `nice python bench/world_blur.py`", "",
@@ -90,28 +90,29 @@ def main() -> int:
              "absolute difference from the mean of 32 renders at poses spread over the "
              "exposure, as a fraction of its 99th-percentile radiance. Time: best of 15 "
              "interleaved calls, ms, image motion upsampling included."), "",
-             ("| world | t (s) | longest motion (px) | error, banded (from 2 px) | error, "
-              "banded from 1 px | error, whole frame | error, no blur | ms, banded | ms, from "
-              "1 px | ms, whole frame |"),
+             ("| world | t (s) | longest motion (px) | error, banded (from 1 px) | error, "
+              "banded from 2 px | error, whole frame | error, no blur | ms, banded | ms, from "
+              "2 px | ms, whole frame |"),
              "|---|---|---|---|---|---|---|---|---|---|"]
-    closer = closer_1px = 0
+    closer = closer_2px = 0
     for name, rows in results.items():
         for t0, length, errs, ms in rows:
             closer += errs[0] <= errs[2]
-            closer_1px += errs[0] <= errs[1]
+            closer_2px += errs[1] <= errs[0]
             lines.append(f"| {name} | {t0:.1f} | {length:.1f} | "
                          + " | ".join(f"{e:.5f}" for e in errs) + " | "
                          + " | ".join(f"{m:.2f}" for m in ms) + " |")
     n = sum(len(r) for r in results.values())
     ratio = [r[3][0] / r[3][2] for rows in results.values() for r in rows if r[3][2] > 0.2]
-    ratio_1px = [r[3][0] / r[3][1] for rows in results.values() for r in rows if r[3][1] > 0.2]
-    lines += ["", (f"Verdict: the banded blur (bands under 2 px as rendered) is at least as close "
-              f"to the exposure's mean as the whole frame's in {closer} of {n} frames and as the "
-              f"bands blurred from 1 px on in {closer_1px} of {n} (the doubling's bilinear "
-              f"resamplings smooth more than a motion under 2 px blurs); it takes "
-              f"{min(ratio):.2f}-{max(ratio):.2f}x the whole frame's time and "
-              f"{min(ratio_1px):.2f}-{max(ratio_1px):.2f}x the from-1-px bands' where those "
-              "take over 0.2 ms."), ""]
+    ratio_2px = [r[3][1] / r[3][0] for rows in results.values() for r in rows if r[3][0] > 0.2]
+    lines += ["", (f"Verdict: the banded blur (bands under 1 px as rendered) is at least as close "
+              f"to the exposure's mean as the whole frame's in {closer} of {n} frames and takes "
+              f"{min(ratio):.2f}-{max(ratio):.2f}x its time where that takes over 0.2 ms. "
+              f"Leaving bands under 2 px as rendered is as close or closer in {closer_2px} of "
+              f"{n} (the doubling's bilinear resamplings smooth more than such a motion) at "
+              f"{min(ratio_2px):.2f}-{max(ratio_2px):.2f}x the time, but it made one noise-free "
+              "pair of the dusk drive fail falsely under the judge (bench/results/judge.md), "
+              "so the threshold stays at 1 px."), ""]
     out = RESULTS / "world_blur.md"
     out.write_text("\n".join(lines))
     print("\n".join(lines))

@@ -271,12 +271,12 @@ def test_world_blur_bands_keep_the_whole_frame_blur_of_their_count():
     h, w = 96, 80
     rad = rng.random((h, w), dtype=np.float32)
     gh, gw = -(-h // FLOW_STEP), -(-w // FLOW_STEP)
-    # per grid row: 1.5-1.9 px over the first band (and the grid row after it, which its
-    # last rows interpolate towards: under MIN_BLUR_PX), 3-3.8 px over the second, 7-9 px
-    # below; varying along rows
+    # per grid row: < 1 px over the first band (and the grid row after it, which its last
+    # rows interpolate towards: under MIN_BLUR_PX), 3-3.8 px over the second, 7-9 px below;
+    # varying along rows
     per = BLUR_BAND_PX // FLOW_STEP
     gi = np.arange(gh)[:, None]
-    speed = np.where(gi <= per, 1.5, np.where(gi <= 2 * per, 3.0, 7.0))
+    speed = np.where(gi <= per, 0.6, np.where(gi <= 2 * per, 3.0, 7.0))
     along = np.cos(0.02 * np.arange(gw))[None]
     coarse = np.stack([speed * along, 0.8 * speed * np.ones_like(along)]).astype(np.float32)
     out = _blur_along(rad.copy(), coarse)
@@ -289,7 +289,7 @@ def test_world_blur_bands_keep_the_whole_frame_blur_of_their_count():
     assert np.array_equal(_blur_along(rad.copy(), coarse, stale), out)
     flow = upsample_flow(coarse, w, h)
     band = BLUR_BAND_PX
-    assert np.array_equal(out[:band], rad[:band])          # < 2 px: as rendered
+    assert np.array_equal(out[:band], rad[:band])          # < 1 px: as rendered
     for n, rows_ in ((4, slice(band, 2 * band)), (16, slice(2 * band, h))):
         ref = _doubling_blur(rad, flow, n)
         assert np.abs(ref[rows_] - rad[rows_]).max() > 0.1   # blurred
