@@ -80,7 +80,7 @@ def _verdict(p, turn: bool) -> tuple[int, str]:
 
 
 def main() -> int:
-    rows, verdicts, missing = [], {"GT": [], "camera-AE": []}, []
+    rows, verdicts, missing, unjudged = [], {"GT": [], "camera-AE": []}, [], []
     for scene, (stem, commit, what) in SCENARIOS.items():
         path = RESULTS / f"{stem}.json"
         if not path.is_file():
@@ -102,8 +102,10 @@ def main() -> int:
             cells = [_pct(by[(mode, c, v)]["tracked_all"]) if (mode, c, v) in by else "-"
                      for c, v in COLUMNS]
             gt, cam = paired.get((mode, "GT", "")), paired.get((mode, "camera-AE", ""))
+            if not d["discriminates"]:      # no setting is better here: no verdict either
+                unjudged.append(f"{scene} {mode}")
             for name, p in (("GT", gt), ("camera-AE", cam)):
-                if p is not None:
+                if p is not None and d["discriminates"]:
                     verdicts[name].append((scene, mode, *_verdict(p, scene in TURNS), p))
             rows.append(
                 f"| {scene} | {mode} | {worst:.0f} -> {best:.0f} "
@@ -163,7 +165,12 @@ def main() -> int:
                    f"{'; '.join(small)})" if small else "")
                 + ". Frames tracked first, then ATE; on a turn the rotation error.")
 
-    lines += ["## Verdict", "", "- " + count("GT"), "- " + count("camera-AE"), ""]
+    lines += ["## Verdict", "", "- " + count("GT"), "- " + count("camera-AE")]
+    if unjudged:
+        lines += [f"- Not judged: {', '.join(unjudged)}: the best and the worst fixed setting "
+                  "do not differ beyond the repeat spread there (the judge cannot tell images "
+                  "apart), so no controller is better or worse."]
+    lines += [""]
     out = RESULTS / "slam_summary.md"
     out.write_text("\n".join(lines))
     print("\n".join(lines))
