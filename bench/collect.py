@@ -60,7 +60,7 @@ SECTIONS = (
             ("", "Over all scenes, judge `orbslam`", "Over all scenes, judge `fast5-grid`"),
             note="Reproduce: the `gcac bench` command below, then `python bench/controllers.py "
                  "OUT`. Per scene, paired against AE, and each controller's decision time: "
-                 "[bench/results/controllers.md](bench/results/controllers.md). Earlier GT "
+                 "[bench/results/controllers.md](bench/results/controllers.md). Other GT "
                  "option sets on the same seeds: "
                  "[bench/results/stable_gt.md](bench/results/stable_gt.md)."),
     Section("What would the best possible exposure give the trackers (the oracle)?",
@@ -96,11 +96,10 @@ SECTIONS = (
                  "[bench/results/slam_cellar.md](bench/results/slam_cellar.md)."),
     Section("How does the camera's own auto exposure meet a light drop?", "camera_ae"),
     Section("How fast are the moving worlds, and how much detail do they hold?", "worlds",
-            ("", "Frame time, 640x480, blur and noise on, 10 ms / 6 dB and 20 ms / 12 dB "
-                 "(1 thread(s); 5 interleaved rounds of 12 grabs)",
-             "ORB features per frame (nfeatures 5000; median, min over 12 noise-free frames "
+            ("", "ORB features per frame (nfeatures 5000; median, min over 12 noise-free frames "
              "along the path, median pixel at 40 % of full scale)"),
-            note="Where a frame's time goes, stage by stage: "
+            note="Every world's frame and stereo-pair time at two settings, and where a "
+                 "frame's time goes, stage by stage: "
                  "[bench/results/worlds.md](bench/results/worlds.md); on two threads: "
                  "[bench/results/worlds_2threads.md](bench/results/worlds_2threads.md)."),
     Section("Is it reliable over long runs?", "soak", ("",),

@@ -106,10 +106,9 @@ def run(args) -> int:
 
     if args.frames is not None and args.frames < 2:
         raise ValueError(f"--frames must be >= 2, got {args.frames}")
-    from .run import scene_name
+    from .run import check_path_options, scene_name
     sizes = [parse_size(s) for s in args.size] if args.size else None
-    if (args.path_speed is not None or args.path_duration_s is not None) and not args.path:
-        raise ValueError("--path-speed / --path-duration-s need --path")
+    check_path_options(args.path, args.path_speed, args.path_duration_s)
     if args.path and not args.scenes:
         raise ValueError("--path needs --scenes with one or more .hdr maps")
     if args.path:

@@ -90,6 +90,13 @@ def add_path_options(p) -> None:
                    "the shake's look-around, s (default: the path's own)")
 
 
+def check_path_options(path: str | None, speed: float | None,
+                       duration_s: float | None) -> None:
+    """ValueError when ``--path-speed`` / ``--path-duration-s`` come without ``--path``."""
+    if path is None and (speed is not None or duration_s is not None):
+        raise ValueError("--path-speed / --path-duration-s need --path")
+
+
 def scene_name(scene: str, path: str | None, speed: float | None = None,
                duration_s: float | None = None) -> str:
     """``scene``, or the world name of map ``scene`` along ``path`` (``--path``) with its
@@ -101,9 +108,8 @@ def scene_name(scene: str, path: str | None, speed: float | None = None,
         ``--path`` with a scene that is not a radiance-map file; a path option without
         ``--path``, or not a finite number > 0.
     """
+    check_path_options(path, speed, duration_s)
     if path is None:
-        if speed is not None or duration_s is not None:
-            raise ValueError("--path-speed / --path-duration-s need --path")
         return scene
     from pathlib import Path as _Path
     from ..scenes import world_spec

@@ -75,9 +75,7 @@ def world_spec(map_file, path: str, *, speed: float | None = None,
     ``speed`` and ``duration_s`` when given (:func:`gcac.scenes.trajectories.make_path`):
     ``"MAP.hdr:walk"``, ``"MAP.hdr:walk,speed=1.2,duration_s=8"``; a string, so a bench
     task carries it."""
-    if path not in trajectories.PATH_KINDS:
-        raise ValueError(f"path must be one of {', '.join(trajectories.PATH_KINDS)}, "
-                         f"got {path!r}")
+    trajectories.check_kind(path)
     opts = [f"{key}={_path_option(key, value)!r}"
             for key, value in (("speed", speed), ("duration_s", duration_s)) if value is not None]
     return ",".join([f"{map_file}:{path}", *opts])
@@ -86,9 +84,8 @@ def world_spec(map_file, path: str, *, speed: float | None = None,
 def _path_option(key: str, value) -> float:
     """``value`` of path option ``key`` as a float; ValueError naming ``key`` unless it is
     a finite number > 0."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{key} must be a finite number > 0, got {value!r}")
-    if not (math.isfinite(value) and value > 0):
+    if (isinstance(value, bool) or not isinstance(value, numbers.Real)
+            or not (math.isfinite(value) and value > 0)):
         raise ValueError(f"{key} must be a finite number > 0, got {value!r}")
     return float(value)
 

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["PATH_KINDS", "pose", "Walk", "Drive", "Turn", "Shake", "make_path"]
+__all__ = ["PATH_KINDS", "pose", "Walk", "Drive", "Turn", "Shake", "check_kind", "make_path"]
 
 
 def pose(position, yaw_deg: float, pitch_deg: float = 0.0, roll_deg: float = 0.0) -> np.ndarray:
@@ -311,6 +311,13 @@ class Shake:
 PATH_KINDS = {"walk": Walk, "drive": Drive, "turn": Turn, "shake": Shake}
 
 
+def check_kind(kind) -> str:
+    """``kind``, or ValueError naming ``path`` unless it is one of :data:`PATH_KINDS`."""
+    if kind not in PATH_KINDS:
+        raise ValueError(f"path must be one of {', '.join(PATH_KINDS)}, got {kind!r}")
+    return kind
+
+
 def make_path(kind: str, *, speed: float | None = None, duration_s: float | None = None,
               **params):
     """The path ``kind`` (:data:`PATH_KINDS`) with ``speed`` (m/s for walk / drive, peak
@@ -322,9 +329,7 @@ def make_path(kind: str, *, speed: float | None = None, duration_s: float | None
     ValueError
         An unknown ``kind`` or a bad parameter (named).
     """
-    if kind not in PATH_KINDS:
-        raise ValueError(f"path must be one of {', '.join(PATH_KINDS)}, got {kind!r}")
-    cls = PATH_KINDS[kind]
+    cls = PATH_KINDS[check_kind(kind)]
     if speed is not None:
         params[{"walk": "speed_m_s", "drive": "speed_m_s", "turn": "speed_deg_s",
                 "shake": "speed"}[kind]] = speed

@@ -411,9 +411,7 @@ def from_map(file, *, path="walk", lux: float = 100.0, proxy=None, surfaces=None
 def default_path(kind: str, proxy, *, speed=None, duration_s=None, **params):
     """A path ``kind`` fitted to ``proxy``: along the room's long axis from near one end
     (a walk's leg shortened to fit), or from the capture point outdoors."""
-    if kind not in trajectories.PATH_KINDS:
-        raise ValueError(f"path must be one of {', '.join(trajectories.PATH_KINDS)}, "
-                         f"got {kind!r}")
+    trajectories.check_kind(kind)
     if isinstance(proxy, Room):
         lo, hi = proxy.bounds
         cx = (lo[0] + hi[0]) / 2
