@@ -1,7 +1,9 @@
 """Moving worlds: frame time, stereo pair time, and ORB features per frame.
 
 Run:  nice python bench/worlds.py [--threads 1|2]
-      (writes bench/results/worlds.md; with 2 threads worlds_2threads.md)
+      (writes bench/results/worlds.md; with 2 threads worlds_2threads.md: the world cameras
+      built with ``threads=2``, a stereo pair's eyes or a frame's two halves on two threads,
+      OpenCV and numba kernels on one thread each)
 
 1. Speed: SimulatedCamera.grab() at 640x480, motion blur and noise on, on every world
    scenario at 10 ms / 6 dB and at 20 ms / 12 dB (twice the blur), alone and as a stereo
@@ -74,7 +76,7 @@ def _reference(fn):
     return run
 
 
-def speed(rounds: int = 5, repeat: int = 12):
+def speed(rounds: int = 5, repeat: int = 12, threads: int = 1):
     """Per camera (``"<world> <ms> ms"``, ``"... stereo pair"``, the hall panorama at
     10 ms): median grab ms (median of the rounds' medians), best grab ms (the minimum over
     all grabs: the least disturbed by other jobs), blur at the centre px."""
@@ -87,9 +89,10 @@ def speed(rounds: int = 5, repeat: int = 12):
     for name in sorted(scenes.SCENARIOS):
         for setting in SPEED_SETTINGS:
             key = f"{name} {setting[0] / 1e3:.0f} ms"
-            cams[key] = (SimulatedCamera(name, width=640, height=480), setting)
+            cams[key] = (SimulatedCamera(name, width=640, height=480, threads=threads), setting)
             cams[key + " stereo pair"] = (SimulatedCamera(name, width=640, height=480,
-                                                          stereo_baseline_m=0.12), setting)
+                                                          stereo_baseline_m=0.12,
+                                                          threads=threads), setting)
     med = {k: [] for k in cams}
     best = {k: [] for k in cams}
     for cam, setting in cams.values():
@@ -138,10 +141,12 @@ def stages(name: str, rounds: int = 30):
     coords()
     fns = {"hall panorama, whole grab": _reference(pano.grab),
            "coordinate kernel (numba, with image motion)": coords,
-           "two texture mip lookups (cv2.remap, rows with a textured surface)": ren._textures,
-           "cube-map lookups (cv2.remap; two map layers in one)": ren._cube_lookups,
+           "two texture mip lookups (cv2.remap, rows with a textured surface)":
+               lambda: ren._textures(0, ren.height),
+           "cube-map lookups (cv2.remap; two map layers in one)":
+               lambda: ren._cube_lookups(0, ren.height),
            "radiance from the lookups (numba)": lambda: ren._combine(fast, rad.copy(),
-                                                                      (1.0, 0.5)),
+                                                                      (1.0, 0.5), 0, ren.height),
            "motion blur (image motion upsampling included)":
                lambda: _blur_along(rad.copy(), flow, work),
            "sensor (N(0, 1) draw, electrons, noise, ADC, LUT)":
@@ -214,20 +219,16 @@ def main() -> int:
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--threads", type=int, default=1, choices=(1, 2),
-                   help="OpenCV and numba threads for the speed part (default 1; 2 also sets "
-                        "GCAC_NUMBA_PARALLEL)")
+                   help="the world cameras' threads (SimulatedCamera(threads=...)) for the "
+                        "speed part (default 1); OpenCV, BLAS and numba on one thread each")
     p.add_argument("--no-orb", action="store_true",
                    help="skip the ORB feature counts (speed only)")
     args = p.parse_args()
-    if args.threads == 1:
-        one_thread()
-    else:
-        os.environ.setdefault("NUMBA_NUM_THREADS", "2")
-        os.environ.setdefault("GCAC_NUMBA_PARALLEL", "1")
+    one_thread()
     import gcac.scenes as scenes
     load_before, idle = _load(), os.getloadavg()[0] < IDLE_LOAD   # before the bench's own
-    times, best, blur = speed()
-    parts = {name: stages(name) for name in SPEED_WORLDS}
+    times, best, blur = speed(threads=args.threads)
+    parts = {name: stages(name) for name in SPEED_WORLDS} if args.threads == 1 else {}
     load_after = _load()
     counts = orb_counts(sorted(scenes.SCENARIOS)) if not args.no_orb else []
     ref, ref_best = times[REFERENCE], best[REFERENCE]
@@ -251,33 +252,34 @@ def main() -> int:
     for key, ms in times.items():
         lines.append(f"| {key} | {ms:.2f} | {ms / ref:.2f} | {best[key]:.2f} | "
                      f"{best[key] / ref_best:.2f} | {blur[key]:.1f} |")
-    lines += ["", "## Stages of one grab at t = 1 s (best of 30 interleaved calls, ms)", "",
-              "The hall panorama's whole grab is the reference (a short task: its best time "
-              "over all 120 calls is near the undisturbed one); a world frame is estimated as "
-              "the sum of its stages, a stereo pair as twice that (the right camera repeats "
-              "every stage).", "",
-              "| stage | " + " | ".join(SPEED_WORLDS) + " |",
-              "|---|" + "---|" * len(SPEED_WORLDS)]
-    keys = [k for k in parts[SPEED_WORLDS[0]] if k not in ("blur px (longest)",)]
-    for key in keys:
-        lines.append(f"| {key} | " + " | ".join(f"{parts[n][key]:.2f}" for n in SPEED_WORLDS)
-                     + " |")
-    lines.append("| longest blur in the frame (px) | "
-                 + " | ".join(f"{parts[n]['blur px (longest)']:.1f}" for n in SPEED_WORLDS) + " |")
     est = {}
-    hall = min(parts[n]["hall panorama, whole grab"] for n in SPEED_WORLDS)   # best of 120
-    for n in SPEED_WORLDS:
-        frame = sum(v for k, v in parts[n].items()
-                    if k not in ("hall panorama, whole grab", "whole grab", "blur px (longest)"))
-        est[n] = (frame / hall, frame / hall * PANORAMA_IDLE_MS, frame)
-    lines.append(f"| sum of the stages, ms (the hall grab's best: {hall:.2f} ms) | "
-                 + " | ".join(f"{est[n][2]:.1f}" for n in SPEED_WORLDS) + " |")
-    lines.append("| **sum of the stages / hall grab** | "
-                 + " | ".join(f"**{est[n][0]:.2f}**" for n in SPEED_WORLDS) + " |")
-    lines.append(f"| **idle estimate, frame (x {PANORAMA_IDLE_MS} ms)** | "
-                 + " | ".join(f"**{est[n][1]:.1f}**" for n in SPEED_WORLDS) + " |")
-    lines.append("| **idle estimate, stereo pair** | "
-                 + " | ".join(f"**{2 * est[n][1]:.1f}**" for n in SPEED_WORLDS) + " |")
+    if parts:   # one thread: the stages of one grab
+        lines += ["", "## Stages of one grab at t = 1 s (best of 30 interleaved calls, ms)", "",
+                  "The hall panorama's whole grab is the reference (a short task: its best time "
+                  "over all 120 calls is near the undisturbed one); a world frame is estimated as "
+                  "the sum of its stages, a stereo pair as twice that (the right camera repeats "
+                  "every stage).", "",
+                  "| stage | " + " | ".join(SPEED_WORLDS) + " |",
+                  "|---|" + "---|" * len(SPEED_WORLDS)]
+        keys = [k for k in parts[SPEED_WORLDS[0]] if k not in ("blur px (longest)",)]
+        for key in keys:
+            lines.append(f"| {key} | " + " | ".join(f"{parts[n][key]:.2f}" for n in SPEED_WORLDS)
+                         + " |")
+        lines.append("| longest blur in the frame (px) | "
+                     + " | ".join(f"{parts[n]['blur px (longest)']:.1f}" for n in SPEED_WORLDS) + " |")
+        hall = min(parts[n]["hall panorama, whole grab"] for n in SPEED_WORLDS)   # best of 120
+        for n in SPEED_WORLDS:
+            frame = sum(v for k, v in parts[n].items()
+                        if k not in ("hall panorama, whole grab", "whole grab", "blur px (longest)"))
+            est[n] = (frame / hall, frame / hall * PANORAMA_IDLE_MS, frame)
+        lines.append(f"| sum of the stages, ms (the hall grab's best: {hall:.2f} ms) | "
+                     + " | ".join(f"{est[n][2]:.1f}" for n in SPEED_WORLDS) + " |")
+        lines.append("| **sum of the stages / hall grab** | "
+                     + " | ".join(f"**{est[n][0]:.2f}**" for n in SPEED_WORLDS) + " |")
+        lines.append(f"| **idle estimate, frame (x {PANORAMA_IDLE_MS} ms)** | "
+                     + " | ".join(f"**{est[n][1]:.1f}**" for n in SPEED_WORLDS) + " |")
+        lines.append("| **idle estimate, stereo pair** | "
+                     + " | ".join(f"**{2 * est[n][1]:.1f}**" for n in SPEED_WORLDS) + " |")
     if counts:
         lines += ["", "## ORB features per frame (nfeatures 5000; median, min over 12 noise-free "
                   "frames along the path, median pixel at 40 % of full scale)", "",
@@ -290,6 +292,8 @@ def main() -> int:
     mono = [k for k in times if "stereo" not in k and k != REFERENCE]
     pairs = [k for k in times if "stereo" in k]
     raw = [e[2] for e in est.values()]
+    summed = (f"; the stages of four worlds add up to {min(raw):.1f}-{max(raw):.1f} ms"
+              if raw else "")
     mono_ms = [times[k] for k in mono]
     pair_ms = [times[k] for k in pairs]
     slowest = max(mono, key=times.get), max(pairs, key=times.get)
@@ -297,8 +301,7 @@ def main() -> int:
               f"scenarios x {len(SPEED_SETTINGS)} settings) frames take {min(mono_ms):.1f}-"
               f"{max(mono_ms):.1f} ms median (slowest: {slowest[0]}), stereo pairs "
               f"{min(pair_ms):.1f}-{max(pair_ms):.1f} ms (slowest: {slowest[1]}); the hall "
-              f"panorama {ref:.1f} ms in the same run; the stages of four worlds add up to "
-              f"{min(raw):.1f}-{max(raw):.1f} ms."]
+              f"panorama {ref:.1f} ms in the same run{summed}."]
     if not idle:    # shared: each camera's median ratio to the hall grab, times its idle time
         mono_ms = [times[k] / ref * PANORAMA_IDLE_MS for k in mono]
         pair_ms = [times[k] / ref * PANORAMA_IDLE_MS for k in pairs]

@@ -13,7 +13,7 @@ from gcac.cameras.simulated import SimulatedCamera
 from gcac.scenes import trajectories
 from gcac.scenes.world import Ground, Room, World
 from gcac.scenes.world_render import Renderer
-from gcac.types import Bounds
+from gcac.types import Bounds, Command
 
 WIDE = Bounds(10.0, 100_000.0, 0.0, 24.0)
 ROOM = Room(8.0, 12.0, 3.5, 1.6)
@@ -416,3 +416,73 @@ def test_a_frame_is_not_overwritten_by_the_next_render():
     again = ren.render(a, (1.0,), depth=True, flow_poses=flows)
     for x, y in zip(again, kept):                            # and the same view renders the same
         np.testing.assert_array_equal(x, y)
+
+
+def _blurring_worlds():
+    """A textured room turning fast (blur over the whole frame), a textured ground with its
+    sky walking, and a room with an emitter (two map layers) shaking."""
+    pytest.importorskip("numba")
+    data_path("textures")
+    turn = trajectories.Turn(start=(0.0, 0.0, 1.0), speed_deg_s=120.0)
+    glow = _marker_map(MARKERS[:2], h=256, level=0.0, peak=3.0)
+    return [World("turn", _marker_map(MARKERS, h=256), ROOM, turn,
+                  surfaces={"floor": "concrete", "walls": "brick"}),
+            World("walk", _marker_map(MARKERS, h=256), Ground(1.7),
+                  trajectories.Walk(start=(0.0, 0.0, 0.0)), surfaces={"ground": "asphalt"}),
+            World("glow", _marker_map(MARKERS, h=256), ROOM,
+                  trajectories.Shake(start=(0.5, -0.2, 1.0)), emission=glow,
+                  surfaces={"floor": "concrete", "walls": "brick"})]
+
+
+@pytest.mark.parametrize("stereo", [None, 0.12])
+def test_two_threads_render_the_same_frames(stereo):
+    """threads=2 (the right eye, or a single camera's bottom half, on a second thread)
+    changes no code of any image, depth or pose: the noise is keyed per eye and row."""
+    for world in _blurring_worlds():
+        cams = [SimulatedCamera(world, width=160, height=120, seed=4, depth=True,
+                                stereo_baseline_m=stereo, threads=n) for n in (1, 2)]
+        assert cams[1]._split and (cams[1]._right is not None) == (stereo is not None)
+        blurred = 0
+        for cam in cams:
+            cam.set(Command(20_000.0, 12.0))
+        for _ in range(4):
+            one, two = (cam.grab() for cam in cams)
+            np.testing.assert_array_equal(one.image, two.image)
+            np.testing.assert_array_equal(one.meta["depth_m"], two.meta["depth_m"])
+            np.testing.assert_array_equal(one.meta["pose_wc"], two.meta["pose_wc"])
+            if stereo:
+                np.testing.assert_array_equal(one.meta["right_image"], two.meta["right_image"])
+                np.testing.assert_array_equal(one.meta["right_depth_m"],
+                                              two.meta["right_depth_m"])
+            blurred += np.hypot(*one.meta["blur_px"]) >= 1.0
+        assert blurred or world.name != "turn"        # the blur's halves were exercised
+        cams[1].close()
+        assert cams[1]._pool is None
+
+
+def test_two_threads_fall_back_to_one_with_a_stream_noise_generator():
+    world = _blurring_worlds()[0]
+    for backend in ("opencv", "numpy"):
+        cams = [SimulatedCamera(world, width=64, height=48, seed=2, stereo_baseline_m=0.12,
+                                noise_backend=backend, threads=n) for n in (1, 2)]
+        assert not cams[1]._split                  # its draws follow the generator's order
+        one, two = (cam.grab() for cam in cams)
+        np.testing.assert_array_equal(one.meta["right_image"], two.meta["right_image"])
+
+
+def test_an_error_on_the_second_thread_reaches_the_caller():
+    def drift(t):                  # as the right-camera horizon test: right eye leaves at 400 s
+        p = np.eye(4)
+        p[0, 3] = 0.01 * max(0.0, t - 60.0)
+        return p
+    world = World("m", _marker_map([], h=64), ROOM, drift, surfaces={})
+    cam = SimulatedCamera(world, width=64, height=48, stereo_baseline_m=0.5, threads=2)
+    with pytest.raises(ValueError, match="stereo_baseline_m = 0.5 m .*leaves the world"):
+        cam.capture(10_000.0, 0.0, t_s=400.0)
+    assert cam.capture(10_000.0, 0.0, t_s=300.0).meta["right_image"].shape == (48, 64)
+
+
+@pytest.mark.parametrize("bad", [0, 3, True, 1.5, "2"])
+def test_threads_must_be_one_or_two(bad):
+    with pytest.raises(ValueError, match="threads must be 1 or 2"):
+        SimulatedCamera("office", threads=bad)

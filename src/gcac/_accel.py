@@ -14,7 +14,9 @@ import importlib
 import os
 import warnings
 
-__all__ = ["kernels", "numba_disabled", "numba_parallel"]
+import numpy as np
+
+__all__ = ["in_bands", "kernels", "numba_disabled", "numba_parallel"]
 
 _LOADED: dict = {}      # module name -> module, or None once it failed
 
@@ -50,3 +52,26 @@ def numba_parallel() -> bool:
     default: on a loaded machine, or with one worker per core, a parallel region waits for
     its slowest thread (2-3x slower at load 8-11, docs/decisions/065-world-speed.md)."""
     return os.environ.get("GCAC_NUMBA_PARALLEL", "0") not in ("", "0")
+
+
+def in_bands(band, rows: int, pool=None, cost=None) -> None:
+    """``band(v0, v1)`` over rows ``0 .. rows - 1``: in one call, or with an executor
+    ``pool`` (``concurrent.futures``) the top part on the calling thread while the pool
+    runs the bottom part (the kernels release the GIL: two cores, about half the time);
+    returns when both are done, raising the first one's error. The parts hold the same
+    number of rows, or with ``cost`` (per row, >= 0) about the same total cost (a ground
+    world's sky needs no texture lookups, a drive's bottom rows blur longest)."""
+    if pool is None or rows < 2:
+        band(0, rows)
+        return
+    mid = rows // 2
+    if cost is not None:
+        total = np.cumsum(cost, dtype=np.float64)
+        if total[-1] > 0:
+            mid = int(np.searchsorted(total, total[-1] / 2.0)) + 1
+        mid = min(max(mid, 1), rows - 1)
+    future = pool.submit(band, mid, rows)
+    try:
+        band(0, mid)
+    finally:
+        future.result()

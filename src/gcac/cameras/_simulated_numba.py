@@ -19,7 +19,8 @@ import numpy as np
 from .._accel import numba_parallel
 from ..scenes._world_numba import FLOW_STEP
 
-__all__ = ["expose", "expose_parallel", "normal", "normal_parallel", "upsample_flow", "upsample_flow_parallel", "warmup"]
+__all__ = ["expose", "expose_parallel", "normal", "normal_band", "normal_parallel",
+           "upsample_flow", "upsample_flow_parallel", "warmup"]
 
 _JIT = {"cache": True, "nogil": True, "boundscheck": False, "error_model": "numpy"}
 
@@ -178,13 +179,19 @@ def _normal_row(key, row, half, bits, uf, mf, out):
 def normal(key, out):
     """Fill ``out`` (float32 (H, W), W even) with N(0, 1) draws that depend only on ``key``
     (uint64) and the pixel: a counter-based generator (each row its own counters)."""
+    normal_band(key, 0, out.shape[0], out)
+
+
+@numba.njit(**_JIT)
+def normal_band(key, v0, v1, out):
+    """:func:`normal` on rows ``v0 .. v1 - 1`` of ``out`` only (the same draws there)."""
     if out.shape[1] % 2:
         raise ValueError("normal: the width must be even (pairs of draws)")
     half = out.shape[1] // 2
     bits = np.empty(half, np.uint64)
     uf = np.empty(half, np.float32)
     mf = np.empty(half, np.float32)
-    for v in range(out.shape[0]):
+    for v in range(v0, v1):
         _normal_row(key, v, half, bits, uf, mf, out)
 
 

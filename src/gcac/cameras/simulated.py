@@ -40,7 +40,9 @@ Per frame (``grab``), for the settings in force (exposure ``t``, gain ``g``):
 Stereo (a world and ``stereo_baseline_m``): a right camera ``baseline`` to the right of the
 left one along its x axis, same exposure, gain and noise model, its own noise draw:
 ``meta["right_image"]``, ``meta["right_pose_wc"]``, ``meta["baseline_m"]``. Controllers
-see the left image (``Frame.image``).
+see the left image (``Frame.image``). With ``threads=2`` the right eye renders on a second
+thread meanwhile (a single world camera: the bottom half of each stage's rows), the same
+images.
 
 Timing: a frame starts at ``stamp_ns``; the next one ``max(exposure, readout)`` later.
 Settings requested with :meth:`set` take effect ``latency_frames`` frames late; every
@@ -54,7 +56,9 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from concurrent.futures import ThreadPoolExecutor
 from functools import lru_cache
+from typing import NamedTuple
 
 import cv2
 import numpy as np
@@ -65,7 +69,7 @@ from ..scenes import PHOTONS_PER_LUX_S, Scene, get as get_scene
 from ..scenes import panorama
 from ..scenes.world import World, check_path, check_pose
 from ..scenes.world_render import FLOW_STEP, Renderer as WorldRenderer, upsample_flow
-from .._accel import kernels, numba_parallel
+from .._accel import in_bands, kernels, numba_parallel
 from ..types import Bounds, Command, Frame
 from ._normal import normal
 from .base import CameraBase, CameraError
@@ -138,6 +142,14 @@ class SimulatedCamera(CameraBase):
         Put the z-depth, metres, float32 (H, W), in ``meta["depth_m"]`` (a world only).
     stereo_baseline_m : float, optional
         Also render a right camera this far to the right, metres (> 0; a world only).
+    threads : {1, 2}
+        Threads a world frame is rendered on (default 1). With 2, a stereo pair's right
+        eye renders on a second thread while the left renders on the caller's, and a
+        single camera's frame renders and exposes its bottom half there (the same images:
+        the noise is keyed by frame and row; two free cores give a pair in about a
+        frame's time, docs/decisions/065-world-speed.md). Needs the numba kernels and the
+        counter-based noise (``noise_backend="numba"``, Gaussian shot noise) or
+        ``noise=False``; otherwise the frame renders on one thread.
 
     Raises
     ------
@@ -152,7 +164,8 @@ class SimulatedCamera(CameraBase):
                  output_bits: int = 8, latency_frames: int = 1, readout_us: float = 16_667.0,
                  motion_blur: bool = True, shot_noise: str = "gaussian",
                  noise_backend: str = "auto", initial: Command | None = None, seed: int = 0,
-                 noise: bool = True, depth: bool = False, stereo_baseline_m: float | None = None):
+                 noise: bool = True, depth: bool = False, stereo_baseline_m: float | None = None,
+                 threads: int = 1):
         scene = scene if isinstance(scene, (Scene, World)) else get_scene(scene)
         if lux is not None:
             scene = scene.replace(lux=lux)
@@ -177,6 +190,8 @@ class SimulatedCamera(CameraBase):
         if shot_noise not in ("gaussian", "poisson"):
             raise ValueError(f'shot_noise must be "gaussian" or "poisson", got {shot_noise!r}')
         self._check_world_options(scene, depth, stereo_baseline_m)
+        if isinstance(threads, bool) or threads not in (1, 2):
+            raise ValueError(f"threads must be 1 or 2, got {threads!r}")
         self._panorama = self._world = None
         self.depth = bool(depth)
         self.stereo_baseline_m = None if stereo_baseline_m is None else float(stereo_baseline_m)
@@ -210,6 +225,14 @@ class SimulatedCamera(CameraBase):
             self.width % 2 if noise_backend == "numba" else 0)), np.float32)
         self._noise = self._noise_full[:, :self.width]
         self._blur_work: dict = {}   # the blur's work arrays (_blur_along)
+        self.threads = int(threads)
+        # a second thread (_render): the right eye's own work state, or the bottom halves
+        self._right: _Eye | None = None
+        self._pool: ThreadPoolExecutor | None = None
+        keyed = noise_backend == "numba" and shot_noise == "gaussian" or not self.noise
+        self._split = self.threads == 2 and keyed and self._world is not None
+        if self._split and self.stereo_baseline_m is not None:
+            self._right = _Eye(self._world.twin(), {}, np.empty_like(self._noise_full))
         self._current = bounds.clip(initial or Command(5_000.0, 0.0))
         self._pending: deque[tuple[int, Command]] = deque()
         self._index = 0
@@ -249,6 +272,9 @@ class SimulatedCamera(CameraBase):
     def close(self) -> None:
         """Stop the camera; further :meth:`set` / :meth:`grab` raise CameraError."""
         self._closed = True
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+            self._pool = None
 
     def capture(self, exposure_us: float, gain_db: float, *, t_s: float = 0.0) -> Frame:
         """One capture at ``(exposure_us, gain_db)`` centred on scene time ``t_s``, outside
@@ -364,23 +390,33 @@ class SimulatedCamera(CameraBase):
             meta.update(pose_wc=pose, K=panorama.intrinsics(zoom, self.width, self.height))
         return rad, meta
 
-    def _world_radiance(self, t0_s: float, exp_s: float, *, baseline_m: float = 0.0):
-        """A world's radiance over the exposure ``[t0_s, t0_s + exp_s]`` (module docstring,
-        steps 1-2) and its meta data; ``baseline_m`` shifts the camera along its x axis."""
+    def _path_at(self, t0_s: float, exp_s: float) -> tuple[list, tuple[float, float]]:
+        """A world path's poses at mid-exposure, the exposure's start and its end, and the
+        light factors over the exposure (both eyes of a stereo pair share them)."""
         tm = t0_s + exp_s / 2
-        poses = [self._shifted(self.scene.pose(t), baseline_m) for t in (tm, t0_s, t0_s + exp_s)]
+        return [self.scene.pose(t) for t in (tm, t0_s, t0_s + exp_s)], self._factors(t0_s, exp_s)
+
+    def _world_radiance(self, t0_s: float, exp_s: float, *, baseline_m: float = 0.0,
+                        eye: _Eye | None = None, pool=None, path=None):
+        """A world's radiance over the exposure ``[t0_s, t0_s + exp_s]`` (module docstring,
+        steps 1-2) and its meta data; ``baseline_m`` shifts the camera along its x axis;
+        ``eye``: the work state to render with (default the camera's own); ``path``:
+        :meth:`_path_at`'s result, computed already."""
+        renderer = self._world if eye is None else eye.renderer
+        blur_work = self._blur_work if eye is None else eye.blur_work
+        path_poses, (light, emit) = self._path_at(t0_s, exp_s) if path is None else path
+        poses = [self._shifted(pose, baseline_m) for pose in path_poses]
         if baseline_m:
-            check_pose(poses[0], self.scene.proxy, tm,
+            check_pose(poses[0], self.scene.proxy, t0_s + exp_s / 2,
                        what=f"stereo_baseline_m = {baseline_m} m (the right camera)")
-        light, emit = self._factors(t0_s, exp_s)
-        moving = self.motion_blur and self._world.motion_bound_px(*poses[1:]) >= MIN_BLUR_PX
-        rad, depth, flow = self._world.render(poses[0], (light, emit), depth=self.depth,
-                                              flow_poses=poses[1:] if moving else None,
-                                              coarse_flow=True)
+        moving = self.motion_blur and renderer.motion_bound_px(*poses[1:]) >= MIN_BLUR_PX
+        rad, depth, flow = renderer.render(poses[0], (light, emit), depth=self.depth,
+                                           flow_poses=poses[1:] if moving else None,
+                                           coarse_flow=True, pool=pool)
         blur = (0.0, 0.0)
         if flow is not None:
             blur = _flow_at(flow, (self.width - 1) // 2, (self.height - 1) // 2)
-            rad = _blur_along(rad, flow, self._blur_work)
+            rad = _blur_along(rad, flow, blur_work, pool=pool)
         meta = {"pose_wc": poses[0], "K": self._world.K.copy(), "light": light, "emit": emit,
                 "lux": self.scene.lux * light, "blur_px": blur, "scene": self.scene.name}
         if depth is not None:
@@ -425,13 +461,15 @@ class SimulatedCamera(CameraBase):
         glow = cv2.warpAffine(self.scene.emission, hom[:2], size, **flags)
         return cv2.addWeighted(rad, light, glow, emit, 0.0)
 
-    def _draw_normal(self) -> np.ndarray:
+    def _draw_normal(self, key=None, buffer: np.ndarray | None = None) -> np.ndarray:
         """The frame's N(0, 1) draws, float32 (H, W), from ``noise_backend`` into the
-        camera's buffer."""
-        noise = self._noise
+        camera's buffer (``buffer``: another of its shape; ``key``: the counter-based
+        generator's key, drawn already (:meth:`_noise_key`))."""
+        noise = self._noise if buffer is None else buffer[:, :self.width]
         if self.noise_backend == "numba":
-            key = np.uint64(self._rng.integers(2 ** 63))
-            (_kernel("normal") or normal)(key, self._noise_full)  # twin: the same draws
+            key = self._noise_key() if key is None else key
+            full = self._noise_full if buffer is None else buffer
+            (_kernel("normal") or normal)(key, full)  # twin: the same draws
         elif self.noise_backend == "opencv":
             cv2.setRNGSeed(int(self._rng.integers(2 ** 31 - 1)))
             cv2.randn(noise, 0.0, 1.0)
@@ -439,11 +477,15 @@ class SimulatedCamera(CameraBase):
             self._rng.standard_normal(dtype=np.float32, out=noise)
         return noise
 
-    def _add_noise(self, mu: np.ndarray) -> np.ndarray:
+    def _noise_key(self) -> np.uint64:
+        """The next key of the counter-based noise (``noise_backend="numba"``)."""
+        return np.uint64(self._rng.integers(2 ** 63))
+
+    def _add_noise(self, mu: np.ndarray, key=None, buffer=None) -> np.ndarray:
         """Electrons with shot and read noise (module docstring, step 4), in ``mu``'s buffer
         for the Gaussian model."""
         sensor = self.sensor
-        noise = self._draw_normal()
+        noise = self._draw_normal(key, buffer)
         if self.shot_noise == "poisson":
             e = self._rng.poisson(mu).astype(np.float32)
             noise *= np.float32(sensor.read_noise_e)
@@ -455,47 +497,110 @@ class SimulatedCamera(CameraBase):
         return mu
 
     def _render(self, t0_s: float, exp_s: float, gain_db: float) -> tuple[np.ndarray, dict]:
-        rad, meta = self.radiance(t0_s, exp_s)
-        image = self._expose(rad, exp_s, gain_db)
-        if self.stereo_baseline_m is not None:
-            right, rmeta = self._world_radiance(t0_s, exp_s, baseline_m=self.stereo_baseline_m)
-            meta.update(right_image=self._expose(right, exp_s, gain_db),
-                        right_pose_wc=rmeta["pose_wc"], baseline_m=self.stereo_baseline_m)
-            if "depth_m" in rmeta:
-                meta["right_depth_m"] = rmeta["depth_m"]
+        """The frame's image and meta: the left eye (the only one without stereo), then
+        the right; with :attr:`threads` > 1 the right eye renders on the pool's thread
+        meanwhile, with its own work state and the noise key it would have drawn second."""
+        if self.stereo_baseline_m is None:
+            if self._split and kernels("gcac.scenes._world_numba") is not None:
+                return self._eye(t0_s, exp_s, gain_db, pool=self._executor())
+            rad, meta = self.radiance(t0_s, exp_s)
+            return self._expose(rad, exp_s, gain_db), meta
+        baseline = self.stereo_baseline_m
+        path = self._path_at(t0_s, exp_s)
+        if self._right is None:
+            image, meta = self._eye(t0_s, exp_s, gain_db, path=path)
+            right, rmeta = self._eye(t0_s, exp_s, gain_db, baseline_m=baseline, path=path)
+        else:
+            keys = [self._noise_key(), self._noise_key()] if self.noise else [None, None]
+            future = self._executor().submit(self._eye, t0_s, exp_s, gain_db,
+                                             baseline_m=baseline, key=keys[1], eye=self._right,
+                                             path=path)
+            try:
+                image, meta = self._eye(t0_s, exp_s, gain_db, key=keys[0], path=path)
+            finally:
+                right, rmeta = future.result()   # its error, if any, after the left's
+        meta.update(right_image=right, right_pose_wc=rmeta["pose_wc"], baseline_m=baseline)
+        if "depth_m" in rmeta:
+            meta["right_depth_m"] = rmeta["depth_m"]
         return image, meta
 
-    def _expose(self, rad: np.ndarray, exp_s: float, gain_db: float) -> np.ndarray:
+    def _executor(self) -> ThreadPoolExecutor:
+        """The camera's second thread (:attr:`threads` = 2), started on first use."""
+        if self._pool is None:
+            kernels("gcac.scenes._world_numba")   # compiled before two threads ask at once
+            kernels("gcac.cameras._simulated_numba")
+            self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="gcac-camera")
+        return self._pool
+
+    def _eye(self, t0_s: float, exp_s: float, gain_db: float, *, baseline_m: float = 0.0,
+             key=None, eye: _Eye | None = None, pool=None,
+             path=None) -> tuple[np.ndarray, dict]:
+        """One world camera's image and meta (``baseline_m`` right of the path), rendered
+        with ``eye``'s work state (default the camera's) and noise ``key`` (default: drawn);
+        ``pool``: the bottom half's rendering and exposure on it; ``path``: as
+        :meth:`_world_radiance`'s."""
+        rad, meta = self._world_radiance(t0_s, exp_s, baseline_m=baseline_m, eye=eye,
+                                         pool=pool, path=path)
+        buffer = None if eye is None else eye.noise_full
+        return self._expose(rad, exp_s, gain_db, key=key, buffer=buffer, pool=pool), meta
+
+    def _expose(self, rad: np.ndarray, exp_s: float, gain_db: float, *, key=None,
+                buffer: np.ndarray | None = None, pool=None) -> np.ndarray:
         """Radiance (white-diffuser units, consumed as a buffer) -> output codes (module
-        docstring, steps 3-7)."""
+        docstring, steps 3-7); ``key`` / ``buffer``: as :meth:`_draw_normal`'s; ``pool``:
+        the bottom half on it (the numba kernels and noise only)."""
         sensor = self.sensor
         e_per_unit = self.scene.lux * PHOTONS_PER_LUX_S * sensor.quantum_efficiency * exp_s
         kernel = _kernel("expose") if self.shot_noise == "gaussian" else None
         if kernel is not None:
-            return self._expose_numba(kernel, rad, e_per_unit, exp_s, gain_db)
+            return self._expose_numba(kernel, rad, e_per_unit, exp_s, gain_db, key, buffer,
+                                      pool)
         mu = rad  # reuse the buffer: electrons from here on
         mu *= np.float32(e_per_unit)
         if sensor.dark_current_e_s > 0:
             mu += np.float32(sensor.dark_current_e_s * exp_s)
-        e = self._add_noise(mu) if self.noise else mu
+        e = self._add_noise(mu, key, buffer) if self.noise else mu
         np.minimum(e, np.float32(sensor.full_well_e), out=e)
         e *= np.float32(sensor.system_gain(gain_db))
         np.clip(e, 0.0, np.float32(sensor.white_dn), out=e)
         codes = np.rint(e, out=e).astype(np.uint16)
         return self._lut[codes]
 
-    def _expose_numba(self, kernel, rad, e_per_unit, exp_s, gain_db):
+    def _expose_numba(self, kernel, rad, e_per_unit, exp_s, gain_db, key=None, buffer=None,
+                      pool=None):
         """:meth:`_expose` in one pass (``kernel``: ``gcac.cameras._simulated_numba.expose``
-        or its parallel variant)."""
+        or its parallel variant); with ``pool`` (counter-based noise) each half of the rows
+        draws its noise and exposes on its own thread."""
         sensor = self.sensor
-        noise = self._draw_normal() if self.noise else self._noise
         out = np.empty(rad.shape, self._lut.dtype)
         f32 = np.float32
-        kernel(np.ascontiguousarray(rad, dtype=np.float32), noise, f32(e_per_unit),
-               f32(max(sensor.dark_current_e_s, 0.0) * exp_s), f32(sensor.read_noise_e ** 2),
-               self.noise, f32(sensor.full_well_e), f32(sensor.system_gain(gain_db)),
-               f32(sensor.white_dn), self._lut, out)
+        rad = np.ascontiguousarray(rad, dtype=np.float32)
+        scalars = (f32(e_per_unit), f32(max(sensor.dark_current_e_s, 0.0) * exp_s),
+                   f32(sensor.read_noise_e ** 2), self.noise, f32(sensor.full_well_e),
+                   f32(sensor.system_gain(gain_db)), f32(sensor.white_dn), self._lut)
+        if pool is None or numba_parallel():
+            noise = self._draw_normal(key, buffer) if self.noise else self._noise
+            kernel(rad, noise, *scalars, out)
+            return out
+        key = self._noise_key() if self.noise and key is None else key
+        full = self._noise_full if buffer is None else buffer
+        draw = kernels("gcac.cameras._simulated_numba").normal_band
+
+        def band(v0: int, v1: int) -> None:
+            if self.noise:
+                draw(key, v0, v1, full)
+            kernel(rad[v0:v1], full[v0:v1, :self.width], *scalars, out[v0:v1])
+        in_bands(band, self.height, pool)
         return out
+
+
+class _Eye(NamedTuple):
+    """A stereo eye's own work state, for rendering it on another thread: a renderer
+    sharing the camera's atlases (:meth:`~gcac.scenes.world_render.Renderer.twin`), the
+    blur's work arrays and a noise buffer."""
+    renderer: WorldRenderer
+    blur_work: dict
+    noise_full: np.ndarray
 
 
 def _kernel(name: str):
@@ -576,7 +681,7 @@ def _margin(length: float, n: int, h: int, w: int) -> int:
 
 
 def _blur_along(rad: np.ndarray, coarse: np.ndarray, work: dict | None = None, *,
-                band_px: int = BLUR_BAND_PX) -> np.ndarray:
+                band_px: int = BLUR_BAND_PX, pool=None) -> np.ndarray:
     """The mean of ``rad`` over each pixel's motion, centred on it (module docstring, step
     2), the motion on the renderer's ``FLOW_STEP`` grid ``coarse`` (2, h', w'); ``rad``'s
     buffer is reused. Per band of ``band_px`` rows (a multiple of FLOW_STEP; the image
@@ -585,55 +690,75 @@ def _blur_along(rad: np.ndarray, coarse: np.ndarray, work: dict | None = None, *
     computed on its rows and a margin that holds every row its taps read: inside the run,
     the same values as the whole frame blurred with that count). The motion is upsampled by
     ``gcac.cameras._simulated_numba.upsample_flow`` when numba is there. ``work``: a dict
-    keeping the work arrays from call to call (fresh ones cost page faults)."""
+    keeping the work arrays from call to call (fresh ones cost page faults). ``pool``: the
+    bottom half of the rows blurred on it meanwhile (work arrays of its own; the same
+    values)."""
     h, w = rad.shape
     runs, row_max = _blur_runs(coarse, h, w, band_px)
-    gh = row_max.shape[0]
     if all(n == 1 for _, _, n in runs):
         return rad
-    kernel = _kernel("upsample_flow")
-    gx, gy = _pixel_grid(h, w)
     work = {} if work is None else work
     if work.get("shape") != (h, w):
         work.clear()
-        work.update(shape=(h, w), out=np.empty((h, w), np.float32),
-                    buffers=np.empty((4, h, w), np.float32), flow=np.empty(2 * h * w, np.float32))
-    out, (first, moved, map_x, map_y) = work["out"], work["buffers"]
-    flags = {"interpolation": cv2.INTER_LINEAR, "borderMode": cv2.BORDER_REPLICATE}
+        work.update(shape=(h, w), out=np.empty((h, w), np.float32), halves=({}, {}))
+    out = work["out"]
+
+    def band(v0: int, v1: int) -> None:
+        arrays = work["halves"][0 if v0 == 0 else 1]
+        for r0, r1, n in runs:
+            r0, r1 = max(r0, v0), min(r1, v1)
+            if n > 1 and r1 > r0:
+                _blur_run(rad, coarse, row_max, r0, r1, n, arrays, out)
+    cost = np.zeros(h)   # a row's passes: the centring shift and log2(taps) doublings
     for r0, r1, n in runs:
-        if n == 1:
-            continue
-        # the rows the run's taps read, through every pass: its passes shift by less than
-        # the longest motion of the rows around it, plus a row per bilinear pass
-        margin = _margin(float(np.max(row_max)), n, h, w)
-        i0, i1 = max(0, (r0 - margin) // FLOW_STEP), min(gh - 1, (r1 + margin) // FLOW_STEP + 1)
-        margin = _margin(float(np.max(row_max[i0:i1 + 1])), n, h, w)
-        e0 = max(0, (r0 - margin) // FLOW_STEP * FLOW_STEP)
-        e1 = min(h, -(-(r1 + margin) // FLOW_STEP) * FLOW_STEP)
-        grid = np.ascontiguousarray(coarse[:, e0 // FLOW_STEP:e1 // FLOW_STEP + 1])
-        if kernel is not None:
-            flow = work["flow"][:2 * (e1 - e0) * w].reshape(2, e1 - e0, w)
-            kernel(grid, flow)
-        else:
-            flow = upsample_flow(grid, w, e1 - e0)
-        (fx, fy), mx, my = flow, map_x[e0:e1], map_y[e0:e1]
-        gxs, gys, a, b = gx[e0:e1], gy[e0:e1], first[e0:e1], moved[e0:e1]
-        # maps pixel + c flow, c = -(n - 1) / (2 n) for the centring shift, then 1 / n, 2 / n, ..
-        cv2.scaleAdd(fx, -(n - 1) / (2.0 * n), gxs, dst=mx)
-        cv2.scaleAdd(fy, -(n - 1) / (2.0 * n), gys, dst=my)
-        cv2.remap(rad, mx, my, dst=a, **flags)
-        scale = 1.0 / n
-        while n > 1:
-            cv2.scaleAdd(fx, scale, gxs, dst=mx)
-            cv2.scaleAdd(fy, scale, gys, dst=my)
-            cv2.remap(first, mx, my, dst=b, **flags)
-            if n > 2:
-                cv2.addWeighted(a, 0.5, b, 0.5, 0.0, dst=a)
-            else:   # the last pass: only the run's own rows
-                cv2.addWeighted(first[r0:r1], 0.5, moved[r0:r1], 0.5, 0.0, dst=out[r0:r1])
-            scale *= 2.0
-            n //= 2
+        cost[r0:r1] = math.log2(n) + 1.0 if n > 1 else 0.0
+    in_bands(band, h, pool, cost=cost)
     for r0, r1, n in runs:   # into rad's buffer once every run has read it
         if n > 1:
             rad[r0:r1] = out[r0:r1]
     return rad
+
+
+def _blur_run(rad, coarse, row_max, r0: int, r1: int, n: int, arrays: dict,
+              out: np.ndarray) -> None:
+    """Rows ``r0 .. r1 - 1`` of :func:`_blur_along` with ``n`` taps into ``out``, computed on
+    them and the margin their passes read, in ``arrays``' work arrays (made on first use)."""
+    h, w = rad.shape
+    gh = row_max.shape[0]
+    if not arrays:
+        arrays.update(buffers=np.empty((4, h, w), np.float32),
+                      flow=np.empty(2 * h * w, np.float32))
+    kernel = _kernel("upsample_flow")
+    gx, gy = _pixel_grid(h, w)
+    first, moved, map_x, map_y = arrays["buffers"]
+    flags = {"interpolation": cv2.INTER_LINEAR, "borderMode": cv2.BORDER_REPLICATE}
+    # the rows the run's taps read, through every pass: its passes shift by less than
+    # the longest motion of the rows around it, plus a row per bilinear pass
+    margin = _margin(float(np.max(row_max)), n, h, w)
+    i0, i1 = max(0, (r0 - margin) // FLOW_STEP), min(gh - 1, (r1 + margin) // FLOW_STEP + 1)
+    margin = _margin(float(np.max(row_max[i0:i1 + 1])), n, h, w)
+    e0 = max(0, (r0 - margin) // FLOW_STEP * FLOW_STEP)
+    e1 = min(h, -(-(r1 + margin) // FLOW_STEP) * FLOW_STEP)
+    grid = np.ascontiguousarray(coarse[:, e0 // FLOW_STEP:e1 // FLOW_STEP + 1])
+    if kernel is not None:
+        flow = arrays["flow"][:2 * (e1 - e0) * w].reshape(2, e1 - e0, w)
+        kernel(grid, flow)
+    else:
+        flow = upsample_flow(grid, w, e1 - e0)
+    (fx, fy), mx, my = flow, map_x[e0:e1], map_y[e0:e1]
+    gxs, gys, a, b = gx[e0:e1], gy[e0:e1], first[e0:e1], moved[e0:e1]
+    # maps pixel + c flow, c = -(n - 1) / (2 n) for the centring shift, then 1 / n, 2 / n, ..
+    cv2.scaleAdd(fx, -(n - 1) / (2.0 * n), gxs, dst=mx)
+    cv2.scaleAdd(fy, -(n - 1) / (2.0 * n), gys, dst=my)
+    cv2.remap(rad, mx, my, dst=a, **flags)
+    scale = 1.0 / n
+    while n > 1:
+        cv2.scaleAdd(fx, scale, gxs, dst=mx)
+        cv2.scaleAdd(fy, scale, gys, dst=my)
+        cv2.remap(first, mx, my, dst=b, **flags)
+        if n > 2:
+            cv2.addWeighted(a, 0.5, b, 0.5, 0.0, dst=a)
+        else:   # the last pass: only the run's own rows
+            cv2.addWeighted(first[r0:r1], 0.5, moved[r0:r1], 0.5, 0.0, dst=out[r0:r1])
+        scale *= 2.0
+        n //= 2

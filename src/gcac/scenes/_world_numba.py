@@ -16,7 +16,7 @@ import numba
 import numpy as np
 
 __all__ = ["FLOW_STEP", "combine", "combine_parallel", "combine_two", "combine_two_parallel",
-           "coordinates", "coordinates_parallel", "warmup"]
+           "coordinate_band", "coordinates", "coordinates_parallel", "warmup"]
 
 _JIT = {"cache": True, "nogil": True, "boundscheck": False, "error_model": "numpy"}
 #: Fast-math flags of the coordinate loop: reassociation, reciprocals, contraction, no signed
@@ -201,11 +201,22 @@ def coordinates(pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, tile_rows, m
     texel coordinates and ``blend`` of every pixel, and ``dep`` / ``flow`` when asked
     (module docstring); ``textured[v]`` (bool (H,)): row ``v`` holds a textured surface
     (else its texture lookups are all the untextured 1)."""
+    coordinate_band(0, mx.shape[0], pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n,
+                    tile_rows, mip_rows, tile_px, tile_m, pose_a, pose_b, want_flow, want_depth,
+                    mx, my, tx0, ty0, tx1, ty1, blend, dep, flow, textured)
+
+
+@numba.njit(**_JIT)
+def coordinate_band(v0, v1, pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, tile_rows,
+                    mip_rows, tile_px, tile_m, pose_a, pose_b, want_flow, want_depth, mx, my,
+                    tx0, ty0, tx1, ty1, blend, dep, flow, textured):
+    """:func:`coordinates` on rows ``v0 .. v1 - 1`` only (two threads can fill two bands
+    of the same arrays at once)."""
     if mip_rows.shape[0] - 1 != 6:   # level l starts 2 tile_px - 2 (tile_px >> l) + 2 l
         raise ValueError("the kernel is unrolled for MIP_LEVELS = 6")
-    _coordinate_rows(0, mx.shape[0], pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n,
-                     tile_rows, tile_px, 1.0 / tile_m, pose_a, pose_b, want_flow, want_depth,
-                     mx, my, tx0, ty0, tx1, ty1, blend, dep, flow, textured)
+    _coordinate_rows(v0, v1, pose, f, cx, cy, mode, lo, hi, ground_y, dome_r, n, tile_rows,
+                     tile_px, 1.0 / tile_m, pose_a, pose_b, want_flow, want_depth, mx, my, tx0,
+                     ty0, tx1, ty1, blend, dep, flow, textured)
 
 
 @numba.njit(parallel=True, **_JIT)

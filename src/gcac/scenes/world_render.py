@@ -31,10 +31,12 @@ reference the kernel is tested against).
 """
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import cv2
 
-from .._accel import kernels, numba_parallel
+from .._accel import in_bands, kernels, numba_parallel
 from .cubemap import cube_coordinates
 from .panorama import intrinsics
 from .textures import modulation
@@ -149,9 +151,16 @@ class Renderer:
         self._work = None
         self._lum4 = None   # two layers' cube samples (_layered)
 
+    def twin(self) -> "Renderer":
+        """A renderer of the same world and size sharing every atlas (read-only), with work
+        arrays of its own: it can render on another thread at the same time."""
+        other = copy.copy(self)
+        other._work = other._lum4 = None
+        return other
+
     # -- one frame -----------------------------------------------------------------------
     def render(self, pose_wc, weights, *, flow_poses=None, depth: bool = False,
-               numba: bool = True, coarse_flow: bool = False):
+               numba: bool = True, coarse_flow: bool = False, pool=None):
         """Radiance seen from ``pose_wc``, float32 (height, width), in white-diffuser units.
 
         Parameters
@@ -173,6 +182,10 @@ class Renderer:
             Return the image motion on the ``FLOW_STEP`` grid only, float32 (2,
             ceil(height / FLOW_STEP), ceil(width / FLOW_STEP)): grid point ``(i, j)`` is
             pixel ``(FLOW_STEP j, FLOW_STEP i)`` (:func:`upsample_flow` gives every pixel's).
+        pool : concurrent.futures.Executor, optional
+            Render the bottom half of the rows on it meanwhile (every stage but the image
+            motion's upsampling is row by row; the same values). numba kernels only, not
+            with ``GCAC_NUMBA_PARALLEL``.
 
         Returns
         -------
@@ -180,7 +193,8 @@ class Renderer:
         """
         fast = kernels("gcac.scenes._world_numba") if numba else None
         if fast is not None:
-            rad, dep, flow = self._render_numba(fast, pose_wc, weights, flow_poses, depth)
+            rad, dep, flow = self._render_numba(fast, pose_wc, weights, flow_poses, depth,
+                                                pool)
         else:
             rad, dep, flow = self._render_numpy(pose_wc, weights, flow_poses, depth)
         if flow is not None and not coarse_flow:
@@ -199,65 +213,78 @@ class Renderer:
                           np.empty(coarse, np.float32), np.zeros(h, np.bool_))
         return self._work
 
-    def _render_numba(self, fast, pose_wc, weights, flow_poses, depth):
+    def _render_numba(self, fast, pose_wc, weights, flow_poses, depth, pool=None):
         (mx, my, tx0, ty0, tx1, ty1, blend, *_), coarse, textured = self._buffers()
         dep = np.empty(self._shape, np.float32) if depth else self._empty
         flow = coarse if flow_poses is not None else self._empty3
         pa, pb = flow_poses if flow_poses is not None else (pose_wc, pose_wc)
         k = self.K
-        parallel = numba_parallel()
-        coordinates = fast.coordinates_parallel if parallel else fast.coordinates
-        coordinates(np.ascontiguousarray(pose_wc, dtype=np.float64), k[0, 0], k[0, 2],
-                         k[1, 2], self.mode, self.lo, self.hi, self.ground_y, self.dome_r,
-                         self.cube_n, self.tile_rows, self.mip_rows, self.tile_px,
-                         float(self.world.tile_m), np.ascontiguousarray(pa, dtype=np.float64),
-                         np.ascontiguousarray(pb, dtype=np.float64), flow_poses is not None,
-                         depth, mx, my, tx0, ty0, tx1, ty1, blend, dep, flow, textured)
-        self._textures()
-        self._cube_lookups()
+        args = (np.ascontiguousarray(pose_wc, dtype=np.float64), k[0, 0], k[0, 2], k[1, 2],
+                self.mode, self.lo, self.hi, self.ground_y, self.dome_r, self.cube_n,
+                self.tile_rows, self.mip_rows, self.tile_px, float(self.world.tile_m),
+                np.ascontiguousarray(pa, dtype=np.float64),
+                np.ascontiguousarray(pb, dtype=np.float64), flow_poses is not None, depth, mx,
+                my, tx0, ty0, tx1, ty1, blend, dep, flow, textured)
         rad = np.empty(self._shape, np.float32)   # returned: the caller keeps it
-        self._combine(fast, rad, weights)
+        if len(self.cubes) == 2 and self._lum4 is None:
+            self._lum4 = np.empty(self._shape + (4,), np.float32)
+        if numba_parallel():
+            fast.coordinates_parallel(*args)
+            self._textures(0, self.height)
+            self._cube_lookups(0, self.height)
+            self._combine(fast, rad, weights, 0, self.height)
+        else:   # the lookups' halves balanced by cost: a textured row costs 3 lookups
+            in_bands(lambda v0, v1: fast.coordinate_band(v0, v1, *args), self.height, pool)
+
+            def band(v0: int, v1: int) -> None:
+                self._textures(v0, v1)
+                self._cube_lookups(v0, v1)
+                self._combine(fast, rad, weights, v0, v1)
+            in_bands(band, self.height, pool, cost=1.0 + 2.0 * textured)
         return rad, (dep if depth else None), (flow.copy() if flow_poses is not None else None)
 
-    def _cube_lookups(self) -> None:
-        """The map layers' cube-map samples at the coordinate kernel's texels: two layers in
-        one 4-channel lookup (:func:`_layered`), else one lookup into the ``lum`` buffer."""
+    def _cube_lookups(self, v0: int, v1: int) -> None:
+        """The map layers' cube-map samples at the coordinate kernel's texels of rows ``v0
+        .. v1 - 1``: two layers in one 4-channel lookup (:func:`_layered`), else one lookup
+        into the ``lum`` buffer."""
         (mx, my, *_, lum), _, _ = self._buffers()
         flags = {"interpolation": cv2.INTER_LINEAR, "borderMode": cv2.BORDER_REPLICATE}
         if len(self.cubes) == 2:
-            if self._lum4 is None:
-                self._lum4 = np.empty(self._shape + (4,), np.float32)
-            cv2.remap(_layered(self.cubes), mx, my, dst=self._lum4, **flags)
+            cv2.remap(_layered(self.cubes), mx[v0:v1], my[v0:v1], dst=self._lum4[v0:v1],
+                      **flags)
         else:
-            cv2.remap(self.cubes[0], mx, my, dst=lum, **flags)
+            cv2.remap(self.cubes[0], mx[v0:v1], my[v0:v1], dst=lum[v0:v1], **flags)
 
-    def _combine(self, fast, rad, weights) -> None:
-        """The radiance from the cube and texture samples into ``rad`` (module docstring):
-        one pass of ``fast.combine_two`` for two layers, of ``fast.combine`` for one."""
+    def _combine(self, fast, rad, weights, v0: int, v1: int) -> None:
+        """The radiance of rows ``v0 .. v1 - 1`` from the cube and texture samples into
+        ``rad`` (module docstring): one pass of ``fast.combine_two`` for two layers, of
+        ``fast.combine`` for one."""
         (*_, blend, mod0, mod1, lum), _, _ = self._buffers()
         parallel = numba_parallel()
         knee = float(self.world.knee)
+        b = slice(v0, v1)
         if len(self.cubes) == 2:
             (fast.combine_two_parallel if parallel else fast.combine_two)(
-                rad, self._lum4, mod0, mod1, blend, float(weights[0]), float(weights[1]), knee)
+                rad[b], self._lum4[b], mod0[b], mod1[b], blend[b], float(weights[0]),
+                float(weights[1]), knee)
         else:
             (fast.combine_parallel if parallel else fast.combine)(
-                rad, lum, mod0, mod1, blend, float(weights[0]), knee, False)
+                rad[b], lum[b], mod0[b], mod1[b], blend[b], float(weights[0]), knee, False)
 
-    def _textures(self) -> None:
-        """The two mip levels' texture samples into their buffers from the coordinate
-        kernel's texels; rows without a textured surface (a ground world's sky) hold the
-        untextured 1 without a lookup (what the lookup gives there, for 45-50 % of a ground
-        world's rows)."""
+    def _textures(self, v0: int, v1: int) -> None:
+        """The two mip levels' texture samples of rows ``v0 .. v1 - 1`` into their buffers
+        from the coordinate kernel's texels; rows without a textured surface (a ground
+        world's sky) hold the untextured 1 without a lookup (what the lookup gives there,
+        for 45-50 % of a ground world's rows)."""
         (_, _, tx0, ty0, tx1, ty1, _, mod0, mod1, _), _, textured = self._buffers()
-        rows = np.flatnonzero(textured)
-        r0, r1 = (int(rows[0]), int(rows[-1]) + 1) if rows.size else (0, 0)
+        rows = np.flatnonzero(textured[v0:v1]) + v0
+        r0, r1 = (int(rows[0]), int(rows[-1]) + 1) if rows.size else (v0, v0)
         flags = {"interpolation": cv2.INTER_LINEAR, "borderMode": cv2.BORDER_REPLICATE}
         for mod, tx, ty in ((mod0, tx0, ty0), (mod1, tx1, ty1)):
             if r1 > r0:
                 cv2.remap(self.tiles, tx[r0:r1], ty[r0:r1], dst=mod[r0:r1], **flags)
-            mod[:r0] = 1.0
-            mod[r1:] = 1.0
+            mod[v0:r0] = 1.0
+            mod[r1:v1] = 1.0
 
     def _hit(self, pose_wc):
         """``(t, surface, P, d)`` of every pixel's ray: z-depth (N,), surface id (N,), the
