@@ -97,11 +97,19 @@ SECTIONS = (
     Section("How does the camera's own auto exposure meet a light drop?", "camera_ae"),
     Section("How fast are the moving worlds, and how much detail do they hold?", "worlds",
             ("", "ORB features per frame (nfeatures 5000; median, min over 12 noise-free frames "
-             "along the path, median pixel at 40 % of full scale)"),
+             "along the path, median pixel at 40 % of full scale)", "Verdict"),
             note="Every world's frame and stereo-pair time at two settings, and where a "
                  "frame's time goes, stage by stage: "
-                 "[bench/results/worlds.md](bench/results/worlds.md); on two threads: "
-                 "[bench/results/worlds_2threads.md](bench/results/worlds_2threads.md)."),
+                 "[bench/results/worlds.md](bench/results/worlds.md)."),
+    Section("How fast are the moving worlds on the machine's two cores?", "worlds_2threads",
+            ("", "Verdict"),
+            note="`SimulatedCamera(threads=2)` (what `gcac run` uses on a machine with two "
+                 "cores): a stereo pair's right eye, or a frame's bottom half, on a second "
+                 "thread; the same images. Every camera's time: "
+                 "[bench/results/worlds_2threads.md](bench/results/worlds_2threads.md); "
+                 "against OpenCV's and numba's own threads: "
+                 "[bench/results/world_threads.md](bench/results/world_threads.md) "
+                 "(`nice python bench/world_threads.py`)."),
     Section("Is it reliable over long runs?", "soak", ("",),
             note="Property-based tests of every public entry point (examples run, calls per "
                  "function, each a finite result or a ValueError): the same file; faults "

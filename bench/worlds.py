@@ -215,6 +215,42 @@ def orb_counts(names, frames: int = 12):
     return rows
 
 
+def verdict(times: dict, ref: float, threads: int, idle: bool, est: dict) -> list[str]:
+    """The verdict's lines: the frames' and pairs' medians, their ratios to the hall frame of
+    the same run, and the targets (6 ms a frame, 12 ms a pair) judged twice: on this run's
+    milliseconds, and at the host's fastest measured state (each camera's ratio to the hall
+    frame times :data:`PANORAMA_IDLE_MS`; the host is shared and its own speed varies)."""
+    mono = [k for k in times if "stereo" not in k and k != REFERENCE]
+    pairs = [k for k in times if "stereo" in k]
+    raw = [e[2] for e in est.values()]
+    summed = (f"; the stages of four worlds on one thread add up to {min(raw):.1f}-"
+              f"{max(raw):.1f} ms" if raw else "")
+    slowest = max(mono, key=times.get), max(pairs, key=times.get)
+
+    def judged(ms_frame, ms_pair):
+        ok = sum(m <= 6 for m in ms_frame), sum(m <= 12 for m in ms_pair)
+        words = " / ".join("met" if n == len(v) else "NOT met"
+                           for n, v in zip(ok, (ms_frame, ms_pair)))
+        return (f"{min(ms_frame):.1f}-{max(ms_frame):.1f} ms a frame, {min(ms_pair):.1f}-"
+                f"{max(ms_pair):.1f} ms a pair: {words} ({ok[0]} of {len(ms_frame)} frames "
+                f"within 6 ms, {ok[1]} of {len(ms_pair)} pairs within 12 ms)")
+    here = judged([times[k] for k in mono], [times[k] for k in pairs])
+    fast = judged([times[k] / ref * PANORAMA_IDLE_MS for k in mono],
+                  [times[k] / ref * PANORAMA_IDLE_MS for k in pairs])
+    ratio = [times[k] / ref for k in mono], [times[k] / ref for k in pairs]
+    state = (f"load < {IDLE_LOAD} when the bench began" if idle
+             else f"load >= {IDLE_LOAD} when the bench began: shared")
+    return [f"Over {len(mono)} world cameras ({len(mono) // len(SPEED_SETTINGS)} scenarios x "
+            f"{len(SPEED_SETTINGS)} settings), `SimulatedCamera(threads={threads})`: frames "
+            f"{min(ratio[0]):.2f}-{max(ratio[0]):.2f}x the hall panorama's frame of the same "
+            f"run (slowest: {slowest[0]}), stereo pairs {min(ratio[1]):.2f}-"
+            f"{max(ratio[1]):.2f}x (slowest: {slowest[1]}){summed}.", "",
+            f"- In this run's milliseconds (the hall frame {ref:.2f} ms, {ref / PANORAMA_IDLE_MS:.1f}x "
+            f"its fastest measured time; {state}): {here}.",
+            f"- At the host's fastest measured state (the hall frame {PANORAMA_IDLE_MS} ms; each "
+            f"camera's ratio to it times that): {fast}."]
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -232,10 +268,12 @@ def main() -> int:
     load_after = _load()
     counts = orb_counts(sorted(scenes.SCENARIOS)) if not args.no_orb else []
     ref, ref_best = times[REFERENCE], best[REFERENCE]
-    lines = ["# Moving worlds: speed and texture", "",
+    texture = (", and how much detail (ORB features) do the worlds' frames hold against the "
+               "panorama-only rendering of the same maps" if counts else "")
+    lines = ["# Moving worlds: speed" + (" and texture" if counts else "")
+             + (f" on {args.threads} threads" if args.threads > 1 else ""), "",
              "Question: how long does a 640x480 world frame (motion blur and noise included) and "
-             "a stereo pair take, and how much detail (ORB features) do the worlds' frames hold "
-             "against the panorama-only rendering of the same maps?", "",
+             f"a stereo pair take{texture}?", "",
              f"Command: `nice python bench/worlds.py --threads {args.threads}`", "",
              f"Machine: {machine()}; shared by other jobs: load before `{load_before}`, "
              f"after `{load_after}`.", "",
@@ -289,38 +327,12 @@ def main() -> int:
             cells = " | ".join(f"{med[k]:.0f} (min {low[k]})"
                                for k in ("panorama", "world, map only", "world"))
             lines.append(f"| {name} | {shape[1]}x{shape[0]} | {cells} |")
-    mono = [k for k in times if "stereo" not in k and k != REFERENCE]
-    pairs = [k for k in times if "stereo" in k]
-    raw = [e[2] for e in est.values()]
-    summed = (f"; the stages of four worlds add up to {min(raw):.1f}-{max(raw):.1f} ms"
-              if raw else "")
-    mono_ms = [times[k] for k in mono]
-    pair_ms = [times[k] for k in pairs]
-    slowest = max(mono, key=times.get), max(pairs, key=times.get)
-    lines += ["", f"Verdict: over {len(mono)} world cameras ({len(mono) // len(SPEED_SETTINGS)} "
-              f"scenarios x {len(SPEED_SETTINGS)} settings) frames take {min(mono_ms):.1f}-"
-              f"{max(mono_ms):.1f} ms median (slowest: {slowest[0]}), stereo pairs "
-              f"{min(pair_ms):.1f}-{max(pair_ms):.1f} ms (slowest: {slowest[1]}); the hall "
-              f"panorama {ref:.1f} ms in the same run{summed}."]
-    if not idle:    # shared: each camera's median ratio to the hall grab, times its idle time
-        mono_ms = [times[k] / ref * PANORAMA_IDLE_MS for k in mono]
-        pair_ms = [times[k] / ref * PANORAMA_IDLE_MS for k in pairs]
-    how = (f"The machine was idle (load < {IDLE_LOAD} when the bench began), so the medians "
-           "themselves are judged" if idle else
-           "The machine was shared, so each median is scaled by its ratio to the hall grab "
-           f"of the same run times the hall's {PANORAMA_IDLE_MS} ms idle median (estimated: "
-           f"{min(mono_ms):.1f}-{max(mono_ms):.1f} ms a frame, {min(pair_ms):.1f}-"
-           f"{max(pair_ms):.1f} ms a pair)")
-    lines += [f"{how}: the 6 ms / 12 ms targets are "
-              f"{'met' if max(mono_ms) <= 6 else 'NOT met'} / "
-              f"{'met' if max(pair_ms) <= 12 else 'NOT met'} ({sum(m <= 6 for m in mono_ms)} "
-              f"of {len(mono_ms)} within 6 ms a frame, {sum(m <= 12 for m in pair_ms)} of "
-              f"{len(pair_ms)} within 12 ms a pair).", ""]
     if counts:
         gain = [r[2]["world"] / max(r[2]["panorama"], 1) for r in counts]
-        lines += [f"The albedo photographs give {min(gain):.1f}-{max(gain):.1f}x the ORB "
+        lines += ["", f"The albedo photographs give {min(gain):.1f}-{max(gain):.1f}x the ORB "
                   "features of the panorama rendering (median over the scenarios "
-                  f"{sorted(gain)[len(gain) // 2]:.1f}x).", ""]
+                  f"{sorted(gain)[len(gain) // 2]:.1f}x)."]
+    lines += ["", "## Verdict", ""] + verdict(times, ref, args.threads, idle, est) + [""]
     out = RESULTS / ("worlds.md" if args.threads == 1 else "worlds_2threads.md")
     out.write_text("\n".join(lines))
     print("\n".join(lines))

@@ -50,3 +50,14 @@ def test_run_on_a_missing_device_fails_fast(tmp_path, capsys):
 def test_run_other_controllers(tmp_path, controller):
     assert main(["run", "--frames", "6", "--controller", controller, "--no-plots",
                  "--out", str(tmp_path / controller)]) == 0
+
+
+@pytest.mark.parametrize("cores, threads", [(2, 2), (1, 1)])
+def test_run_renders_on_two_cores_where_there_are_two(monkeypatch, cores, threads):
+    from gcac.cli import build_parser
+    from gcac.cli import run as run_cli
+    monkeypatch.setattr(run_cli.os, "cpu_count", lambda: cores)
+    args = build_parser().parse_args(["run", "--scene", "office", "--frames", "2"])
+    camera = run_cli._open_camera(args)
+    assert camera.threads == threads
+    camera.close()

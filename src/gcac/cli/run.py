@@ -20,6 +20,7 @@ import argparse
 import csv
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -77,6 +78,8 @@ def _open_camera(args):
                                        args.path_duration_s), seed=args.seed)
         if args.lux is not None:
             kwargs["lux"] = args.lux
+    if args.camera.split(":")[0] == "sim" and (os.cpu_count() or 1) >= 2:
+        kwargs["threads"] = 2   # a world renders on two cores: the same images, sooner
     return open_camera(args.camera, **kwargs)
 
 
