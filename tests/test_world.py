@@ -470,6 +470,18 @@ def test_two_threads_fall_back_to_one_with_a_stream_noise_generator():
         np.testing.assert_array_equal(one.meta["right_image"], two.meta["right_image"])
 
 
+def test_two_threads_without_numba_render_the_same_frames(monkeypatch):
+    world = _blurring_worlds()[0]
+    monkeypatch.setenv("GCAC_NO_NUMBA", "1")      # the NumPy renderer and noise twin
+    for stereo in (None, 0.12):
+        cams = [SimulatedCamera(world, width=48, height=36, seed=2, stereo_baseline_m=stereo,
+                                threads=n) for n in (1, 2)]
+        one, two = (cam.grab() for cam in cams)
+        np.testing.assert_array_equal(one.image, two.image)
+        if stereo:
+            np.testing.assert_array_equal(one.meta["right_image"], two.meta["right_image"])
+
+
 def test_an_error_on_the_second_thread_reaches_the_caller():
     def drift(t):                  # as the right-camera horizon test: right eye leaves at 400 s
         p = np.eye(4)

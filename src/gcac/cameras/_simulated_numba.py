@@ -221,5 +221,6 @@ def warmup() -> None:
         for fn in (expose_parallel if parallel else expose,):
             fn(rad, rad, f32, f32, f32, True, f32, f32, f32, lut, np.empty(rad.shape, lut.dtype))
     (normal_parallel if parallel else normal)(np.uint64(1), rad)
+    normal_band(np.uint64(1), 0, 4, rad)
     (upsample_flow_parallel if parallel else upsample_flow)(np.zeros((2, 2, 2), np.float32),
                                                             np.empty((2, 8, 8), np.float32))

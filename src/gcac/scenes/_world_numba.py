@@ -318,6 +318,9 @@ def warmup() -> None:
         coords(pose, 4.0, 1.5, 1.5, mode, -np.ones(3), np.ones(3), 1.0, 100.0, 4, rows,
                np.zeros(7, np.int64), 64, 1.0, pose, pose, True, True, *a,
                np.empty((2, 1, 1), np.float32), np.zeros(4, np.bool_))
+        coordinate_band(0, 2, pose, 4.0, 1.5, 1.5, mode, -np.ones(3), np.ones(3), 1.0, 100.0,
+                        4, rows, np.zeros(7, np.int64), 64, 1.0, pose, pose, True, True, *a,
+                        np.empty((2, 1, 1), np.float32), np.zeros(4, np.bool_))
     for add in (False, True):
         (combine_parallel if parallel else combine)(a[0], a[1], a[2], a[3], a[4], 1.0, 1.0, add)
     (combine_two_parallel if parallel else combine_two)(a[0], np.zeros((4, 4, 4), np.float32),
