@@ -31,9 +31,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import machine, one_thread  # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results"
-#: The hall panorama's grab at 640x480, ms (median), measured with the machine idle (load
-#: 0.6): the reference the idle estimates scale when a run shares the machine. The host is
-#: itself shared: the same grab has also measured 4.7 ms at load < 1.
+#: The hall panorama's grab at 640x480, ms (median), at the host's fastest state: the
+#: reference the projections scale. Its code is the same in every run (the NumPy / OpenCV
+#: paths), yet the committed runs of this bench measured its median at 2.2-5.7 ms with the
+#: machine idle (`git log -p bench/results/worlds.md`): the host's own speed varies.
 PANORAMA_IDLE_MS = 2.4
 #: One-minute load average, read as the bench begins (its own work raises it), below which
 #: the machine counts as idle and the targets are judged on the measured medians themselves.
@@ -217,9 +218,10 @@ def orb_counts(names, frames: int = 12):
 
 def verdict(times: dict, ref: float, threads: int, idle: bool, est: dict) -> list[str]:
     """The verdict's lines: the frames' and pairs' medians, their ratios to the hall frame of
-    the same run, and the targets (6 ms a frame, 12 ms a pair) judged twice: on this run's
-    milliseconds, and at the host's fastest measured state (each camera's ratio to the hall
-    frame times :data:`PANORAMA_IDLE_MS`; the host is shared and its own speed varies)."""
+    the same run, and the targets (6 ms a frame, 12 ms a pair) judged on this run's
+    milliseconds, then projected to the host's fastest state (each camera's ratio to the
+    hall frame times :data:`PANORAMA_IDLE_MS`: the host is shared and its own speed
+    varies)."""
     mono = [k for k in times if "stereo" not in k and k != REFERENCE]
     pairs = [k for k in times if "stereo" in k]
     raw = [e[2] for e in est.values()]
@@ -245,10 +247,12 @@ def verdict(times: dict, ref: float, threads: int, idle: bool, est: dict) -> lis
             f"{min(ratio[0]):.2f}-{max(ratio[0]):.2f}x the hall panorama's frame of the same "
             f"run (slowest: {slowest[0]}), stereo pairs {min(ratio[1]):.2f}-"
             f"{max(ratio[1]):.2f}x (slowest: {slowest[1]}){summed}.", "",
-            f"- In this run's milliseconds (the hall frame {ref:.2f} ms, {ref / PANORAMA_IDLE_MS:.1f}x "
-            f"its fastest measured time; {state}): {here}.",
-            f"- At the host's fastest measured state (the hall frame {PANORAMA_IDLE_MS} ms; each "
-            f"camera's ratio to it times that): {fast}."]
+            f"- Judged in this run's milliseconds (the hall frame {ref:.2f} ms, "
+            f"{ref / PANORAMA_IDLE_MS:.1f}x its time at the host's fastest; {state}): {here}.",
+            f"- Projected to the host's fastest state (the hall frame's median {PANORAMA_IDLE_MS} "
+            f"ms there; the committed runs of this bench measured it at 2.2-5.7 ms, `git log -p "
+            f"bench/results/worlds.md`; each camera's ratio to it in this run times that): "
+            f"{fast}."]
 
 
 def main() -> int:

@@ -53,11 +53,14 @@ def test_run_other_controllers(tmp_path, controller):
 
 
 @pytest.mark.parametrize("cores, threads", [(2, 2), (1, 1)])
-def test_run_renders_on_two_cores_where_there_are_two(monkeypatch, cores, threads):
+def test_run_renders_a_world_on_two_cores_where_there_are_two(monkeypatch, cores, threads):
+    from conftest import data_path
     from gcac.cli import build_parser
     from gcac.cli import run as run_cli
-    monkeypatch.setattr(run_cli.os, "cpu_count", lambda: cores)
-    args = build_parser().parse_args(["run", "--scene", "office", "--frames", "2"])
+    data_path("hdri")
+    monkeypatch.setattr(run_cli, "_usable_cores", lambda: cores)
+    args = build_parser().parse_args(["run", "--scene", "steady-walk", "--frames", "2"])
     camera = run_cli._open_camera(args)
-    assert camera.threads == threads
+    assert camera.threads == threads and camera._split == (threads == 2)
     camera.close()
+    assert run_cli._usable_cores() >= 1

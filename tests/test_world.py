@@ -482,16 +482,92 @@ def test_two_threads_without_numba_render_the_same_frames(monkeypatch):
             np.testing.assert_array_equal(one.meta["right_image"], two.meta["right_image"])
 
 
-def test_an_error_on_the_second_thread_reaches_the_caller():
+def test_a_refused_right_camera_leaves_the_noise_as_it_was():
     def drift(t):                  # as the right-camera horizon test: right eye leaves at 400 s
         p = np.eye(4)
         p[0, 3] = 0.01 * max(0.0, t - 60.0)
         return p
     world = World("m", _marker_map([], h=64), ROOM, drift, surfaces={})
-    cam = SimulatedCamera(world, width=64, height=48, stereo_baseline_m=0.5, threads=2)
-    with pytest.raises(ValueError, match="stereo_baseline_m = 0.5 m .*leaves the world"):
-        cam.capture(10_000.0, 0.0, t_s=400.0)
-    assert cam.capture(10_000.0, 0.0, t_s=300.0).meta["right_image"].shape == (48, 64)
+    cams = [SimulatedCamera(world, width=64, height=48, stereo_baseline_m=0.5, threads=n)
+            for n in (1, 2)]
+    for cam in cams:
+        with pytest.raises(ValueError, match="stereo_baseline_m = 0.5 m .*leaves the world"):
+            cam.capture(10_000.0, 0.0, t_s=400.0)
+    one, two = (cam.capture(10_000.0, 0.0, t_s=300.0) for cam in cams)
+    np.testing.assert_array_equal(one.image, two.image)
+    np.testing.assert_array_equal(one.meta["right_image"], two.meta["right_image"])
+    fresh = SimulatedCamera(world, width=64, height=48, stereo_baseline_m=0.5)
+    np.testing.assert_array_equal(fresh.capture(10_000.0, 0.0, t_s=300.0).image, one.image)
+
+
+def test_in_bands_covers_every_row_once_and_raises_either_half():
+    from concurrent.futures import ThreadPoolExecutor
+    from gcac._accel import in_bands
+    pool = ThreadPoolExecutor(max_workers=1)
+    seen = []
+    in_bands(lambda v0, v1: seen.append((v0, v1)), 10, pool,
+             cost=np.array([0.0] * 6 + [1.0] * 4))   # the cost in the last 4 rows: split there
+    assert sorted(seen) == [(0, 8), (8, 10)]
+    done = []
+
+    def fails_at(row):
+        def band(v0, v1):
+            if v0 == row:
+                raise RuntimeError(f"band at {row}")
+            __import__("time").sleep(0.05)
+            done.append(v0)
+        return band
+    with pytest.raises(RuntimeError, match="band at 5"):    # the pool's half
+        in_bands(fails_at(5), 10, pool)
+    with pytest.raises(RuntimeError, match="band at 0"):    # the caller's, after the pool's
+        in_bands(fails_at(0), 10, pool)
+    assert done == [0, 5]
+    pool.shutdown()
+
+
+def test_each_eye_has_its_own_work_arrays():
+    world = _blurring_worlds()[0]
+    cam = SimulatedCamera(world, width=64, height=48, stereo_baseline_m=0.12, threads=2)
+    left, right = cam._world, cam._right.renderer
+    assert right.tiles is left.tiles and right.cubes is left.cubes    # the atlases shared
+    assert right._buffers()[0][0] is not left._buffers()[0][0]
+    assert cam._right.noise_full is not cam._noise_full
+    assert cam._right.blur_work is not cam._blur_work
+
+
+def test_two_threads_leave_numba_parallel_kernels_to_one_caller(monkeypatch):
+    """With GCAC_NUMBA_PARALLEL the kernels run on numba's threads: the camera does not add
+    its own (numba's workqueue layer aborts on two callers at once)."""
+    world = _blurring_worlds()[0]
+    monkeypatch.setenv("GCAC_NUMBA_PARALLEL", "1")
+    for stereo in (None, 0.12):
+        cams = [SimulatedCamera(world, width=64, height=48, seed=1, stereo_baseline_m=stereo,
+                                threads=n) for n in (1, 2)]
+        one, two = (cam.grab() for cam in cams)
+        np.testing.assert_array_equal(one.image, two.image)
+        assert cams[1]._pool is None
+
+
+def test_a_camera_with_two_threads_pickles_and_forks():
+    import multiprocessing
+    import pickle
+    world = _blurring_worlds()[0]
+    cam = SimulatedCamera(world, width=64, height=48, seed=3, stereo_baseline_m=0.12,
+                          threads=2)
+    cam.grab()
+    assert cam._pool is not None
+    copy = pickle.loads(pickle.dumps(cam))
+    a, b = cam.grab(), copy.grab()
+    np.testing.assert_array_equal(a.meta["right_image"], b.meta["right_image"])
+    if "fork" not in multiprocessing.get_all_start_methods():
+        pytest.skip("no fork on this platform")
+    child = multiprocessing.get_context("fork").Process(target=cam.grab)
+    child.start()
+    child.join(timeout=60)
+    alive = child.is_alive()
+    if alive:
+        child.kill()
+    assert not alive and child.exitcode == 0     # the child starts its own second thread
 
 
 @pytest.mark.parametrize("bad", [0, 3, True, 1.5, "2"])

@@ -16,7 +16,7 @@ import warnings
 
 import numpy as np
 
-__all__ = ["in_bands", "kernels", "numba_disabled", "numba_parallel"]
+__all__ = ["alongside", "in_bands", "kernels", "numba_disabled", "numba_parallel"]
 
 _LOADED: dict = {}      # module name -> module, or None once it failed
 
@@ -54,13 +54,26 @@ def numba_parallel() -> bool:
     return os.environ.get("GCAC_NUMBA_PARALLEL", "0") not in ("", "0")
 
 
+def alongside(pool, there, here):
+    """``here()`` on the calling thread while the executor ``pool`` runs ``there()``:
+    ``(here's result, there's result)`` once both are done. An error of ``here`` is raised
+    after ``there`` has finished (they share buffers), else one of ``there``'s."""
+    future = pool.submit(there)
+    try:
+        mine = here()
+    except BaseException:
+        future.exception()   # waits
+        raise
+    return mine, future.result()
+
+
 def in_bands(band, rows: int, pool=None, cost=None) -> None:
     """``band(v0, v1)`` over rows ``0 .. rows - 1``: in one call, or with an executor
     ``pool`` (``concurrent.futures``) the top part on the calling thread while the pool
-    runs the bottom part (the kernels release the GIL: two cores, about half the time);
-    returns when both are done, raising the first one's error. The parts hold the same
-    number of rows, or with ``cost`` (per row, >= 0) about the same total cost (a ground
-    world's sky needs no texture lookups, a drive's bottom rows blur longest)."""
+    runs the bottom part (the kernels release the GIL: two cores, about half the time;
+    :func:`alongside`). The parts hold the same number of rows, or with ``cost`` (per row,
+    >= 0) about the same total cost (a ground world's sky needs no texture lookups, a
+    drive's bottom rows blur longest)."""
     if pool is None or rows < 2:
         band(0, rows)
         return
@@ -70,8 +83,4 @@ def in_bands(band, rows: int, pool=None, cost=None) -> None:
         if total[-1] > 0:
             mid = int(np.searchsorted(total, total[-1] / 2.0)) + 1
         mid = min(max(mid, 1), rows - 1)
-    future = pool.submit(band, mid, rows)
-    try:
-        band(0, mid)
-    finally:
-        future.result()
+    alongside(pool, lambda: band(mid, rows), lambda: band(0, mid))

@@ -55,6 +55,7 @@ their own (tighter) boxes.
 from __future__ import annotations
 
 import math
+import os
 from collections import deque
 from concurrent.futures import ThreadPoolExecutor
 from functools import lru_cache
@@ -69,7 +70,7 @@ from ..scenes import PHOTONS_PER_LUX_S, Scene, get as get_scene
 from ..scenes import panorama
 from ..scenes.world import World, check_path, check_pose
 from ..scenes.world_render import FLOW_STEP, Renderer as WorldRenderer, upsample_flow
-from .._accel import in_bands, kernels, numba_parallel
+from .._accel import alongside, in_bands, kernels, numba_parallel
 from ..types import Bounds, Command, Frame
 from ._normal import normal
 from .base import CameraBase, CameraError
@@ -229,6 +230,7 @@ class SimulatedCamera(CameraBase):
         # a second thread (_render): the right eye's own work state, or the bottom halves
         self._right: _Eye | None = None
         self._pool: ThreadPoolExecutor | None = None
+        self._pool_pid: int | None = None
         keyed = noise_backend == "numba" and shot_noise == "gaussian" or not self.noise
         self._split = self.threads == 2 and keyed and self._world is not None
         if self._split and self.stereo_baseline_m is not None:
@@ -390,9 +392,11 @@ class SimulatedCamera(CameraBase):
             meta.update(pose_wc=pose, K=panorama.intrinsics(zoom, self.width, self.height))
         return rad, meta
 
-    def _path_at(self, t0_s: float, exp_s: float) -> tuple[list, tuple[float, float]]:
-        """A world path's poses at mid-exposure, the exposure's start and its end, and the
-        light factors over the exposure (both eyes of a stereo pair share them)."""
+    def _path_at(self, t0_s: float, exp_s: float
+                 ) -> tuple[list[np.ndarray], tuple[float, float]]:
+        """A world path's camera-to-world poses (4x4, metres) at mid-exposure, the
+        exposure's start and its end, and the light factors ``(light, emit)`` over the
+        exposure (both eyes of a stereo pair share them)."""
         tm = t0_s + exp_s / 2
         return [self.scene.pose(t) for t in (tm, t0_s, t0_s + exp_s)], self._factors(t0_s, exp_s)
 
@@ -406,9 +410,6 @@ class SimulatedCamera(CameraBase):
         blur_work = self._blur_work if eye is None else eye.blur_work
         path_poses, (light, emit) = self._path_at(t0_s, exp_s) if path is None else path
         poses = [self._shifted(pose, baseline_m) for pose in path_poses]
-        if baseline_m:
-            check_pose(poses[0], self.scene.proxy, t0_s + exp_s / 2,
-                       what=f"stereo_baseline_m = {baseline_m} m (the right camera)")
         moving = self.motion_blur and renderer.motion_bound_px(*poses[1:]) >= MIN_BLUR_PX
         rad, depth, flow = renderer.render(poses[0], (light, emit), depth=self.depth,
                                            flow_poses=poses[1:] if moving else None,
@@ -498,39 +499,52 @@ class SimulatedCamera(CameraBase):
 
     def _render(self, t0_s: float, exp_s: float, gain_db: float) -> tuple[np.ndarray, dict]:
         """The frame's image and meta: the left eye (the only one without stereo), then
-        the right; with :attr:`threads` > 1 the right eye renders on the pool's thread
-        meanwhile, with its own work state and the noise key it would have drawn second."""
+        the right; with :attr:`threads` = 2 the right eye renders on the pool's thread
+        meanwhile, with its own work state and the noise key it would have drawn second
+        (not while ``GCAC_NUMBA_PARALLEL`` gives the kernels numba's own threads: one
+        caller of those at a time)."""
+        two = self._split and not numba_parallel()
         if self.stereo_baseline_m is None:
-            if self._split and kernels("gcac.scenes._world_numba") is not None:
+            if two and kernels("gcac.scenes._world_numba") is not None:
                 return self._eye(t0_s, exp_s, gain_db, pool=self._executor())
             rad, meta = self.radiance(t0_s, exp_s)
             return self._expose(rad, exp_s, gain_db), meta
         baseline = self.stereo_baseline_m
         path = self._path_at(t0_s, exp_s)
-        if self._right is None:
+        # before any noise is drawn: a refused frame leaves the generator as it was
+        check_pose(self._shifted(path[0][0], baseline), self.scene.proxy, t0_s + exp_s / 2,
+                   what=f"stereo_baseline_m = {baseline} m (the right camera)")
+        if self._right is None or not two:
             image, meta = self._eye(t0_s, exp_s, gain_db, path=path)
             right, rmeta = self._eye(t0_s, exp_s, gain_db, baseline_m=baseline, path=path)
         else:
             keys = [self._noise_key(), self._noise_key()] if self.noise else [None, None]
-            future = self._executor().submit(self._eye, t0_s, exp_s, gain_db,
-                                             baseline_m=baseline, key=keys[1], eye=self._right,
-                                             path=path)
-            try:
-                image, meta = self._eye(t0_s, exp_s, gain_db, key=keys[0], path=path)
-            finally:
-                right, rmeta = future.result()   # its error, if any, after the left's
+            (image, meta), (right, rmeta) = alongside(
+                self._executor(),
+                lambda: self._eye(t0_s, exp_s, gain_db, baseline_m=baseline, key=keys[1],
+                                  eye=self._right, path=path),
+                lambda: self._eye(t0_s, exp_s, gain_db, key=keys[0], path=path))
         meta.update(right_image=right, right_pose_wc=rmeta["pose_wc"], baseline_m=baseline)
         if "depth_m" in rmeta:
             meta["right_depth_m"] = rmeta["depth_m"]
         return image, meta
 
     def _executor(self) -> ThreadPoolExecutor:
-        """The camera's second thread (:attr:`threads` = 2), started on first use."""
-        if self._pool is None:
+        """The camera's second thread (:attr:`threads` = 2), started on first use in each
+        process (a forked child's copy has no thread behind it)."""
+        if self._pool is None or self._pool_pid != os.getpid():
             kernels("gcac.scenes._world_numba")   # compiled before two threads ask at once
             kernels("gcac.cameras._simulated_numba")
             self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="gcac-camera")
+            self._pool_pid = os.getpid()
         return self._pool
+
+    def __getstate__(self) -> dict:
+        """The camera's state for pickle / copy, without its thread (a new one on first
+        use)."""
+        state = self.__dict__.copy()
+        state["_pool"] = state["_pool_pid"] = None
+        return state
 
     def _eye(self, t0_s: float, exp_s: float, gain_db: float, *, baseline_m: float = 0.0,
              key=None, eye: _Eye | None = None, pool=None,
@@ -719,10 +733,12 @@ def _blur_along(rad: np.ndarray, coarse: np.ndarray, work: dict | None = None, *
     return rad
 
 
-def _blur_run(rad, coarse, row_max, r0: int, r1: int, n: int, arrays: dict,
-              out: np.ndarray) -> None:
-    """Rows ``r0 .. r1 - 1`` of :func:`_blur_along` with ``n`` taps into ``out``, computed on
-    them and the margin their passes read, in ``arrays``' work arrays (made on first use)."""
+def _blur_run(rad: np.ndarray, coarse: np.ndarray, row_max: np.ndarray, r0: int, r1: int,
+              n: int, arrays: dict, out: np.ndarray) -> None:
+    """Rows ``r0 .. r1 - 1`` of :func:`_blur_along` with ``n`` taps into ``out`` (float32
+    (H, W), radiance): computed on them and the margin their passes read, in ``arrays``'
+    work arrays (made on first use); ``rad`` the frame's radiance, ``coarse`` its motion on
+    the ``FLOW_STEP`` grid (pixels), ``row_max`` each grid row's longest motion (pixels)."""
     h, w = rad.shape
     gh = row_max.shape[0]
     if not arrays:

@@ -69,6 +69,13 @@ def add_parser(sub) -> None:
     p.set_defaults(func=run)
 
 
+def _usable_cores() -> int:
+    """CPUs this process may run on (its affinity where the OS tells it)."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
 def _open_camera(args):
     from ..cameras import open_camera
     kwargs = {}
@@ -78,7 +85,7 @@ def _open_camera(args):
                                        args.path_duration_s), seed=args.seed)
         if args.lux is not None:
             kwargs["lux"] = args.lux
-    if args.camera.split(":")[0] == "sim" and (os.cpu_count() or 1) >= 2:
+    if args.camera.split(":")[0] == "sim" and _usable_cores() >= 2:
         kwargs["threads"] = 2   # a world renders on two cores: the same images, sooner
     return open_camera(args.camera, **kwargs)
 

@@ -32,6 +32,7 @@ reference the kernel is tested against).
 from __future__ import annotations
 
 import copy
+import threading
 
 import numpy as np
 import cv2
@@ -85,6 +86,7 @@ def _tiles(world: World):
 
 
 _LAYERED: dict = {}
+_LAYERED_LOCK = threading.Lock()   # two eyes' first frames ask at once: one 45 MB build
 
 
 def _layered(cubes) -> np.ndarray:
@@ -93,14 +95,15 @@ def _layered(cubes) -> np.ndarray:
     time of two (OpenCV 5.1 vectorises 1, 3 and 4 channels; 16 bytes a texel, 45 MB for
     684-texel faces: docs/decisions/065-world-speed.md)."""
     key = (id(cubes[0]), id(cubes[1]))
-    hit = _LAYERED.get(key)
-    if hit is None or hit[0] is not cubes[0] or hit[1] is not cubes[1]:
-        if len(_LAYERED) > 4:
-            _LAYERED.clear()
-        four = np.zeros(cubes[0].shape + (4,), np.float32)
-        four[..., 0], four[..., 1] = cubes
-        four.setflags(write=False)
-        hit = _LAYERED[key] = (cubes[0], cubes[1], four)
+    with _LAYERED_LOCK:
+        hit = _LAYERED.get(key)
+        if hit is None or hit[0] is not cubes[0] or hit[1] is not cubes[1]:
+            if len(_LAYERED) > 4:
+                _LAYERED.clear()
+            four = np.zeros(cubes[0].shape + (4,), np.float32)
+            four[..., 0], four[..., 1] = cubes
+            four.setflags(write=False)
+            hit = _LAYERED[key] = (cubes[0], cubes[1], four)
     return hit[2]
 
 
