@@ -103,9 +103,9 @@ SECTIONS = (
                  "[bench/results/worlds.md](bench/results/worlds.md)."),
     Section("How fast are the moving worlds on the machine's two cores?", "worlds_2threads",
             ("", "Verdict"),
-            note="`SimulatedCamera(threads=2)` (what `gcac run` uses on a machine with two "
-                 "cores): a stereo pair's right eye, or a frame's bottom half, on a second "
-                 "thread; the same images. Every camera's time: "
+            note="`SimulatedCamera(threads=2)` with OpenCV on two threads (what `gcac run` "
+                 "uses on a machine with two cores): a stereo pair's right eye, or a frame's "
+                 "bottom half, on a second thread; the same images. Every camera's time: "
                  "[bench/results/worlds_2threads.md](bench/results/worlds_2threads.md); "
                  "against OpenCV's and numba's own threads: "
                  "[bench/results/world_threads.md](bench/results/world_threads.md) "

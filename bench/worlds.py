@@ -3,7 +3,8 @@
 Run:  nice python bench/worlds.py [--threads 1|2]
       (writes bench/results/worlds.md; with 2 threads worlds_2threads.md: the world cameras
       built with ``threads=2``, a stereo pair's eyes or a frame's two halves on two threads,
-      OpenCV and numba kernels on one thread each)
+      and OpenCV on two, as ``gcac run`` renders on a two-core machine; the hall reference
+      always on one)
 
 1. Speed: SimulatedCamera.grab() at 640x480, motion blur and noise on, on every world
    scenario at 10 ms / 6 dB and at 20 ms / 12 dB (twice the blur), alone and as a stereo
@@ -65,15 +66,21 @@ def _timed(fn, repeat: int):
 
 
 def _reference(fn):
-    """``fn`` on the NumPy / OpenCV paths (``GCAC_NO_NUMBA``): the hall panorama's grab as
-    it was when its idle time (:data:`PANORAMA_IDLE_MS`) was measured, so the reference
-    stays the same work while the world kernels change."""
+    """``fn`` on the NumPy / OpenCV paths (``GCAC_NO_NUMBA``) and OpenCV on one thread: the
+    hall panorama's grab as it was when its idle time (:data:`PANORAMA_IDLE_MS`) was
+    measured, so the reference stays the same work while the world kernels and threads
+    change."""
+    import cv2
+
     def run():
         os.environ["GCAC_NO_NUMBA"] = "1"
+        threads = cv2.getNumThreads()
+        cv2.setNumThreads(1)
         try:
             return fn()
         finally:
             os.environ.pop("GCAC_NO_NUMBA", None)
+            cv2.setNumThreads(threads)
     return run
 
 
@@ -259,12 +266,17 @@ def main() -> int:
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--threads", type=int, default=1, choices=(1, 2),
-                   help="the world cameras' threads (SimulatedCamera(threads=...)) for the "
-                        "speed part (default 1); OpenCV, BLAS and numba on one thread each")
+                   help="the world cameras' threads for the speed part (default 1: "
+                        "SimulatedCamera(threads=1), OpenCV on one thread; 2: threads=2 and "
+                        "OpenCV on two, as gcac run renders on a two-core machine); BLAS and "
+                        "numba on one thread each, the hall reference on one")
     p.add_argument("--no-orb", action="store_true",
                    help="skip the ORB feature counts (speed only)")
     args = p.parse_args()
     one_thread()
+    if args.threads == 2:
+        import cv2
+        cv2.setNumThreads(2)
     import gcac.scenes as scenes
     load_before, idle = _load(), os.getloadavg()[0] < IDLE_LOAD   # before the bench's own
     times, best, blur = speed(threads=args.threads)
