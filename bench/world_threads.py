@@ -66,8 +66,7 @@ def run(rounds: int = 5, repeat: int = 10):
         times.setdefault(key, []).append(_timed(fn, repeat)[0])
 
     for _ in range(rounds):
-        cv2.setNumThreads(1)
-        timed(REFERENCE, _reference(hall.grab))
+        timed(REFERENCE, _reference(hall.grab))   # on one OpenCV thread
         for config, (cv_threads, parallel, threads) in CONFIGS.items():
             cv2.setNumThreads(cv_threads)
             if parallel:

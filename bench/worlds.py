@@ -298,8 +298,8 @@ def main() -> int:
              "Median: the median of the rounds' medians; best: the fastest grab of all 60 "
              "(12 grabs of one camera in a row: warm caches; on a shared machine a long grab "
              "is preempted more often than a short one, so the best is optimistic and the "
-             f"verdict scales the medians; the hall panorama takes {PANORAMA_IDLE_MS} ms "
-             "idle).", "",
+             f"verdict judges the medians; the hall panorama takes {PANORAMA_IDLE_MS} ms at "
+             "the host's fastest).", "",
              "| camera | median ms | x hall | best ms | best x hall | "
              "blur at the centre (px) |",
              "|---|---|---|---|---|---|"]

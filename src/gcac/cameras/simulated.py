@@ -598,7 +598,7 @@ class SimulatedCamera(CameraBase):
             return out
         key = self._noise_key() if self.noise and key is None else key
         full = self._noise_full if buffer is None else buffer
-        draw = kernels("gcac.cameras._simulated_numba").normal_band
+        draw = _kernel("normal_band")
 
         def band(v0: int, v1: int) -> None:
             if self.noise:

@@ -231,19 +231,17 @@ class Renderer:
         rad = np.empty(self._shape, np.float32)   # returned: the caller keeps it
         if len(self.cubes) == 2 and self._lum4 is None:
             self._lum4 = np.empty(self._shape + (4,), np.float32)
-        if numba_parallel():
+
+        def lookups(v0: int, v1: int) -> None:
+            self._textures(v0, v1)
+            self._cube_lookups(v0, v1)
+            self._combine(fast, rad, weights, v0, v1)
+        if numba_parallel():   # numba's threads inside the kernels, no halves
             fast.coordinates_parallel(*args)
-            self._textures(0, self.height)
-            self._cube_lookups(0, self.height)
-            self._combine(fast, rad, weights, 0, self.height)
+            lookups(0, self.height)
         else:   # the lookups' halves balanced by cost: a textured row costs 3 lookups
             in_bands(lambda v0, v1: fast.coordinate_band(v0, v1, *args), self.height, pool)
-
-            def band(v0: int, v1: int) -> None:
-                self._textures(v0, v1)
-                self._cube_lookups(v0, v1)
-                self._combine(fast, rad, weights, v0, v1)
-            in_bands(band, self.height, pool, cost=1.0 + 2.0 * textured)
+            in_bands(lookups, self.height, pool, cost=1.0 + 2.0 * textured)
         return rad, (dep if depth else None), (flow.copy() if flow_poses is not None else None)
 
     def _cube_lookups(self, v0: int, v1: int) -> None:
